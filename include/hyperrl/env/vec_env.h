@@ -1,0 +1,58 @@
+// The batched-environment interface that PPO drives (EnvPool style): the environment writes its rows
+// into buffers it does not own. The rl layer allocates them as float32 torch tensors once and passes
+// their data pointers, so nothing is allocated per step. Plain C++: no torch here.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace hyperrl::env {
+
+/// Where one reset/step writes. Row-major [num_envs, dim]; any pointer may be null if unused
+/// (final_obs/final_lam only need filling for rows that ended this step).
+struct StepOutputs {
+  float* obs = nullptr;           // [N, obs_dim] observation after the step (after auto-reset)
+  float* lam = nullptr;           // [N, lam_dim] failure vector after the step (after auto-reset)
+  float* reward = nullptr;        // [N]
+  uint8_t* terminated = nullptr;  // [N] 1: episode ended, no bootstrap
+  uint8_t* truncated = nullptr;   // [N] 1: time limit, bootstrap from final_obs
+  float* final_obs = nullptr;     // [N, obs_dim] last observation of rows that ended (before reset)
+  float* final_lam = nullptr;     // [N, lam_dim] its failure vector
+};
+
+/// Summary of one finished episode.
+struct EpisodeInfo {
+  int64_t row = 0;          // env row it ran in
+  int64_t index = 0;        // episode index (the key of its random stream)
+  double ep_return = 0.0;   // undiscounted sum of rewards
+  int64_t length = 0;       // steps
+  double mpe = 0.0;         // mean path error, m (0 where the task has no path)
+  double maxpe = 0.0;       // max path error, m
+  std::string cause;        // "time_limit", "path_error", "nonfinite", "airspeed", ...
+  std::string scenario;     // "nominal", "stuck_start", "stuck_onset", "flutter", ...
+  std::string actuator;     // "none", "right_aileron", "left_aileron", "rudder"
+  double lam_bar = 0.0;     // stuck value (or flutter centre), fraction of saturation
+};
+
+/// N environments stepped together. step() takes actions [N, act_dim] as sampled (unclipped);
+/// the environment clips them to its action space. Ended rows auto-reset.
+class VecEnv {
+ public:
+  virtual ~VecEnv() = default;
+  virtual int num_envs() const = 0;
+  virtual int obs_dim() const = 0;
+  virtual int lam_dim() const = 0;  // 0 for tasks without a failure vector (e.g. Pendulum)
+  virtual int act_dim() const = 0;
+  /// Starts every row's first episode and writes obs/lam.
+  virtual void reset(const StepOutputs& out) = 0;
+  /// Advances every row by one control step.
+  virtual void step(const float* actions, const StepOutputs& out) = 0;
+  /// Episodes finished since the last call, in the order they ended (row order within a step).
+  virtual std::vector<EpisodeInfo> take_finished() = 0;
+  /// Everything needed to continue bit-exactly (for checkpoints), as an opaque byte string.
+  virtual std::string save_state() const = 0;
+  virtual void load_state(const std::string& blob) = 0;
+};
+
+}  // namespace hyperrl::env

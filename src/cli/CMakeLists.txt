@@ -1,0 +1,6 @@
+# The `hyperrl` executable: one file per subcommand.
+file(GLOB HYPERRL_cli_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+add_executable(hyperrl ${HYPERRL_cli_SOURCES})
+target_link_libraries(hyperrl PRIVATE hyperrl_eval hyperrl_export hyperrl_rl hyperrl_env hyperrl_sim
+                                      hyperrl_nn hyperrl_config hyperrl_core CLI11::CLI11)
+hyperrl_torch_pch(hyperrl)

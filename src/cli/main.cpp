@@ -1,0 +1,54 @@
+// The `hyperrl` executable: CLI11 subcommands, one file each in src/cli. Errors a user can fix
+// (hyperrl::Error) are printed as one message with exit code 2; anything else is an internal error.
+#include <cstdio>
+#include <cstdlib>
+#include <exception>
+#include <iostream>
+
+#include "commands.h"
+#include "hyperrl/core/error.h"
+#include "hyperrl/core/log.h"
+#include "hyperrl/core/version.h"
+
+namespace hyperrl::cli {
+Globals& globals() {
+  static Globals g;
+  return g;
+}
+}  // namespace hyperrl::cli
+
+int main(int argc, char** argv) {
+  // One BLAS thread: torch intra-op threads and our workers are the only parallelism (toolchain.md).
+  setenv("OPENBLAS_NUM_THREADS", "1", 0);
+  setenv("OMP_NUM_THREADS", "1", 0);
+
+  namespace cli = hyperrl::cli;
+  CLI::App app{"hyperrl: hypernetwork-conditioned RL for fault-tolerant fixed-wing flight control"};
+  app.set_version_flag("--version", std::string("hyperrl ") + HYPERRL_VERSION);
+  app.add_option("--log-level", cli::globals().log_level, "trace|debug|info|warn|error|off")
+      ->capture_default_str();
+  app.require_subcommand(0, 1);
+  app.fallthrough();
+
+  cli::add_config_command(app);
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  }
+  if (!cli::globals().action) {
+    std::cout << app.help();
+    return 0;
+  }
+  try {
+    hyperrl::log::setup(cli::globals().log_level);
+    return cli::globals().action();
+  } catch (const hyperrl::Error& e) {
+    std::cerr << "error: " << e.what() << "\n";
+    return 2;
+  } catch (const std::exception& e) {
+    std::cerr << "internal error: " << e.what() << "\n";
+    return 3;
+  }
+}

@@ -1,0 +1,1 @@
+// Keeps libraries whose area has no sources yet linkable.

@@ -1,0 +1,5 @@
+# env: sources are globbed; the area's owner replaces this with an explicit list when it grows.
+file(GLOB HYPERRL_env_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+add_library(hyperrl_env STATIC ${HYPERRL_env_SOURCES} ${PROJECT_SOURCE_DIR}/src/core/empty.cpp)
+target_link_libraries(hyperrl_env PUBLIC hyperrl_sim)   # plain C++: env never sees torch
+target_compile_options(hyperrl_env PRIVATE ${HYPERRL_SIMD_FLAGS})

@@ -1,0 +1,57 @@
+# Two test binaries, so that only the torch tests pay libtorch's 0.55 s start-up:
+#   hyperrl_tests        core, config, sim, env (plain C++); one CTest entry per test case
+#   hyperrl_torch_tests  nn, rl, eval, export; one CTest entry per tag group
+find_package(Catch2 2 REQUIRED)
+include(Catch)
+
+file(GLOB HYPERRL_FAST_TESTS CONFIGURE_DEPENDS
+     ${CMAKE_CURRENT_SOURCE_DIR}/core/*_test.cpp ${CMAKE_CURRENT_SOURCE_DIR}/config/*_test.cpp
+     ${CMAKE_CURRENT_SOURCE_DIR}/sim/*_test.cpp ${CMAKE_CURRENT_SOURCE_DIR}/env/*_test.cpp)
+add_executable(hyperrl_tests main_test.cpp ${HYPERRL_FAST_TESTS})
+target_link_libraries(hyperrl_tests PRIVATE hyperrl_env hyperrl_sim hyperrl_config hyperrl_core Catch2::Catch2)
+target_compile_definitions(hyperrl_tests PRIVATE HYPERRL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+catch_discover_tests(hyperrl_tests TEST_PREFIX "fast." PROPERTIES LABELS fast)
+
+# The CLI on every invalid config fixture: exact message and a non-zero exit.
+add_test(NAME cli.invalid_configs
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/invalid_configs.sh $<TARGET_FILE:hyperrl>
+                 ${CMAKE_CURRENT_SOURCE_DIR}/data/config_invalid)
+set_tests_properties(cli.invalid_configs PROPERTIES LABELS "cli;fast")
+add_test(NAME cli.help COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/help.sh $<TARGET_FILE:hyperrl>)
+set_tests_properties(cli.help PROPERTIES LABELS "cli;fast")
+
+file(GLOB HYPERRL_TORCH_TESTS CONFIGURE_DEPENDS
+     ${CMAKE_CURRENT_SOURCE_DIR}/nn/*_test.cpp ${CMAKE_CURRENT_SOURCE_DIR}/rl/*_test.cpp
+     ${CMAKE_CURRENT_SOURCE_DIR}/eval/*_test.cpp ${CMAKE_CURRENT_SOURCE_DIR}/export/*_test.cpp)
+if(NOT HYPERRL_TORCH_TESTS)
+  return()
+endif()
+add_executable(hyperrl_torch_tests main_test.cpp ${HYPERRL_TORCH_TESTS})
+target_link_libraries(hyperrl_torch_tests PRIVATE hyperrl_eval hyperrl_export hyperrl_rl hyperrl_env
+                                                  hyperrl_sim hyperrl_nn Catch2::Catch2)
+target_compile_definitions(hyperrl_torch_tests PRIVATE HYPERRL_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+                                                       HYPERRL_BINARY="$<TARGET_FILE:hyperrl>")
+hyperrl_torch_pch(hyperrl_torch_tests)
+# One process per tag group (torch start-up is 0.55 s). A group is registered only when some test
+# file carries its tag, so no CTest entry can pass by running nothing. [slow] has its own label.
+set(HYPERRL_TORCH_TAGS "")
+foreach(f ${HYPERRL_TORCH_TESTS})
+  file(READ ${f} content)
+  foreach(tag nn export rl eval e2e slow)
+    string(FIND "${content}" "[${tag}]" pos)
+    if(NOT pos EQUAL -1)
+      list(APPEND HYPERRL_TORCH_TAGS ${tag})
+    endif()
+  endforeach()
+endforeach()
+list(REMOVE_DUPLICATES HYPERRL_TORCH_TAGS)
+foreach(tag ${HYPERRL_TORCH_TAGS})
+  if(tag STREQUAL "slow")
+    add_test(NAME torch.slow COMMAND hyperrl_torch_tests "[slow]" --reporter compact)
+    set_tests_properties(torch.slow PROPERTIES LABELS "slow")
+  else()
+    add_test(NAME torch.${tag} COMMAND hyperrl_torch_tests "[${tag}]~[slow]" --reporter compact)
+    set_tests_properties(torch.${tag} PROPERTIES LABELS "torch;${tag}")
+  endif()
+endforeach()
+

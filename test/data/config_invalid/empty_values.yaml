@@ -1,0 +1,3 @@
+run:
+  name: ""
+  out_dir: ~

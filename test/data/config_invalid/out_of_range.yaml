@@ -1,0 +1,4 @@
+run:
+  threads: 0
+  torch_threads: 100
+  seed: -1

@@ -1,0 +1,2 @@
+run:
+  seeed: 3

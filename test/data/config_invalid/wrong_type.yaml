@@ -1,0 +1,3 @@
+run:
+  name: demo
+  threads: two
