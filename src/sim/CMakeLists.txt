@@ -1,5 +1,9 @@
-# sim: batched 6-DOF fixed-wing simulator, trim. Plain C++ double + Eigen; never torch.
-file(GLOB HYPERRL_sim_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
-add_library(hyperrl_sim STATIC ${HYPERRL_sim_SOURCES} ${PROJECT_SOURCE_DIR}/src/core/empty.cpp)
+# sim: batched 6-DOF fixed-wing simulator, trim solver. Plain C++ double + Eigen; never torch.
+add_library(hyperrl_sim STATIC aircraft.cpp dynamics.cpp batch.cpp trim.cpp)
 target_link_libraries(hyperrl_sim PUBLIC hyperrl_config Eigen3::Eigen)
+# Vectorised kernels (performance.md): omp simd + libmvec, no errno, no FMA contraction.
 target_compile_options(hyperrl_sim PRIVATE ${HYPERRL_SIMD_FLAGS})
+if(HYPERRL_NATIVE)
+  # GCC 12 tunes this CPU (znver3 tuning) for 128-bit vectors; the batch kernel wants 8 lanes.
+  set_source_files_properties(batch.cpp PROPERTIES COMPILE_OPTIONS "-mprefer-vector-width=512")
+endif()

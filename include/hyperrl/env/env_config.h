@@ -1,0 +1,194 @@
+// The `env:` config section of the path-following task (SPEC §1–3): disturbances, reference paths,
+// virtual vehicle, failure scenarios, observation scales, reward and termination. Defaults are the
+// SPEC values; every knob the paper leaves open is listed in docs/assumptions.md ("Environment").
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "hyperrl/config/config.h"
+
+namespace hyperrl::env {
+
+/// Steady horizontal wind, drawn once per episode (SPEC §1).
+struct WindConfig {
+  bool enabled = true;           // false: no steady wind
+  double speed_min_mps = 3.0;    // magnitude ~ U[min, max], m/s
+  double speed_max_mps = 5.0;    // m/s
+  double heading_min_deg = 0.0;  // direction the air moves towards ~ U[min, max), deg from north
+  double heading_max_deg = 360.0;
+
+  void visit(config::Visitor& v);
+};
+
+/// Dryden turbulence, MIL-F-8785C low altitude, exactly discretised, gusts along body axes.
+struct DrydenConfig {
+  bool enabled = true;          // false: no gusts
+  double w20_kt = 30.0;         // wind speed at 20 ft, kt (30 = "moderate"); σ_w = 0.1 W20
+  double altitude_m = 50.0;     // altitude the scales and lengths are evaluated at, m (10..300)
+  std::string v_model = "second_order";  // lateral gust: second_order (MIL-F-8785C) | first_order
+
+  void visit(config::Visitor& v);
+};
+
+/// Gaussian measurement noise, one draw per channel per step (SPEC §1; paper §III-A).
+struct NoiseConfig {
+  bool enabled = true;          // false: the policy sees the true state
+  double omega_radps = 0.01;    // σ of p, q, r, rad/s
+  double airspeed_mps = 2.0;    // σ of V_r, m/s
+  double phi_rad = 0.01;        // σ of φ, rad
+  double theta_rad = 0.01;      // σ of θ, rad
+  double psi_rad = 0.1;         // σ of ψ, rad
+  double chi_rad = 0.02;        // σ of the course χ, rad
+  double xy_m = 0.03;           // σ of north and east position, m
+  double z_m = 0.01;            // σ of down position, m
+  double f_mps2 = 0.03;         // σ of each specific-force axis, m/s^2
+
+  void visit(config::Visitor& v);
+};
+
+/// Aerodynamic perturbations Δ_C: per channel a piecewise-linear walk towards uniform random
+/// targets in [-max, max] at a per-episode speed; bounds and rate limits from the aircraft file.
+struct DeltaCConfig {
+  bool enabled = true;          // false: Δ_C = 0
+  double speed_min_frac = 0.2;  // walk speed ~ U[min, max] · rate bound, -
+  double speed_max_frac = 1.0;  // -
+
+  void visit(config::Visitor& v);
+};
+
+/// Per-episode control delay d ~ U[0, max_fraction · dt] (SPEC §1).
+struct DelayConfig {
+  bool enabled = true;        // false: d = 0 (one RK4 piece)
+  double max_fraction = 1.0;  // upper bound of d as a fraction of dt, -
+
+  void visit(config::Visitor& v);
+};
+
+/// Lemniscate-like reference paths from motion primitives (SPEC §2).
+struct PathConfig {
+  double airspeed_mps = 21.0;                                 // V_nom of every primitive, m/s
+  std::vector<double> kappa_set = {-0.02, -0.012, 0.012, 0.02};  // turn curvatures, 1/m
+  std::vector<double> gamma_set = {-0.21, -0.11, 0.0, 0.11, 0.21};  // turn flight-path angles, rad
+  double straight_min_s = 4.0;    // straight-and-level segment duration ~ U[min, max], s
+  double straight_max_s = 10.0;   // s
+  double turn_min_deg = 180.0;    // turn angle ~ U[min, max], deg
+  double turn_max_deg = 360.0;    // deg
+  bool alternate_turns = true;    // true: turn directions alternate (figure-of-eight-like)
+  double altitude_m = 100.0;      // start altitude, m
+  double altitude_min_m = 50.0;   // a turn's γ is drawn among those ending inside [min, max], m
+  double altitude_max_m = 250.0;  // m
+  double start_offset_m = 2.0;    // initial horizontal position offset ~ U[-x, x] per axis, m
+  double start_offset_z_m = 1.0;  // initial vertical offset ~ U[-x, x], m
+  double start_heading_offset_rad = 0.05;  // initial heading offset ~ U[-x, x], rad
+
+  void visit(config::Visitor& v);
+};
+
+/// Virtual vehicle: τ⁺ = τ + Δt · clip(1 + k_s e_along / V_nom, rate_min, rate_max) (SPEC §2).
+struct VirtualVehicleConfig {
+  double k_s = 0.5;       // along-track gain, 1/s
+  double rate_min = 0.0;  // lower clip of dτ/dt, -
+  double rate_max = 2.0;  // upper clip of dτ/dt, -
+
+  void visit(config::Visitor& v);
+};
+
+/// Time-varying "flutter" failure (evaluation only; paper §IV-C).
+struct FlutterConfig {
+  double duration_min_s = 1.0;  // flutter duration ~ U[min, max], s
+  double duration_max_s = 10.0;
+  double hold_min_s = 0.2;      // each value held ~ U[min, max], s
+  double hold_max_s = 1.0;
+  double half_width = 0.2;      // values ~ U[λ̄ − w, λ̄ + w], -
+
+  void visit(config::Visitor& v);
+};
+
+/// Failure scenarios: the training mixture and the evaluation sets (SPEC §3).
+struct ScenarioConfig {
+  double p_nominal = 0.2;      // training mixture probabilities (sum to 1)
+  double p_stuck_start = 0.4;  // stuck for the whole episode
+  double p_stuck_onset = 0.4;  // stuck from a random onset on
+  std::vector<double> lambda_train = {-0.5, -0.25, 0.0, 0.25, 0.5};  // Λ_train, fraction of δ_sat
+  std::vector<double> lambda_eval = {-0.5, -0.375, -0.25, -0.125, 0.0,
+                                     0.125, 0.25, 0.375, 0.5};       // Λ_eval
+  double onset_max_fraction = 0.7;  // onset step ~ U{1, ..., fraction · episode steps}, -
+  FlutterConfig flutter;
+
+  void visit(config::Visitor& v);
+};
+
+/// Fixed observation scales: entry / scale, then clipped to [-1, 1]. Commands are scaled by their
+/// saturation limits (δE_sat, δA_sat, δR_sat, n_max); margins, sin and cos are not scaled.
+struct ObsScaleConfig {
+  double omega_radps = 2.0;     // body-rate error, rad/s
+  double airspeed_mps = 10.0;   // airspeed error, m/s
+  double phi_rad = 1.5707963267948966;    // roll error, rad
+  double theta_rad = 1.5707963267948966;  // pitch error, rad
+  double psi_rad = 3.141592653589793;     // wrapped heading error, rad
+  double pos_body_m = 25.0;     // body-axis position error, m
+  double f_mps2 = 20.0;         // specific-force error, m/s^2
+  double kappa_inv_m = 0.02;    // curvature, 1/m
+  double gamma_rad = 0.21;      // flight-path angle, rad
+  double pos_ned_m = 25.0;      // inertial position error, m
+
+  void visit(config::Visitor& v);
+};
+
+/// Reward (SPEC §3): dense normalised exponentials, or the paper's sparse banded Remark.
+struct RewardConfig {
+  std::string mode = "dense";  // dense | sparse
+  // tracking terms in order (p, q, r, φ, θ, χ, x_b, y_b, z_b)
+  std::vector<double> k1 = {0.1, 0.1, 0.1, 0.2, 0.2, 0.2, 0.5, 0.5, 0.5};   // weights, -
+  std::vector<double> k2 = {1.0, 1.0, 1.0, 5.0, 5.0, 5.0, 0.37, 0.37, 0.37};  // rates, 1/unit
+  double k3 = 0.02;           // barrier weight on Σ log(m + eps), -
+  double k4 = 0.2;            // rate penalty on ‖Δδ_cmd / s‖², -
+  double margin_eps = 1e-6;   // eps inside the barrier log, -
+  // sparse mode: per term 1 inside `tight`, `loose_value` inside `loose`, else 0 (rad/s, rad, m)
+  std::vector<double> tight = {0.05, 0.05, 0.05, 0.05, 0.05, 0.05, 1.0, 1.0, 1.0};
+  std::vector<double> loose = {0.2, 0.2, 0.2, 0.2, 0.2, 0.2, 5.0, 5.0, 5.0};
+  double loose_value = 0.3;     // reward of a term inside the loose band, -
+  bool sparse_input_terms = true;  // sparse mode keeps the barrier and rate terms
+
+  void visit(config::Visitor& v);
+};
+
+/// Episode ends (SPEC §3).
+struct TerminationConfig {
+  double path_error_m = 25.0;   // training terminates above this path error, m (eval never)
+  double airspeed_min_mps = 5.0;   // terminate below, m/s
+  double airspeed_max_mps = 60.0;  // terminate above, m/s
+
+  void visit(config::Visitor& v);
+};
+
+/// The whole `env:` section.
+struct EnvConfig {
+  std::string aircraft = "configs/aircraft/cz150_surrogate.yaml";  // airframe file
+  std::string mode = "train";   // train (mixture, 25 m termination) | eval (fixed sets, no 25 m stop)
+  double dt = 0.04;             // control and integration step, s
+  double episode_s = 60.0;      // time limit, s (truncation)
+  int64_t eval_seed = 20240601; // seed of the fixed evaluation episode sets
+  WindConfig wind;
+  DrydenConfig dryden;
+  NoiseConfig noise;
+  DeltaCConfig delta_c;
+  DelayConfig delay;
+  PathConfig path;
+  VirtualVehicleConfig virtual_vehicle;
+  ScenarioConfig scenario;
+  ObsScaleConfig obs_scale;
+  RewardConfig reward;
+  TerminationConfig termination;
+
+  /// Episode length in steps, round(episode_s / dt).
+  int64_t episode_steps() const;
+  void visit(config::Visitor& v);
+};
+
+/// Loads an `env:` section from a YAML file (keys under `env:`), with --set overrides such as
+/// "env.noise.enabled=false". An empty path means the defaults (overrides still apply).
+EnvConfig load_env_config(const std::string& path, const std::vector<std::string>& overrides = {});
+
+}  // namespace hyperrl::env

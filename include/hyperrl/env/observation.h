@@ -1,0 +1,50 @@
+// The 34-entry observation of SPEC §3 (paper §III-D) and the failure vector λ: the index of each
+// entry, its name and its fixed scale (entry / scale, clipped to [-1, 1]), plus the control margin.
+#pragma once
+
+#include <array>
+#include <string>
+
+#include "hyperrl/env/env_config.h"
+#include "hyperrl/sim/aircraft.h"
+
+namespace hyperrl::env {
+
+constexpr int kObsDim = 34;
+constexpr int kLamDim = 6;
+constexpr int kActDim = 4;
+
+/// Observation layout (SPEC §3 order). Errors are measured − reference.
+enum ObsIndex : int {
+  kObsP = 0, kObsQ, kObsR,             // body-rate error, / obs_scale.omega_radps
+  kObsVa,                              // airspeed error, / airspeed_mps
+  kObsPhi, kObsTheta, kObsPsi,         // Euler error (ψ wrapped), / phi/theta/psi_rad
+  kObsXb, kObsYb, kObsZb,              // R_Ibᵀ(p − p_ref), / pos_body_m
+  kObsFx, kObsFy, kObsFz,              // specific-force error, / f_mps2
+  kObsRefE, kObsRefA, kObsRefR, kObsRefN,      // δ_ref^cmd, / (δE_sat, δA_sat, δR_sat, n_max)
+  kObsPrevE, kObsPrevA, kObsPrevR, kObsPrevN,  // δ_{k−1}^cmd, same scales
+  kObsMarginE, kObsMarginA, kObsMarginR, kObsMarginN,  // control margin m, unscaled
+  kObsKappa, kObsGamma,                // current segment, / kappa_inv_m, gamma_rad
+  kObsXn, kObsYn, kObsZn,              // p − p_ref (NED), / pos_ned_m
+  kObsSinChi, kObsCosChi,              // sin χ, cos χ
+  kObsSinChiErr, kObsCosChiErr,        // sin(χ − χ_ref), cos(χ − χ_ref)
+};
+
+/// Failure-vector layout (paper §III-B).
+enum LamIndex : int { kLamFailAr = 0, kLamValAr, kLamFailAl, kLamValAl, kLamFailR, kLamValR };
+
+/// Short names of the 34 entries, in order (for traces and documentation).
+const std::array<std::string, kObsDim>& obs_names();
+
+/// The scale each entry is divided by before clipping (commands use the aircraft's limits).
+std::array<double, kObsDim> obs_scales(const ObsScaleConfig& s, const sim::Aircraft& ac);
+
+/// Control margin of one channel with limits [lo, hi] and reference u_ref ∈ (lo, hi):
+/// min(max(0, (hi − u)/(hi − u_ref)), max(0, (u − lo)/(u_ref − lo))): 1 at u = u_ref, 0 at a limit.
+inline double control_margin(double u, double u_ref, double lo, double hi) {
+  const double a = (hi - u) / (hi - u_ref), b = (u - lo) / (u_ref - lo);
+  const double pa = a > 0.0 ? a : 0.0, pb = b > 0.0 ? b : 0.0;
+  return pa < pb ? pa : pb;
+}
+
+}  // namespace hyperrl::env

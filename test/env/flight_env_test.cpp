@@ -1,0 +1,327 @@
+// The path-following environment (SPEC §2–3): observation layout and bounds, reward at trim, the
+// control margin, scenarios and flutter statistics, the virtual vehicle, determinism across thread
+// counts and actions, and divergence handling.
+#include <catch2/catch.hpp>
+
+#include <cmath>
+#include <map>
+#include <vector>
+
+#include "hyperrl/env/flight_env.h"
+#include "hyperrl/sim/aircraft.h"
+
+using namespace hyperrl;
+using namespace hyperrl::env;
+
+namespace {
+
+const sim::Aircraft& aircraft() {
+  static const sim::Aircraft ac =
+      sim::load_aircraft(std::string(HYPERRL_SOURCE_DIR) + "/configs/aircraft/cz150_surrogate.yaml");
+  return ac;
+}
+const std::shared_ptr<const PrimitiveTable>& table() {
+  static const auto t = std::make_shared<const PrimitiveTable>(aircraft(), PathConfig{});
+  return t;
+}
+
+/// Output buffers of one env.
+struct Buffers {
+  std::vector<float> obs, lam, rew, fobs, flam;
+  std::vector<uint8_t> term, trunc;
+  explicit Buffers(int n)
+      : obs(n * kObsDim), lam(n * kLamDim), rew(n), fobs(n * kObsDim), flam(n * kLamDim),
+        term(n), trunc(n) {}
+  StepOutputs out() {
+    return {obs.data(), lam.data(), rew.data(), term.data(), trunc.data(), fobs.data(), flam.data()};
+  }
+};
+
+FlightEnvOptions options(int n, int threads, uint64_t seed = 3) {
+  FlightEnvOptions o;
+  o.num_envs = n;
+  o.threads = threads;
+  o.seed = seed;
+  o.primitives = table();
+  return o;
+}
+
+EnvConfig quiet_config() {
+  EnvConfig c;
+  c.wind.enabled = false;
+  c.dryden.enabled = false;
+  c.noise.enabled = false;
+  c.delta_c.enabled = false;
+  c.delay.enabled = false;
+  c.path.start_offset_m = 0;
+  c.path.start_offset_z_m = 0;
+  c.path.start_heading_offset_rad = 0;
+  c.scenario.p_nominal = 1.0;
+  c.scenario.p_stuck_start = c.scenario.p_stuck_onset = 0.0;
+  return c;
+}
+
+}  // namespace
+
+TEST_CASE("Control margin is 1 at trim and 0 at saturation", "[unit]") {
+  CHECK(control_margin(0.1, 0.1, -0.4, 0.4) == 1.0);
+  CHECK(control_margin(0.4, 0.1, -0.4, 0.4) == 0.0);
+  CHECK(control_margin(-0.4, 0.1, -0.4, 0.4) == 0.0);
+  CHECK(control_margin(0.25, 0.1, -0.4, 0.4) == Approx(0.5));
+  // the throttle's lower limit is 0
+  CHECK(control_margin(0.0, 96.0, 0.0, 150.0) == 0.0);
+  CHECK(control_margin(48.0, 96.0, 0.0, 150.0) == Approx(0.5));
+}
+
+TEST_CASE("Observation layout at a known state (trim on the path, no disturbances)", "[unit]") {
+  EnvConfig c = quiet_config();
+  FlightVecEnv env(c, aircraft(), options(8, 1));
+  Buffers b(8);
+  env.reset(b.out());
+  const sim::TrimResult& t = (*table())[table()->straight()].trim;
+  const auto& p = aircraft().p;
+  for (int r = 0; r < 8; ++r) {
+    const float* o = b.obs.data() + r * kObsDim;
+    const RowSnapshot s = env.snapshot(r);
+    // tracking errors vanish at trim on the path (ψ_ref = χ_ref − (χ−ψ)_trim)
+    for (int j = kObsP; j <= kObsFz; ++j) CHECK(std::fabs(o[j]) < 1e-6);
+    CHECK(o[kObsRefE] == Approx(t.cmd[0] / p.dE_max).margin(1e-6));
+    CHECK(o[kObsRefA] == Approx(t.cmd[1] / p.dA_max).margin(1e-6));
+    CHECK(o[kObsRefR] == Approx(t.cmd[2] / p.dR_max).margin(1e-6));
+    CHECK(o[kObsRefN] == Approx(t.cmd[3] / p.n_max).margin(1e-6));
+    for (int j = 0; j < 4; ++j) {
+      CHECK(o[kObsPrevE + j] == o[kObsRefE + j]);
+      CHECK(o[kObsMarginE + j] == 1.0f);
+    }
+    CHECK(o[kObsKappa] == 0.0f);
+    CHECK(o[kObsGamma] == 0.0f);
+    for (int j = kObsXn; j <= kObsZn; ++j) CHECK(std::fabs(o[j]) < 1e-6);
+    CHECK(o[kObsSinChi] == Approx(std::sin(s.chi_ref)).margin(1e-5));
+    CHECK(o[kObsCosChi] == Approx(std::cos(s.chi_ref)).margin(1e-5));
+    CHECK(o[kObsSinChiErr] == Approx(0.0).margin(1e-5));
+    CHECK(o[kObsCosChiErr] == Approx(1.0).margin(1e-6));
+    for (int j = 0; j < kLamDim; ++j) CHECK(b.lam[r * kLamDim + j] == 0.0f);
+  }
+}
+
+TEST_CASE("Reward at a perfect trim equals its maximum plus the barrier term", "[unit]") {
+  EnvConfig c = quiet_config();
+  FlightVecEnv env(c, aircraft(), options(8, 1));
+  Buffers b(8);
+  env.reset(b.out());
+  std::vector<float> act(8 * kActDim, 0.0f);
+  env.step(act.data(), b.out());
+  double kmax = 0;
+  for (double k1 : c.reward.k1) kmax += k1;
+  const double barrier = 4 * c.reward.k3 * std::log(1.0 + c.reward.margin_eps);
+  for (int r = 0; r < 8; ++r) CHECK(b.rew[r] == Approx(kmax + barrier).margin(1e-5));
+}
+
+TEST_CASE("Every observation lies in [-1, 1] under random actions", "[property]") {
+  EnvConfig c;
+  FlightVecEnv env(c, aircraft(), options(64, 2));
+  Buffers b(64);
+  env.reset(b.out());
+  Rng r(1, 1);
+  std::vector<float> act(64 * kActDim);
+  int ended = 0;
+  for (int k = 0; k < 400; ++k) {
+    for (auto& a : act) a = static_cast<float>(3.0 * r.normal());
+    env.step(act.data(), b.out());
+    for (float v : b.obs) REQUIRE((v >= -1.0f && v <= 1.0f));
+    for (float v : b.rew) REQUIRE(std::isfinite(v));
+    for (int i = 0; i < 64; ++i)
+      if (b.term[i] || b.trunc[i]) {
+        ++ended;
+        for (int j = 0; j < kObsDim; ++j) REQUIRE(std::fabs(b.fobs[i * kObsDim + j]) <= 1.0f);
+      }
+  }
+  CHECK(ended > 0);
+}
+
+TEST_CASE("Training mixture frequencies and actuator / lambda draws", "[property]") {
+  ScenarioConfig c;
+  Rng r(4, 0);
+  std::map<Scenario, int> kinds;
+  std::map<int, int> acts;
+  std::map<double, int> lams;
+  const int n = 30000;
+  for (int k = 0; k < n; ++k) {
+    const ScenarioSpec s = draw_scenario(c, Protocol::kTrain, 1500, 0.04, r);
+    ++kinds[s.scenario];
+    if (s.scenario != Scenario::kNominal) {
+      ++acts[s.actuator];
+      ++lams[s.lam_bar];
+      if (s.scenario == Scenario::kStuckStart) CHECK(s.onset_step == 0);
+      else CHECK((s.onset_step >= 1 && s.onset_step <= 1050));
+    }
+  }
+  CHECK(kinds[Scenario::kNominal] / double(n) == Approx(0.2).margin(0.01));
+  CHECK(kinds[Scenario::kStuckStart] / double(n) == Approx(0.4).margin(0.01));
+  CHECK(kinds[Scenario::kStuckOnset] / double(n) == Approx(0.4).margin(0.01));
+  CHECK(kinds[Scenario::kFlutter] == 0);
+  const int failed = n - kinds[Scenario::kNominal];
+  for (int a = 0; a < 3; ++a) CHECK(acts[a] / double(failed) == Approx(1.0 / 3).margin(0.015));
+  REQUIRE(lams.size() == 5);
+  for (auto& kv : lams) CHECK(kv.second / double(failed) == Approx(0.2).margin(0.015));
+}
+
+TEST_CASE("Flutter generator: duration, hold times and bounds", "[property]") {
+  ScenarioConfig c;
+  Rng r(8, 0);
+  const double dt = 0.04;
+  for (int k = 0; k < 2000; ++k) {
+    const ScenarioSpec s = draw_scenario(c, Protocol::kFlutter, 1500, dt, r);
+    REQUIRE(s.scenario == Scenario::kFlutter);
+    const double dur = (s.end_step - s.onset_step) * dt;
+    CHECK((dur >= 1.0 - 1e-9 && dur <= 10.0 + 1e-9));
+    CHECK((s.onset_step >= 1 && s.onset_step <= 1050));
+    REQUIRE(s.holds >= 1);
+    CHECK(s.hold_start[0] == s.onset_step);
+    for (int h = 0; h < s.holds; ++h) {
+      const int64_t end = h + 1 < s.holds ? s.hold_start[h + 1] : s.end_step;
+      const double hold = (end - s.hold_start[h]) * dt;
+      if (h + 1 < s.holds) CHECK((hold >= 0.2 - 1e-9 && hold <= 1.0 + 1e-9));
+      else CHECK(hold <= 1.0 + 1e-9);  // the last hold is cut at the flutter end
+      CHECK(std::fabs(s.hold_value[h] - s.lam_bar) <= 0.2 + 1e-12);
+    }
+    // λ follows the holds and is nominal outside the window
+    int32_t cur = 0;
+    double lam[6];
+    lambda_at(s, s.onset_step - 1, &cur, lam);
+    CHECK(lam[2 * s.actuator] == 0.0);
+    lambda_at(s, s.onset_step, &cur, lam);
+    CHECK(lam[2 * s.actuator] == 1.0);
+    CHECK(lam[2 * s.actuator + 1] == s.hold_value[0]);
+    lambda_at(s, s.end_step, &cur, lam);
+    CHECK(lam[2 * s.actuator] == 0.0);
+  }
+}
+
+TEST_CASE("Results are identical across thread counts", "[property]") {
+  EnvConfig c;
+  const int n = 100;
+  FlightVecEnv e1(c, aircraft(), options(n, 1));
+  FlightVecEnv e2(c, aircraft(), options(n, 2));
+  Buffers b1(n), b2(n);
+  e1.reset(b1.out());
+  e2.reset(b2.out());
+  Rng r(2, 2);
+  std::vector<float> act(n * kActDim);
+  for (int k = 0; k < 300; ++k) {
+    for (auto& a : act) a = static_cast<float>(r.uniform(-1, 1));
+    e1.step(act.data(), b1.out());
+    e2.step(act.data(), b2.out());
+    REQUIRE(b1.obs == b2.obs);
+    REQUIRE(b1.rew == b2.rew);
+    REQUIRE(b1.term == b2.term);
+    REQUIRE(b1.lam == b2.lam);
+  }
+  const auto f1 = e1.take_finished(), f2 = e2.take_finished();
+  REQUIRE(f1.size() == f2.size());
+  for (std::size_t i = 0; i < f1.size(); ++i) {
+    CHECK(f1[i].index == f2[i].index);
+    CHECK(f1[i].maxpe == f2[i].maxpe);
+  }
+}
+
+TEST_CASE("Disturbance streams are identical under two different action sequences", "[property]") {
+  EnvConfig c;
+  c.mode = "eval";  // no 25 m termination, so both runs stay in the same episodes
+  const int n = 16;
+  FlightEnvOptions o = options(n, 1);
+  o.protocol = "flutter";
+  FlightVecEnv e1(c, aircraft(), o), e2(c, aircraft(), o);
+  Buffers b1(n), b2(n);
+  e1.reset(b1.out());
+  e2.reset(b2.out());
+  Rng r(6, 6);
+  std::vector<float> zero(n * kActDim, 0.0f), act(n * kActDim);
+  for (int k = 0; k < 200; ++k) {
+    for (auto& a : act) a = static_cast<float>(r.uniform(-0.5, 0.5));
+    e1.step(zero.data(), b1.out());
+    e2.step(act.data(), b2.out());
+    REQUIRE(b1.lam == b2.lam);
+    for (int i = 0; i < n; ++i) {
+      const RowSnapshot s1 = e1.snapshot(i), s2 = e2.snapshot(i);
+      REQUIRE(s1.episode == s2.episode);
+      REQUIRE(s1.gust_body == s2.gust_body);
+      REQUIRE(s1.delta_C == s2.delta_C);
+      REQUIRE(s1.wind_steady == s2.wind_steady);
+      REQUIRE(s1.delay == s2.delay);
+    }
+  }
+  for (int i = 0; i < n; ++i) {
+    const Path &p1 = e1.path(i), &p2 = e2.path(i);
+    REQUIRE(p1.count == p2.count);
+    for (int s = 0; s < p1.count; ++s) CHECK(p1.seg[s].chi0_rad == p2.seg[s].chi0_rad);
+  }
+}
+
+TEST_CASE("The virtual vehicle regulates the along-track error", "[property]") {
+  EnvConfig c = quiet_config();
+  c.path.start_offset_m = 5.0;
+  c.path.straight_min_s = 8.0;  // stay on the first straight
+  FlightVecEnv env(c, aircraft(), options(16, 1));
+  Buffers b(16);
+  env.reset(b.out());
+  std::vector<double> e0(16);
+  for (int i = 0; i < 16; ++i) e0[i] = env.snapshot(i).e_along;
+  std::vector<float> zero(16 * kActDim, 0.0f);
+  const int steps = 75;  // 3 s: |e_along| decays as e^{-k_s t} = 0.22
+  for (int k = 0; k < steps; ++k) env.step(zero.data(), b.out());
+  for (int i = 0; i < 16; ++i) {
+    const double e = env.snapshot(i).e_along;
+    INFO("row " << i << ": e_along " << e0[i] << " -> " << e);
+    CHECK(std::fabs(e) <= 0.3 * std::fabs(e0[i]) + 0.05);
+  }
+}
+
+TEST_CASE("A diverging aircraft is terminated, counted and never produces NaN", "[property]") {
+  EnvConfig c;
+  sim::Aircraft bad = aircraft();
+  bad.p.Jxx = bad.p.Jyy = bad.p.Jzz = 1e-7;  // absurd inertia: RK4 blows up within steps
+  bad.p.Jxz = 0.0;
+  bad = sim::Aircraft(bad.p);
+  const int n = 16;
+  FlightVecEnv env(c, bad, options(n, 1));
+  Buffers b(n);
+  env.reset(b.out());
+  Rng r(3, 3);
+  std::vector<float> act(n * kActDim);
+  for (int k = 0; k < 100; ++k) {
+    for (auto& a : act) a = static_cast<float>(r.uniform(-1, 1));
+    env.step(act.data(), b.out());
+    for (float v : b.obs) REQUIRE(std::isfinite(v));
+    for (float v : b.fobs) REQUIRE(std::isfinite(v));
+    for (float v : b.rew) REQUIRE(std::isfinite(v));
+  }
+  const auto fin = env.take_finished();
+  int nonfinite = 0;
+  for (const auto& f : fin) {
+    nonfinite += f.cause == "nonfinite";
+    CHECK(std::isfinite(f.mpe));
+    CHECK(std::isfinite(f.ep_return));
+  }
+  CHECK(nonfinite > 0);
+  CHECK(env.nonfinite_resets() == nonfinite);
+}
+
+TEST_CASE("Checkpointed state continues bit-exactly", "[property]") {
+  EnvConfig c;
+  const int n = 24;
+  FlightVecEnv e1(c, aircraft(), options(n, 1));
+  Buffers b1(n), b2(n);
+  e1.reset(b1.out());
+  std::vector<float> act(n * kActDim, 0.1f);
+  for (int k = 0; k < 50; ++k) e1.step(act.data(), b1.out());
+  const std::string st = e1.save_state();
+  FlightVecEnv e2(c, aircraft(), options(n, 2));
+  e2.load_state(st);
+  for (int k = 0; k < 100; ++k) {
+    e1.step(act.data(), b1.out());
+    e2.step(act.data(), b2.out());
+    REQUIRE(b1.obs == b2.obs);
+    REQUIRE(b1.rew == b2.rew);
+  }
+}

@@ -1,0 +1,201 @@
+// The batched SoA kernel: agrees with the scalar model and the report's trajectories, is
+// bit-identical across batch sizes and thread counts, and flags non-finite rows individually.
+#include <catch2/catch.hpp>
+#include <cmath>
+#include <cstring>
+#include <limits>
+
+#include "hyperrl/core/rng.h"
+#include "hyperrl/core/thread_pool.h"
+#include "hyperrl/sim/batch.h"
+#include "sim_test_util.h"
+
+using namespace hyperrl::sim;
+using simtest::close;
+
+namespace {
+
+/// Row i's initial condition and inputs: case B with row-dependent perturbations.
+struct RowSetup {
+  StateVector X;
+  Command cmd, prev;
+  StepInputs in;
+  double delay;
+};
+
+RowSetup row_setup(std::size_t i) {
+  const auto& v = simtest::vectors().at("B_wind_split_ail_dC");
+  hyperrl::Rng rng(42, i);
+  RowSetup s;
+  for (int k = 0; k < 12; ++k) s.X[k] = v.at("x")[k];
+  for (int k = 0; k < 5; ++k) s.X[12 + k] = v.at("act")[k];
+  for (int k = 3; k < 12; ++k) s.X[k] += 0.05 * (rng.uniform() - 0.5);
+  for (int k = 0; k < 4; ++k) s.cmd[k] = v.at("cmd")[k] + 0.02 * (rng.uniform() - 0.5);
+  s.cmd[kCmdN] = 100 + 20 * rng.uniform();
+  s.prev = s.cmd;
+  s.prev[kCmdE] += 0.03;
+  for (int k = 0; k < 3; ++k) s.in.wind_ned[k] = 4 * (rng.uniform() - 0.5);
+  for (int k = 0; k < 6; ++k) s.in.delta_C[k] = v.at("dC")[k] * rng.uniform();
+  const int a = static_cast<int>(i % 4);  // none, A_r, A_l, R stuck in turn
+  if (a > 0) {
+    const int act = a == 1 ? kActAr : a == 2 ? kActAl : kActR;
+    s.in.stuck.stuck[act] = true;
+    s.in.stuck.value[act] = 0.1 * (rng.uniform() - 0.5);
+  }
+  s.delay = 0.04 * rng.uniform();
+  return s;
+}
+
+BatchSim make_batch(std::size_t n, bool delay, bool outputs = true) {
+  BatchSim sim(simtest::cz150(), n, {0.04, delay, outputs});
+  for (std::size_t i = 0; i < n; ++i) {
+    const RowSetup s = row_setup(i);
+    sim.set_state(i, s.X);
+    sim.set_command(i, s.cmd);
+    for (int k = 0; k < kNumCommands; ++k) sim.cmd_prev[k][i] = s.prev[k];
+    sim.set_inputs(i, s.in);
+    sim.delay[i] = s.delay;
+  }
+  return sim;
+}
+
+}  // namespace
+
+TEST_CASE("batch layout: padding, alignment, initial state", "[unit][sim]") {
+  BatchSim sim(simtest::cz150(), 13);
+  CHECK(sim.rows() == 13);
+  CHECK(sim.padded_rows() == 16);
+  for (int k = 0; k < kStateSize; ++k)
+    CHECK(reinterpret_cast<std::uintptr_t>(sim.x[k]) % 64 == 0);
+  CHECK(sim.x[kU][15] == simtest::cz150().p.V_nom);
+}
+
+TEST_CASE("a batch row equals the scalar model (plain and delayed step)", "[unit][sim]") {
+  const Aircraft& ac = simtest::cz150();
+  for (bool delay : {false, true}) {
+    BatchSim sim = make_batch(11, delay);
+    sim.step();
+    for (std::size_t i = 0; i < 11; ++i) {
+      const RowSetup s = row_setup(i);
+      const StateVector want = delay
+          ? rk4_step_delayed(ac, s.X, s.prev, s.cmd, s.in, 0.04, s.delay)
+          : rk4_step(ac, s.X, s.cmd, s.in, 0.04);
+      const StateVector got = sim.state(i);
+      for (int k = 0; k < kStateSize; ++k) {
+        INFO("delay " << delay << " row " << i << " k " << k);
+        CHECK(close(got[k], want[k], 1e-12, 1e-13));
+      }
+      // outputs at the new state
+      const Vec3 f = specific_force(ac, got, s.in.wind_ned, s.in.delta_C);
+      const Vec3 vn = velocity_ned(got);
+      AirData air;
+      forces_moments(ac, got, s.in.wind_ned, s.in.delta_C, &air);
+      CHECK(close(sim.airspeed[i], air.airspeed, 1e-13, 1e-13));
+      CHECK(close(sim.alpha[i], air.alpha, 1e-13, 1e-13));
+      CHECK(close(sim.beta[i], air.beta, 1e-13, 1e-13));
+      for (int k = 0; k < 3; ++k) {
+        CHECK(close(sim.f_body[k][i], f[k], 1e-12, 1e-12));
+        CHECK(close(sim.v_ned[k][i], vn[k], 1e-13, 1e-13));
+      }
+      // the new command became the previous one
+      for (int k = 0; k < kNumCommands; ++k) CHECK(sim.cmd_prev[k][i] == s.cmd[k]);
+    }
+  }
+}
+
+TEST_CASE("the batch reproduces the report's RK4 trajectory (§5.3, 50 steps)", "[golden][sim]") {
+  const auto& v = simtest::vectors().at("B_wind_split_ail_dC");
+  const simtest::Csv csv = simtest::read_csv("test/data/sim/cz150_rk4.csv");
+  BatchSim sim(simtest::cz150(), 3);
+  for (std::size_t i = 0; i < 3; ++i) {
+    for (int k = 0; k < 12; ++k) sim.x[k][i] = v.at("x")[k];
+    for (int k = 0; k < 5; ++k) sim.x[12 + k][i] = v.at("act")[k];
+    for (int k = 0; k < 4; ++k) sim.cmd[k][i] = v.at("cmd")[k];
+    for (int k = 0; k < 3; ++k) sim.wind[k][i] = v.at("wind")[k];
+    for (int k = 0; k < 6; ++k) sim.delta_C[k][i] = v.at("dC")[k];
+    sim.stuck_mask[kActAr][i] = 1.0;
+    sim.stuck_value[kActAr][i] = v.at("stuck_ArAlR")[0];
+  }
+  for (int s = 0; s < 50; ++s) sim.step();
+  for (const auto& r : csv.rows) {
+    if (r[0] != "B_held_50") continue;
+    const int k = std::stoi(r[1]);
+    CHECK(close(sim.x[k][1], simtest::num(r[2]), 1e-10, 1e-12));
+  }
+}
+
+TEST_CASE("batched results are bit-identical for any N and thread count", "[property][sim]") {
+  for (bool delay : {false, true}) {
+    // reference: N = 37, one thread
+    BatchSim ref = make_batch(37, delay);
+    for (int s = 0; s < 10; ++s) ref.step();
+    for (std::size_t n : {std::size_t(1), std::size_t(8), std::size_t(20), std::size_t(37)}) {
+      for (int threads : {1, 2, 3}) {
+        hyperrl::ThreadPool pool(threads);
+        BatchSim sim = make_batch(n, delay);
+        for (int s = 0; s < 10; ++s) sim.step(&pool);
+        for (std::size_t i = 0; i < n; ++i) {
+          for (int k = 0; k < kStateSize; ++k) {
+            INFO("delay " << delay << " N " << n << " threads " << threads << " row " << i);
+            CHECK(std::memcmp(&sim.x[k][i], &ref.x[k][i], sizeof(double)) == 0);
+          }
+          CHECK(std::memcmp(&sim.f_body[2][i], &ref.f_body[2][i], sizeof(double)) == 0);
+        }
+      }
+    }
+  }
+}
+
+TEST_CASE("step_slice on caller-owned slices equals step()", "[property][sim]") {
+  BatchSim a = make_batch(29, true), b = make_batch(29, true);
+  a.step();
+  b.step_slice(16, 29);
+  b.step_slice(0, 16);
+  for (std::size_t i = 0; i < 29; ++i)
+    for (int k = 0; k < kStateSize; ++k) CHECK(a.x[k][i] == b.x[k][i]);
+}
+
+TEST_CASE("a NaN or inf in one aircraft is flagged for that row only", "[property][sim]") {
+  BatchSim clean = make_batch(20, true), bad = make_batch(20, true);
+  bad.x[kU][3] = std::numeric_limits<double>::quiet_NaN();
+  bad.x[kQ][9] = std::numeric_limits<double>::infinity();
+  bad.wind[0][17] = std::numeric_limits<double>::quiet_NaN();
+  clean.step();
+  bad.step();
+  for (std::size_t i = 0; i < 20; ++i) {
+    const bool expect = i == 3 || i == 9 || i == 17;
+    CHECK(bad.nonfinite[i] == (expect ? 1 : 0));
+    CHECK(clean.nonfinite[i] == 0);
+    if (!expect)
+      for (int k = 0; k < kStateSize; ++k) CHECK(bad.x[k][i] == clean.x[k][i]);
+  }
+}
+
+TEST_CASE("batched stuck actuators hold their value whatever the command", "[unit][sim]") {
+  BatchSim sim(simtest::cz150(), 16);
+  for (std::size_t i = 0; i < 16; ++i) {
+    sim.stuck_mask[kActAl][i] = 1.0;
+    sim.stuck_value[kActAl][i] = 0.01 * double(i);
+    sim.cmd[kCmdA][i] = (i % 2 ? 1.0 : -1.0);  // beyond saturation too
+    sim.cmd[kCmdN][i] = 90;
+  }
+  for (int s = 0; s < 20; ++s) {
+    sim.step();
+    for (std::size_t i = 0; i < 16; ++i) CHECK(sim.x[kDAl][i] == 0.01 * double(i));
+  }
+  for (std::size_t i = 0; i < 16; ++i)
+    CHECK(std::abs(sim.x[kDAr][i]) == Approx(simtest::cz150().p.dA_max).epsilon(1e-6));
+}
+
+TEST_CASE("batch state round-trips through save_state/load_state", "[unit][sim]") {
+  BatchSim a = make_batch(10, true), b = make_batch(10, true);
+  a.step();
+  const std::string blob = a.save_state();
+  b.load_state(blob);
+  a.step();
+  b.step();
+  for (std::size_t i = 0; i < 10; ++i)
+    for (int k = 0; k < kStateSize; ++k) CHECK(a.x[k][i] == b.x[k][i]);
+  BatchSim c(simtest::cz150(), 3);
+  CHECK_THROWS_AS(c.load_state(blob), hyperrl::CheckpointError);
+}
