@@ -17,6 +17,9 @@ add_test(NAME cli.invalid_configs
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/invalid_configs.sh $<TARGET_FILE:hyperrl>
                  ${CMAKE_CURRENT_SOURCE_DIR}/data/config_invalid)
 set_tests_properties(cli.invalid_configs PROPERTIES LABELS "cli;fast")
+add_test(NAME cli.trim_grid COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/trim_grid.sh
+         $<TARGET_FILE:hyperrl> ${PROJECT_SOURCE_DIR})
+set_tests_properties(cli.trim_grid PROPERTIES LABELS "cli;fast")
 add_test(NAME cli.help COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/help.sh $<TARGET_FILE:hyperrl>)
 set_tests_properties(cli.help PROPERTIES LABELS "cli;fast")
 

@@ -31,6 +31,18 @@ int main(int argc, char** argv) {
   app.fallthrough();
 
   cli::add_config_command(app);
+  cli::add_eval_command(app);
+  cli::add_report_command(app);
+  cli::add_trim_command(app);
+  cli::add_train_command(app);
+  cli::add_bench_sim_command(app);
+  cli::add_info_command(app);
+  cli::add_export_command(app);
+  cli::add_bench_policy_command(app);
+  cli::add_fly_command(app);
+  cli::add_turbulence_command(app);
+  cli::add_simulate_command(app);
+  cli::add_bench_env_command(app);
 
   try {
     app.parse(argc, argv);

@@ -5,6 +5,10 @@
 #include <string>
 
 #include "hyperrl/config/config.h"
+#include "hyperrl/env/env_config.h"
+#include "hyperrl/env/pendulum.h"
+#include "hyperrl/nn/model_config.h"
+#include "hyperrl/rl/ppo_config.h"
 
 namespace hyperrl::rl {
 
@@ -15,6 +19,7 @@ struct RunConfig {
   int64_t seed = 1;                // run seed: env episodes, network init and sampling derive from it
   int threads = 2;                 // environment worker threads (1..64)
   int torch_threads = 1;           // torch intra-op threads (1..64); never oversubscribe with workers
+  std::string task = "flight";     // flight (the CZ-150 path-following env) | pendulum (sanity task)
 
   void visit(config::Visitor& v) {
     v.field("name", name, config::non_empty());
@@ -22,14 +27,37 @@ struct RunConfig {
     v.field("seed", seed, config::non_negative());
     v.field("threads", threads, config::range(1, 64));
     v.field("torch_threads", torch_threads, config::range(1, 64));
+    v.field("task", task, config::one_of({"flight", "pendulum"}));
   }
+};
+
+/// `eval:` section: the periodic evaluation during training (every ppo.eval_every iterations), on a
+/// fixed episode set run deterministically (the Gaussian mean), keeping the best model.
+/// The set's episodes are keyed by env.eval_seed (independent of run.seed), so every evaluation of
+/// every run sees the same episodes; flight runs the static-failure protocol without the 25 m stop.
+struct TrainEvalConfig {
+  int episodes = 30;  // episodes in the fixed set (one per row, run in parallel), >= 1
+
+  void visit(config::Visitor& v) { v.field("episodes", episodes, config::range(1, 100000)); }
 };
 
 /// The whole experiment file.
 struct ExperimentConfig {
   RunConfig run;
+  env::EnvConfig env;
+  nn::ModelConfig model;
+  PpoConfig ppo;
+  env::PendulumConfig pendulum;
+  TrainEvalConfig eval;
 
-  void visit(config::Visitor& v) { v.section("run", run); }
+  void visit(config::Visitor& v) {
+    v.section("run", run);
+    v.section("env", env);
+    v.section("model", model);
+    v.section("ppo", ppo);
+    v.section("pendulum", pendulum);
+    v.section("eval", eval);
+  }
 };
 
 }  // namespace hyperrl::rl

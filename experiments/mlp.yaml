@@ -1,0 +1,30 @@
+# MLP baseline: actor and critic 40-64-64 tanh on [obs, λ] (paper §IV-A; Table IV: 13,897 parameters).
+# `hyperrl info experiments/mlp.yaml` prints its parameter counts (paper Table IV), FLOPs and Lipschitz bound.
+model:
+  kind: mlp
+  hidden: [64, 64]
+  spectral_norm: false
+run:
+  name: mlp
+  task: flight
+  seed: 1
+  threads: 2
+  torch_threads: 1
+ppo:                   # the quick experiment's settings (docs/assumptions.md, PPO), run 10x longer
+  n_envs: 64
+  n_steps: 64
+  batch_size: 1024
+  n_epochs: 5
+  lr: 3.0e-4
+  lr_schedule: constant
+  gamma: 0.99
+  gae_lambda: 0.95
+  clip_range: 0.2
+  ent_coef: 0.0
+  vf_coef: 0.5
+  max_grad_norm: 0.5
+  total_timesteps: 10000000
+  eval_every: 20
+  checkpoint_every: 20
+eval:
+  episodes: 30

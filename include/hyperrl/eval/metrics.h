@@ -1,0 +1,83 @@
+// Evaluation metrics and the paper's tables (Table I, the data of Fig. 2) from per-episode records.
+// Plain C++: the protocols that fly the episodes live in protocol.h; this file only aggregates.
+#pragma once
+
+#include <cstdint>
+#include <map>
+#include <string>
+#include <tuple>
+#include <vector>
+
+namespace hyperrl::eval {
+
+/// One evaluated episode.
+struct EpisodeRecord {
+  std::string policy;    // policy label (run or file name)
+  std::string protocol;  // "static", "flutter", "nominal"
+  int64_t episode = 0;   // episode index within the protocol's fixed set
+  std::string actuator;  // "right_aileron", "left_aileron", "rudder", "none"
+  double lam_bar = 0.0;  // stuck value or flutter centre, fraction of saturation
+  double mpe = 0.0;      // mean path error, m
+  double maxpe = 0.0;    // max path error, m
+  bool diverged = false; // non-finite state or airspeed out of range before the time limit
+  std::string cause;     // termination cause ("time_limit", "nonfinite", "airspeed", ...)
+};
+
+/// Running mean and maximum of a path-error series (MPE, MaxPE).
+class PathErrorStats {
+ public:
+  void add(double e) {
+    sum_ += e;
+    max_ = (n_ == 0 || e > max_) ? e : max_;
+    ++n_;
+  }
+  double mean() const { return n_ ? sum_ / static_cast<double>(n_) : 0.0; }
+  double max() const { return max_; }
+  int64_t count() const { return n_; }
+
+ private:
+  double sum_ = 0.0, max_ = 0.0;
+  int64_t n_ = 0;
+};
+
+/// Table I cell group: one policy × protocol × actuator.
+struct Summary {
+  int64_t episodes = 0;
+  double mpe_mean = 0.0;     // average MPE, m
+  double maxpe_mean = 0.0;   // average MaxPE, m
+  double maxpe_worst = 0.0;  // worst-case MaxPE, m
+  double maxpe_sd = 0.0;     // sample standard deviation of MaxPE (n − 1), m
+  int64_t divergences = 0;
+};
+
+/// Key of a summary: (policy, protocol, actuator).
+using SummaryKey = std::tuple<std::string, std::string, std::string>;
+
+/// Groups records by (policy, protocol, actuator).
+std::map<SummaryKey, Summary> summarise(const std::vector<EpisodeRecord>& records);
+
+/// Average MaxPE per (policy, protocol, actuator, λ̄): the data of the paper's Fig. 2.
+struct DeflectionPoint {
+  std::string policy, protocol, actuator;
+  double lam_bar = 0.0;
+  int64_t episodes = 0;
+  double maxpe_mean = 0.0;
+};
+std::vector<DeflectionPoint> maxpe_by_deflection(const std::vector<EpisodeRecord>& records);
+
+/// Per-episode CSV (header: policy,protocol,episode,actuator,lam_bar,mpe,maxpe,diverged,cause).
+std::string episodes_csv(const std::vector<EpisodeRecord>& records);
+/// Reads what episodes_csv wrote; throws hyperrl::Error naming the line on malformed input.
+std::vector<EpisodeRecord> parse_episodes_csv(const std::string& text, const std::string& name);
+
+/// The paper's Table I: rows policy × actuator, static and flutter side by side.
+std::string table1_markdown(const std::map<SummaryKey, Summary>& s);
+std::string table1_csv(const std::map<SummaryKey, Summary>& s);
+/// Fig. 2 data as CSV.
+std::string deflection_csv(const std::vector<DeflectionPoint>& points);
+
+/// Index of the record with the largest MaxPE for `policy` in `protocol` (-1 if none).
+int64_t worst_case(const std::vector<EpisodeRecord>& records, const std::string& policy,
+                   const std::string& protocol);
+
+}  // namespace hyperrl::eval

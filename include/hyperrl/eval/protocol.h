@@ -1,0 +1,59 @@
+// Evaluation protocols (SPEC §3, §6): every policy flies the identical fixed episode sets (static
+// failures over Λ_eval, flutter, nominal), episodes run to their full length, divergences counted.
+#pragma once
+
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "hyperrl/env/env_config.h"
+#include "hyperrl/env/scenario.h"
+#include "hyperrl/eval/metrics.h"
+
+namespace hyperrl::eval {
+
+/// A deterministic policy: action means for a batch of row-major observations.
+class Policy {
+ public:
+  virtual ~Policy() = default;
+  /// obs [n, 34], lam [n, 6] -> actions [n, 4]. A row's action must not depend on n or other rows.
+  virtual void act(const float* obs, const float* lam, int n, float* actions) = 0;
+  /// Short label for tables (the run or file name).
+  const std::string& label() const { return label_; }
+  void set_label(std::string l) { label_ = std::move(l); }
+
+ private:
+  std::string label_;
+};
+
+/// Loads a policy from a run directory, a weights file (nn::save_weights) or an exported TorchScript
+/// file (.pt). Throws hyperrl::CheckpointError when nothing loadable is found.
+std::unique_ptr<Policy> load_policy(const std::string& path);
+
+/// The zero-action policy (the trim command): a baseline and a test double.
+std::unique_ptr<Policy> trim_policy();
+
+/// One protocol run.
+struct ProtocolOptions {
+  env::Protocol protocol = env::Protocol::kStatic;
+  int64_t episodes = 1000;   // episodes in the fixed set
+  uint64_t seed = 20260417;  // seed of the set (the same for every policy)
+  int rows = 1000;           // episodes flown at once (rows of the batch), >= 1
+  int threads = 2;           // environment worker threads
+};
+
+/// Progress: (episodes done, episodes total).
+using Progress = std::function<void(int64_t, int64_t)>;
+
+/// Flies the protocol's fixed set with `policy`; one record per episode, ordered by episode index.
+/// `cfg.mode` is forced to "eval" (no 25 m termination).
+std::vector<EpisodeRecord> run_protocol(Policy& policy, const env::EnvConfig& cfg,
+                                        const ProtocolOptions& opt, const Progress& progress = {});
+
+/// Flies one episode of a protocol's set alone and writes its per-step history (time, state,
+/// command, reference, λ, wind, path error) as CSV. Returns the number of steps written.
+int64_t write_trace(Policy& policy, const env::EnvConfig& cfg, const ProtocolOptions& opt,
+                    int64_t episode, const std::string& path);
+
+}  // namespace hyperrl::eval

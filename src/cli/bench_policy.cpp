@@ -1,0 +1,150 @@
+// `hyperrl bench policy`: actor-forward latency (µs per call) of the C++ torch module, the exported
+// TorchScript module and the hand-written FastActor, per architecture and batch size, plus the cost
+// of a PPO-style forward+backward with and without running the hypernetwork once per distinct λ.
+// Median of several timed trials (numbers, not tests).
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <functional>
+#include <sstream>
+
+#include <torch/script.h>
+#include <torch/torch.h>
+
+#include "commands.h"
+#include "hyperrl/core/error.h"
+#include "hyperrl/export/torchscript.h"
+#include "hyperrl/nn/actor_critic.h"
+#include "hyperrl/nn/fast_actor.h"
+
+namespace hyperrl::cli {
+
+namespace {
+
+// Median over `trials` of the mean µs per call, each trial at least `min_s` long.
+double time_us(const std::function<void()>& fn, int trials, double min_s = 0.05) {
+  using clock = std::chrono::steady_clock;
+  fn();  // warm-up
+  int64_t iters = 1;
+  for (;;) {  // calibrate
+    const auto t0 = clock::now();
+    for (int64_t i = 0; i < iters; ++i) fn();
+    const double s = std::chrono::duration<double>(clock::now() - t0).count();
+    if (s >= min_s / 4 || iters > (int64_t{1} << 30)) {
+      iters = std::max<int64_t>(1, static_cast<int64_t>(iters * min_s / std::max(s, 1e-9)));
+      break;
+    }
+    iters *= 4;
+  }
+  std::vector<double> us;
+  for (int t = 0; t < trials; ++t) {
+    const auto t0 = clock::now();
+    for (int64_t i = 0; i < iters; ++i) fn();
+    us.push_back(std::chrono::duration<double, std::micro>(clock::now() - t0).count() / iters);
+  }
+  std::sort(us.begin(), us.end());
+  return us[us.size() / 2];
+}
+
+nn::ModelConfig parse_arch(const std::string& a) {
+  nn::ModelConfig c;
+  std::string s = a;
+  if (s.size() > 3 && s.compare(s.size() - 3, 3, "_hc") == 0) {
+    c.hyper_critic = true;
+    s.resize(s.size() - 3);
+  }
+  if (s == "mlp" || s == "film") {
+    c.kind = s;
+  } else if (s.rfind("lora", 0) == 0 && s.size() > 4) {
+    c.kind = "lora";
+    c.lora_rank = std::stoi(s.substr(4));
+  } else {
+    throw Error("bench policy: unknown architecture '" + a + "' (mlp, film, film_hc, lora16, lora16_hc, ...)");
+  }
+  return c;
+}
+
+}  // namespace
+
+void add_bench_policy_command(CLI::App& app) {
+  struct Opts {
+    std::vector<std::string> archs = {"mlp", "film", "film_hc", "lora16", "lora16_hc", "lora32", "lora64"};
+    std::vector<int> batches = {1, 64, 1024};
+    int train_batch = 2048;
+    int trials = 5;
+  };
+  auto o = std::make_shared<Opts>();
+  auto* sub = bench_command(app)->add_subcommand(
+      "policy", "Actor forward latency: torch module vs TorchScript vs FastActor; λ-dedup in training");
+  sub->add_option("--arch", o->archs, "architectures")->delimiter(',')->capture_default_str();
+  sub->add_option("--batch", o->batches, "batch sizes of the forward timings")->delimiter(',')->capture_default_str();
+  sub->add_option("--train-batch", o->train_batch, "minibatch of the forward+backward timing (0: skip)")
+      ->capture_default_str();
+  sub->add_option("--trials", o->trials, "timed trials; the median is reported")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  on_run(sub, [o] {
+    at::set_num_threads(1);
+    torch::manual_seed(0);
+    const auto grid = nn::failure_grid(nn::training_lambda_values());
+    auto inputs = [&](int64_t b) {
+      torch::Tensor obs = torch::rand({b, 34}) * 2 - 1;
+      torch::Tensor lam = torch::zeros({b, 6});
+      for (int64_t i = 0; i < b; ++i) lam[i] = torch::tensor(grid[static_cast<size_t>(i * 7) % grid.size()]);
+      return std::make_pair(obs, lam);
+    };
+    std::printf("actor forward, µs per call (1 torch thread; median of %d trials)\n", o->trials);
+    std::printf("%-11s %6s %12s %12s %12s %12s\n", "arch", "batch", "torch", "torch-nodup", "torchscript",
+                "FastActor");
+    for (const auto& a : o->archs) {
+      const nn::ModelConfig cfg = parse_arch(a);
+      nn::ModelConfig nodup_cfg = cfg;
+      nodup_cfg.dedup_lambda = false;
+      auto model = nn::make_actor_critic(cfg, nn::Dims{});
+      auto nodup = nn::make_actor_critic(nodup_cfg, nn::Dims{});
+      {
+        torch::NoGradGuard g;
+        auto src = model->named_parameters();
+        for (auto& p : nodup->named_parameters()) p.value().copy_(src[p.key()]);
+      }
+      model->eval();
+      nodup->eval();
+      const nn::ActorSnapshot snap = model->actor_snapshot();
+      torch::jit::Module ts = exporter::build_torchscript(snap, exporter::default_metadata(nn::Dims{}));
+      nn::FastActor fast(snap);
+      for (int b : o->batches) {
+        const auto [obs, lam] = inputs(b);
+        torch::Tensor out = torch::empty({b, 4});
+        c10::InferenceMode guard;
+        const double t_mod = time_us([&] { model->action_mean(obs, lam); }, o->trials);
+        const double t_nodup = cfg.kind == "mlp" || b < cfg.dedup_min_batch
+                                   ? t_mod
+                                   : time_us([&] { nodup->action_mean(obs, lam); }, o->trials);
+        std::vector<c10::IValue> args{obs, lam};
+        const double t_ts = time_us([&] { ts.forward(args); }, o->trials);
+        const double t_fast = time_us(
+            [&] { fast.forward(obs.data_ptr<float>(), lam.data_ptr<float>(), b, out.data_ptr<float>()); },
+            o->trials);
+        std::printf("%-11s %6d %12.2f %12.2f %12.2f %12.2f\n", a.c_str(), b, t_mod, t_nodup, t_ts, t_fast);
+      }
+      if (o->train_batch > 0 && cfg.kind != "mlp") {
+        const auto [obs, lam] = inputs(o->train_batch);
+        const torch::Tensor act = torch::randn({o->train_batch, 4});
+        model->train();
+        nodup->train();
+        auto step = [&](nn::ActorCriticImpl& m) {
+          m.zero_grad();
+          const nn::Evaluation e = m.evaluate(obs, lam, act);
+          (e.log_prob.mean() + e.value.pow(2).mean()).backward();
+        };
+        const double t_d = time_us([&] { step(*model); }, o->trials);
+        const double t_n = time_us([&] { step(*nodup); }, o->trials);
+        std::printf("%-11s %6d forward+backward (evaluate), ms: dedup %.3f, no dedup %.3f (%.2fx)\n", a.c_str(),
+                    o->train_batch, t_d / 1000, t_n / 1000, t_n / t_d);
+      }
+    }
+    return 0;
+  });
+}
+
+}  // namespace hyperrl::cli

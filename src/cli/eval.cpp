@@ -1,0 +1,119 @@
+// `hyperrl eval POLICY... --protocol static,flutter --episodes 1000 --out DIR`: every policy flies
+// the identical fixed episode sets; writes per-episode CSV, Table I, Fig. 2 data and worst-case traces.
+#include <unistd.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <sstream>
+
+#include "commands.h"
+#include "hyperrl/core/error.h"
+#include "hyperrl/env/env_config.h"
+#include "hyperrl/eval/metrics.h"
+#include "hyperrl/eval/protocol.h"
+
+namespace hyperrl::cli {
+
+namespace {
+void write_file(const std::filesystem::path& p, const std::string& text) {
+  std::ofstream f(p);
+  if (!(f << text)) throw Error("cannot write '" + p.string() + "'");
+}
+std::vector<std::string> split(const std::string& s) {
+  std::vector<std::string> out;
+  std::stringstream ss(s);
+  for (std::string x; std::getline(ss, x, ',');)
+    if (!x.empty()) out.push_back(x);
+  return out;
+}
+}  // namespace
+
+void add_eval_command(CLI::App& app) {
+  struct Opts {
+    std::vector<std::string> policies;
+    std::string protocols = "static,flutter";
+    int64_t episodes = 1000;
+    int64_t seed = -1;
+    std::string out = "eval";
+    std::string env_file;
+    std::vector<std::string> sets;
+    int rows = 1000;
+    int threads = 2;
+    bool traces = true;
+  };
+  auto o = std::make_shared<Opts>();
+  auto* sub = app.add_subcommand("eval", "Evaluate policies on identical fixed episode sets (Table I)");
+  sub->add_option("policies", o->policies, "run directories, weights files or TorchScript .pt files")
+      ->required();
+  sub->add_option("--protocol", o->protocols, "comma-separated: static, flutter, nominal")
+      ->capture_default_str();
+  sub->add_option("--episodes", o->episodes, "episodes per protocol set")->capture_default_str();
+  sub->add_option("--seed", o->seed, "seed of the episode sets (default: env.eval_seed)");
+  sub->add_option("--out", o->out, "output directory")->capture_default_str();
+  sub->add_option("--env", o->env_file, "YAML file with an env: section (default: built-in defaults)");
+  sub->add_option("--set", o->sets, "override an env key: --set env.wind.enabled=false");
+  sub->add_option("--rows", o->rows, "episodes flown at once")->capture_default_str();
+  sub->add_option("--threads", o->threads, "environment worker threads")->capture_default_str();
+  sub->add_flag("!--no-traces", o->traces, "skip the worst-case episode traces");
+  on_run(sub, [o] {
+    env::EnvConfig cfg;
+    if (!o->env_file.empty()) {
+      cfg = env::load_env_config(o->env_file, o->sets);
+    } else if (!o->sets.empty()) {
+      throw Error("eval: --set needs --env FILE");
+    }
+    std::vector<env::Protocol> protocols;
+    for (const auto& p : split(o->protocols)) protocols.push_back(env::parse_protocol(p));
+    if (protocols.empty()) throw Error("eval: --protocol lists no protocol");
+
+    std::vector<std::unique_ptr<eval::Policy>> policies;
+    for (const auto& p : o->policies) policies.push_back(eval::load_policy(p));
+
+    namespace fs = std::filesystem;
+    const fs::path out(o->out);
+    fs::create_directories(out / "traces");
+    const bool tty = isatty(fileno(stderr));
+    std::vector<eval::EpisodeRecord> all;
+    for (auto& pol : policies) {
+      for (env::Protocol proto : protocols) {
+        eval::ProtocolOptions po;
+        po.protocol = proto;
+        po.episodes = o->episodes;
+        po.seed = o->seed >= 0 ? static_cast<uint64_t>(o->seed) : static_cast<uint64_t>(cfg.eval_seed);
+        po.rows = o->rows;
+        po.threads = o->threads;
+        const std::string name = pol->label() + " " + env::to_string(proto);
+        auto progress = [&](int64_t done, int64_t total) {
+          if (tty) std::fprintf(stderr, "\r[eval] %-28s %6lld/%lld episodes", name.c_str(),
+                                static_cast<long long>(done), static_cast<long long>(total));
+        };
+        auto recs = eval::run_protocol(*pol, cfg, po, progress);
+        if (tty) std::fprintf(stderr, "\n");
+        std::fprintf(stderr, "[eval] %s: %lld episodes done\n", name.c_str(),
+                     static_cast<long long>(recs.size()));
+        if (o->traces) {
+          const int64_t w = eval::worst_case(recs, pol->label(), env::to_string(proto));
+          if (w >= 0) {
+            const auto& r = recs[static_cast<std::size_t>(w)];
+            eval::write_trace(*pol, cfg, po, r.episode,
+                              (out / "traces" / (pol->label() + "_" + r.protocol + "_worst.csv")).string());
+          }
+        }
+        all.insert(all.end(), recs.begin(), recs.end());
+      }
+    }
+    const auto summary = eval::summarise(all);
+    write_file(out / "episodes.csv", eval::episodes_csv(all));
+    write_file(out / "table1.md", eval::table1_markdown(summary));
+    write_file(out / "table1.csv", eval::table1_csv(summary));
+    write_file(out / "maxpe_by_deflection.csv", eval::deflection_csv(eval::maxpe_by_deflection(all)));
+    std::cout << eval::table1_markdown(summary);
+    std::cerr << "[eval] wrote " << out.string() << "/{episodes.csv,table1.md,table1.csv,"
+              << "maxpe_by_deflection.csv,traces/}\n";
+    return 0;
+  });
+}
+
+}  // namespace hyperrl::cli

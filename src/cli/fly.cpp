@@ -1,0 +1,82 @@
+// `hyperrl fly policy.pt --scenario static|flutter|nominal --episode K [--trace out.csv]`: one
+// closed-loop evaluation episode flown by an exported TorchScript file (SPEC §7), printing MPE and
+// MaxPE — the proof that the artefact a user deploys is the one that was trained. Episode K is the
+// same episode `hyperrl eval` flies as number K of that protocol's set (same set seed).
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+
+#include "commands.h"
+#include "hyperrl/core/error.h"
+#include "hyperrl/env/env_config.h"
+#include "hyperrl/env/flight_env.h"
+#include "hyperrl/env/scenario.h"
+#include "hyperrl/eval/protocol.h"
+
+namespace hyperrl::cli {
+
+void add_fly_command(CLI::App& app) {
+  struct Opts {
+    std::string policy, scenario = "static", trace, env_file;
+    int64_t episode = 0;
+    uint64_t seed = eval::ProtocolOptions{}.seed;
+  };
+  auto o = std::make_shared<Opts>();
+  auto* sub = app.add_subcommand("fly", "Fly one evaluation episode with an exported policy; print MPE/MaxPE");
+  sub->add_option("policy", o->policy, "exported TorchScript file (or a run directory / weights file)")
+      ->required();
+  sub->add_option("--scenario", o->scenario, "episode set: static | flutter | nominal")
+      ->check(CLI::IsMember({"static", "flutter", "nominal"}))
+      ->capture_default_str();
+  sub->add_option("--episode", o->episode, "episode index K within the set")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  sub->add_option("--trace", o->trace, "write the episode's per-step history to this CSV");
+  sub->add_option("--env-config", o->env_file, "YAML whose env: section configures the environment");
+  sub->add_option("--seed", o->seed, "seed of the episode set (as hyperrl eval --seed)")->capture_default_str();
+  on_run(sub, [o] {
+    std::unique_ptr<eval::Policy> policy = eval::load_policy(o->policy);
+    env::EnvConfig cfg = o->env_file.empty() ? env::EnvConfig{} : env::load_env_config(o->env_file);
+    cfg.mode = "eval";
+    env::FlightEnvOptions eo;
+    eo.num_envs = 1;
+    eo.seed = o->seed;
+    eo.threads = 1;
+    eo.protocol = o->scenario;
+    eo.first_episode = o->episode;
+    eo.episode_count = 1;
+    env::FlightVecEnv venv(cfg, eo);
+
+    // Closed loop: observation -> exported policy -> environment, until the episode ends.
+    std::vector<float> obs(env::kObsDim), lam(env::kLamDim), act(env::kActDim), rew(1), fobs(env::kObsDim),
+        flam(env::kLamDim);
+    std::vector<uint8_t> term(1), trunc(1);
+    const env::StepOutputs out{obs.data(), lam.data(), rew.data(), term.data(), trunc.data(), fobs.data(),
+                               flam.data()};
+    venv.reset(out);
+    std::vector<env::EpisodeInfo> done;
+    while (done.empty() && !venv.all_done()) {
+      policy->act(obs.data(), lam.data(), 1, act.data());
+      venv.step(act.data(), out);
+      for (auto& e : venv.take_finished()) done.push_back(std::move(e));
+    }
+    if (done.empty()) throw Error("fly: the episode did not finish");
+    const env::EpisodeInfo& e = done.front();
+    std::printf("%s: %s episode %lld (%s, %s, lambda %.3f), %lld steps, end: %s\n", policy->label().c_str(),
+                o->scenario.c_str(), static_cast<long long>(e.index), e.scenario.c_str(), e.actuator.c_str(),
+                e.lam_bar, static_cast<long long>(e.length), e.cause.c_str());
+    std::printf("  MPE %.3f m, MaxPE %.3f m, return %.2f\n", e.mpe, e.maxpe, e.ep_return);
+    if (!o->trace.empty()) {
+      eval::ProtocolOptions po;
+      po.protocol = env::parse_protocol(o->scenario);
+      po.seed = o->seed;
+      po.rows = 1;
+      po.threads = 1;
+      const int64_t steps = eval::write_trace(*policy, cfg, po, o->episode, o->trace);
+      std::printf("  trace: %s (%lld steps)\n", o->trace.c_str(), static_cast<long long>(steps));
+    }
+    return 0;
+  });
+}
+
+}  // namespace hyperrl::cli

@@ -1,0 +1,58 @@
+// `hyperrl report RUN... --eval DIR --out DIR`: Tables II–IV and Lipschitz bounds (Markdown + CSV).
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <sstream>
+
+#include "commands.h"
+#include "hyperrl/core/error.h"
+#include "hyperrl/eval/report.h"
+
+namespace hyperrl::cli {
+
+void add_report_command(CLI::App& app) {
+  struct Opts {
+    std::vector<std::string> runs;
+    std::vector<std::string> evals;
+    std::string out = "report";
+  };
+  auto o = std::make_shared<Opts>();
+  auto* sub = app.add_subcommand("report", "Tables II–IV and Lipschitz bounds from runs and eval outputs");
+  sub->add_option("runs", o->runs, "run directories (or weights files)")->required();
+  sub->add_option("--eval", o->evals, "directories written by `hyperrl eval` (their episodes.csv)");
+  sub->add_option("--out", o->out, "output directory")->capture_default_str();
+  on_run(sub, [o] {
+    namespace fs = std::filesystem;
+    std::vector<eval::RunFacts> runs;
+    for (const auto& r : o->runs) runs.push_back(eval::run_facts(r));
+    std::vector<eval::EpisodeRecord> records;
+    for (const auto& e : o->evals) {
+      const fs::path csv = fs::path(e) / "episodes.csv";
+      std::ifstream in(csv);
+      if (!in) throw Error("report: cannot read '" + csv.string() + "' (run `hyperrl eval` first)");
+      std::stringstream ss;
+      ss << in.rdbuf();
+      auto recs = eval::parse_episodes_csv(ss.str(), csv.string());
+      records.insert(records.end(), recs.begin(), recs.end());
+    }
+    const eval::Report rep = eval::make_report(runs, records);
+    const fs::path out(o->out);
+    fs::create_directories(out);
+    const std::pair<const char*, const std::string*> files[] = {
+        {"table2.md", &rep.table2_md},       {"table2.csv", &rep.table2_csv},
+        {"table3.md", &rep.table3_md},       {"table3.csv", &rep.table3_csv},
+        {"table4.md", &rep.table4_md},       {"table4.csv", &rep.table4_csv},
+        {"lipschitz.md", &rep.lipschitz_md}, {"lipschitz.csv", &rep.lipschitz_csv}};
+    for (const auto& [name, text] : files) {
+      std::ofstream f(out / name);
+      if (!(f << *text)) throw Error("report: cannot write '" + (out / name).string() + "'");
+    }
+    std::cout << "## Table II: HC vs non-HC (rudder)\n\n" << rep.table2_md
+              << "\n## Table III: LoRA rank (rudder)\n\n" << rep.table3_md
+              << "\n## Table IV: complexity\n\n" << rep.table4_md
+              << "\n## Lipschitz bounds\n\n" << rep.lipschitz_md;
+    return 0;
+  });
+}
+
+}  // namespace hyperrl::cli

@@ -1,0 +1,98 @@
+// `hyperrl simulate`: flies one evaluation episode open-loop on the trim command (action 0) and
+// writes the full state, command, reference, disturbance and λ history as CSV.
+#include <cstdio>
+#include <fstream>
+#include <vector>
+
+#include "commands.h"
+#include "hyperrl/core/error.h"
+#include "hyperrl/env/flight_env.h"
+
+namespace hyperrl::cli {
+
+void add_simulate_command(CLI::App& app) {
+  struct Opts {
+    std::string controller = "trim";
+    std::string scenario = "static";
+    int64_t episode = 0;
+    std::string trace = "trace.csv";
+    std::string config;
+    std::vector<std::string> set;
+  };
+  auto o = std::make_shared<Opts>();
+  auto* sub = app.add_subcommand("simulate", "Fly one evaluation episode open-loop and write a trace");
+  sub->add_option("--controller", o->controller, "trim (action 0: the reference trim command)")
+      ->check(CLI::IsMember({"trim"}))
+      ->capture_default_str();
+  sub->add_option("--scenario", o->scenario, "static | flutter | nominal (evaluation sets)")
+      ->check(CLI::IsMember({"static", "flutter", "nominal"}))
+      ->capture_default_str();
+  sub->add_option("--episode", o->episode, "Episode index K of the set")->capture_default_str();
+  sub->add_option("--trace", o->trace, "Output CSV")->capture_default_str();
+  sub->add_option("--config", o->config, "YAML file with an env: section (defaults otherwise)");
+  sub->add_option("--set", o->set, "Override, e.g. --set env.wind.enabled=false");
+  on_run(sub, [o]() -> int {
+    env::EnvConfig cfg;
+    if (!o->config.empty() || !o->set.empty()) cfg = env::load_env_config(o->config, o->set);
+    cfg.mode = "eval";
+    env::FlightEnvOptions opt;
+    opt.num_envs = 1;
+    opt.protocol = o->scenario;
+    opt.first_episode = o->episode;
+    opt.episode_count = 1;
+    env::FlightVecEnv e(cfg, opt);
+    std::vector<float> obs(env::kObsDim), lam(env::kLamDim), rew(1), fobs(env::kObsDim),
+        flam(env::kLamDim), act(env::kActDim, 0.0f);
+    std::vector<uint8_t> term(1), trunc(1);
+    const env::StepOutputs out{obs.data(), lam.data(), rew.data(), term.data(),
+                               trunc.data(), fobs.data(), flam.data()};
+    e.reset(out);
+    std::ofstream f(o->trace);
+    if (!f) throw Error("cannot write " + o->trace);
+    f << "step,t_s,tau_s,pn,pe,pd,u,v,w,phi,theta,psi,p,q,r,dE,dAl,dAr,dR,n,"
+         "cmd_dE,cmd_dA,cmd_dR,cmd_n,ref_dE,ref_dA,ref_dR,ref_n,pn_ref,pe_ref,pd_ref,"
+         "chi,chi_ref,psi_ref,phi_ref,theta_ref,kappa,gamma,airspeed,alpha,beta,path_error,"
+         "lam_fail_Ar,lam_val_Ar,lam_fail_Al,lam_val_Al,lam_fail_R,lam_val_R,"
+         "gust_u,gust_v,gust_w,wind_n,wind_e,wind_d,dCX,dCY,dCZ,dCl,dCm,dCn,reward\n";
+    auto row = [&](const env::RowSnapshot& s) {
+      char b[64];
+      auto put = [&](double v) {
+        std::snprintf(b, sizeof b, ",%.10g", v);
+        f << b;
+      };
+      f << s.step;
+      put(s.time_s);
+      put(s.tau_s);
+      for (double v : s.x) put(v);
+      for (double v : s.cmd) put(v);
+      for (double v : s.cmd_ref) put(v);
+      for (double v : s.p_ref) put(v);
+      put(s.chi), put(s.chi_ref), put(s.psi_ref), put(s.phi_ref), put(s.theta_ref);
+      put(s.kappa), put(s.gamma), put(s.airspeed), put(s.alpha), put(s.beta), put(s.path_error);
+      for (double v : s.lam) put(v);
+      for (double v : s.gust_body) put(v);
+      for (double v : s.wind_steady) put(v);
+      for (double v : s.delta_C) put(v);
+      put(s.reward);
+      f << "\n";
+    };
+    const env::ScenarioSpec spec = e.scenario(0);
+    row(e.snapshot(0));
+    std::vector<env::EpisodeInfo> done;
+    while (done.empty()) {
+      e.step(act.data(), out);
+      done = e.take_finished();
+      if (done.empty()) row(e.snapshot(0));
+    }
+    const env::EpisodeInfo& d = done.front();
+    std::printf("episode %lld (%s, %s, lambda %.3f, onset step %lld): %lld steps, end %s, "
+                "MPE %.2f m, MaxPE %.2f m, return %.2f -> %s\n",
+                static_cast<long long>(d.index), d.scenario.c_str(), d.actuator.c_str(), d.lam_bar,
+                static_cast<long long>(spec.onset_step == env::kNever ? -1 : spec.onset_step),
+                static_cast<long long>(d.length), d.cause.c_str(), d.mpe, d.maxpe, d.ep_return,
+                o->trace.c_str());
+    return 0;
+  });
+}
+
+}  // namespace hyperrl::cli

@@ -1,0 +1,75 @@
+// `hyperrl train [EXPERIMENT.yaml] [--set k=v]... [--resume runs/NAME]`: PPO training (SPEC §5),
+// then the TorchScript export of the final actor as policy.pt in the run directory (SPEC §7).
+#include <unistd.h>
+
+#include <atomic>
+#include <csignal>
+#include <iostream>
+
+#include "commands.h"
+#include "hyperrl/core/error.h"
+#include "hyperrl/export/torchscript.h"
+#include "hyperrl/nn/actor_critic.h"
+#include "hyperrl/rl/embedded.h"
+#include "hyperrl/rl/experiment.h"
+#include "hyperrl/rl/trainer.h"
+
+namespace hyperrl::cli {
+
+namespace {
+std::atomic<bool> g_stop{false};
+extern "C" void on_sigint(int) { g_stop = true; }
+}  // namespace
+
+void add_train_command(CLI::App& app) {
+  struct Opts {
+    std::string file;
+    std::vector<std::string> sets;
+    std::string resume;
+    int64_t iterations = -1;
+  };
+  auto o = std::make_shared<Opts>();
+  auto* sub = app.add_subcommand(
+      "train", "Train a policy with PPO; without a file, runs the built-in quick experiment");
+  sub->add_option("file", o->file, "experiment YAML (default: the embedded experiments/quick.yaml)");
+  sub->add_option("--set", o->sets, "override a key: --set ppo.total_timesteps=200000 (repeatable)");
+  sub->add_option("--resume", o->resume, "continue the run in this directory from its checkpoint");
+  sub->add_option("--iterations", o->iterations,
+                  "stop after this many iterations (checkpointed; continue with --resume)");
+  on_run(sub, [o] {
+    rl::TrainerOptions opts;
+    const bool tty = ::isatty(STDOUT_FILENO) != 0;
+    opts.progress_line = tty;
+    opts.log_iterations = !tty;
+    std::unique_ptr<rl::Trainer> trainer;
+    if (!o->resume.empty()) {
+      if (!o->file.empty()) throw Error("give either an experiment file or --resume, not both");
+      trainer = rl::Trainer::resume(o->resume, opts, o->sets);
+    } else {
+      rl::ExperimentConfig cfg;
+      if (o->file.empty()) {
+        config::Document doc = config::Document::parse(rl::embedded_experiment("quick"),
+                                                       "<built-in experiments/quick.yaml>");
+        for (const auto& s : o->sets) doc.set(s);
+        cfg = config::load<rl::ExperimentConfig>(doc);
+      } else {
+        cfg = config::load_file<rl::ExperimentConfig>(o->file, o->sets);
+      }
+      opts.run_dir = cfg.run.out_dir + "/" + cfg.run.name;
+      trainer = std::make_unique<rl::Trainer>(cfg, nullptr, opts);
+    }
+    // Ctrl-C: finish the current iteration, checkpoint, export, exit.
+    std::signal(SIGINT, on_sigint);
+    trainer->train(o->iterations, [] { return g_stop.load(); });
+    std::signal(SIGINT, SIG_DFL);
+    const auto& dims = trainer->model()->dims();
+    exporter::ExportMetadata meta = exporter::default_metadata(dims);
+    meta.source = trainer->run_dir() + "/checkpoint.pt";
+    const auto paths = exporter::export_policy(*trainer->model(), meta, trainer->run_dir() + "/policy.pt");
+    std::cout << "trained " << trainer->num_timesteps() << " steps; TorchScript policy: " << paths.module
+              << "\n";
+    return g_stop ? 130 : 0;
+  });
+}
+
+}  // namespace hyperrl::cli

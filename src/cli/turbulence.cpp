@@ -1,0 +1,67 @@
+// `hyperrl turbulence`: a Dryden gust time series (MIL-F-8785C low altitude, exactly discretised,
+// SPEC §1) written as CSV, so users can check their turbulence settings.
+#include <cstdio>
+#include <fstream>
+#include <vector>
+
+#include "commands.h"
+#include "hyperrl/core/error.h"
+#include "hyperrl/env/dryden.h"
+#include "hyperrl/env/env_config.h"
+
+namespace hyperrl::cli {
+
+void add_turbulence_command(CLI::App& app) {
+  struct Opts {
+    double seconds = 600.0;
+    int64_t seed = 1;
+    std::string out = "gusts.csv";
+    std::string config;
+    std::vector<std::string> set;
+  };
+  auto o = std::make_shared<Opts>();
+  auto* sub = app.add_subcommand("turbulence", "Write a Dryden gust time series (body axes) as CSV");
+  sub->add_option("--seconds", o->seconds, "Length of the series, s")->capture_default_str();
+  sub->add_option("--seed", o->seed, "Random seed")->capture_default_str();
+  sub->add_option("--out", o->out, "Output CSV (t_s,u_mps,v_mps,w_mps)")->capture_default_str();
+  sub->add_option("--config", o->config, "YAML file with an env: section (defaults otherwise)");
+  sub->add_option("--set", o->set, "Override, e.g. --set env.dryden.altitude_m=100");
+  on_run(sub, [o]() -> int {
+    env::EnvConfig cfg;
+    if (!o->config.empty() || !o->set.empty()) cfg = env::load_env_config(o->config, o->set);
+    if (!(o->seconds > 0)) throw Error("--seconds must be > 0");
+    const env::DrydenDiscrete d =
+        env::DrydenDiscrete::make(cfg.dryden, cfg.path.airspeed_mps, cfg.dt);
+    std::ofstream f(o->out);
+    if (!f) throw Error("cannot write " + o->out);
+    double st[8] = {0, 0, 0, 0, 0, 0, 0, 0};
+    uint64_t w[4];
+    env::DrydenLanes lanes;
+    lanes.xu = &st[0];
+    lanes.xv[0] = &st[1];
+    lanes.xv[1] = &st[2];
+    lanes.xw[0] = &st[3];
+    lanes.xw[1] = &st[4];
+    for (int k = 0; k < 3; ++k) lanes.gust[k] = &st[5 + k];
+    env::RngLanes rng;
+    for (int k = 0; k < 4; ++k) rng.s[k] = &w[k];
+    Rng r(static_cast<uint64_t>(o->seed), 0);
+    env::dryden_init_row(d, lanes, 0, r);
+    rng.set(0, r);
+    const int64_t steps = static_cast<int64_t>(o->seconds / cfg.dt);
+    f << "t_s,u_mps,v_mps,w_mps\n";
+    char line[128];
+    for (int64_t k = 0; k <= steps; ++k) {
+      std::snprintf(line, sizeof line, "%.4f,%.9g,%.9g,%.9g\n", k * cfg.dt, st[5], st[6], st[7]);
+      f << line;
+      env::dryden_step(d, lanes, rng, 0, 1);
+    }
+    std::printf("wrote %s: %lld samples at dt = %g s; sigma_u = sigma_v = %.3f m/s, sigma_w = %.3f m/s, "
+                "L_u = L_v = %.1f m, L_w = %.1f m, V = %.1f m/s\n",
+                o->out.c_str(), static_cast<long long>(steps + 1), cfg.dt, d.scales.sigma_u,
+                d.scales.sigma_w, d.scales.L_u, d.scales.L_w, d.V);
+    return 0;
+  });
+}
+
+}  // namespace hyperrl::cli

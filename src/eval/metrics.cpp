@@ -1,0 +1,191 @@
+// Aggregation of evaluated episodes into the paper's Table I and Fig. 2 data.
+#include "hyperrl/eval/metrics.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <set>
+#include <sstream>
+
+#include "hyperrl/core/error.h"
+
+namespace hyperrl::eval {
+
+std::map<SummaryKey, Summary> summarise(const std::vector<EpisodeRecord>& records) {
+  std::map<SummaryKey, std::vector<const EpisodeRecord*>> groups;
+  for (const auto& r : records) groups[{r.policy, r.protocol, r.actuator}].push_back(&r);
+  std::map<SummaryKey, Summary> out;
+  for (const auto& [key, rs] : groups) {
+    Summary s;
+    s.episodes = static_cast<int64_t>(rs.size());
+    double sum_mpe = 0, sum_max = 0;
+    for (const auto* r : rs) {
+      sum_mpe += r->mpe;
+      sum_max += r->maxpe;
+      s.maxpe_worst = std::max(s.maxpe_worst, r->maxpe);
+      s.divergences += r->diverged ? 1 : 0;
+    }
+    const double n = static_cast<double>(rs.size());
+    s.mpe_mean = sum_mpe / n;
+    s.maxpe_mean = sum_max / n;
+    double ss = 0;
+    for (const auto* r : rs) ss += (r->maxpe - s.maxpe_mean) * (r->maxpe - s.maxpe_mean);
+    s.maxpe_sd = rs.size() > 1 ? std::sqrt(ss / (n - 1.0)) : 0.0;
+    out[key] = s;
+  }
+  return out;
+}
+
+std::vector<DeflectionPoint> maxpe_by_deflection(const std::vector<EpisodeRecord>& records) {
+  std::map<std::tuple<std::string, std::string, std::string, double>, std::pair<int64_t, double>> acc;
+  for (const auto& r : records) {
+    auto& a = acc[{r.policy, r.protocol, r.actuator, r.lam_bar}];
+    a.first += 1;
+    a.second += r.maxpe;
+  }
+  std::vector<DeflectionPoint> out;
+  for (const auto& [k, a] : acc)
+    out.push_back({std::get<0>(k), std::get<1>(k), std::get<2>(k), std::get<3>(k), a.first,
+                   a.second / static_cast<double>(a.first)});
+  return out;
+}
+
+static std::string fmt(double v, int prec = 2) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.*f", prec, v);
+  return buf;
+}
+static std::string num(double v) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.17g", v);
+  return buf;
+}
+
+std::string episodes_csv(const std::vector<EpisodeRecord>& records) {
+  std::ostringstream o;
+  o << "policy,protocol,episode,actuator,lam_bar,mpe,maxpe,diverged,cause\n";
+  for (const auto& r : records)
+    o << r.policy << ',' << r.protocol << ',' << r.episode << ',' << r.actuator << ','
+      << num(r.lam_bar) << ',' << num(r.mpe) << ',' << num(r.maxpe) << ',' << (r.diverged ? 1 : 0)
+      << ',' << r.cause << '\n';
+  return o.str();
+}
+
+std::vector<EpisodeRecord> parse_episodes_csv(const std::string& text, const std::string& name) {
+  std::istringstream in(text);
+  std::string line;
+  std::vector<EpisodeRecord> out;
+  int lineno = 0;
+  while (std::getline(in, line)) {
+    ++lineno;
+    if (lineno == 1) {
+      if (line.rfind("policy,protocol,episode", 0) != 0)
+        throw Error(name + ": line 1: not a hyperrl episodes CSV (unexpected header)");
+      continue;
+    }
+    if (line.empty()) continue;
+    std::vector<std::string> f;
+    std::stringstream ss(line);
+    for (std::string x; std::getline(ss, x, ',');) f.push_back(x);
+    if (f.size() != 9)
+      throw Error(name + ": line " + std::to_string(lineno) + ": expected 9 fields, got " +
+                  std::to_string(f.size()));
+    try {
+      EpisodeRecord r;
+      r.policy = f[0];
+      r.protocol = f[1];
+      r.episode = std::stoll(f[2]);
+      r.actuator = f[3];
+      r.lam_bar = std::stod(f[4]);
+      r.mpe = std::stod(f[5]);
+      r.maxpe = std::stod(f[6]);
+      r.diverged = f[7] == "1";
+      r.cause = f[8];
+      out.push_back(r);
+    } catch (const std::exception&) {
+      throw Error(name + ": line " + std::to_string(lineno) + ": malformed number");
+    }
+  }
+  return out;
+}
+
+// Policies and actuators in first-seen order of the summary keys, actuators in the paper's order.
+static std::vector<std::string> policies_of(const std::map<SummaryKey, Summary>& s) {
+  std::vector<std::string> p;
+  for (const auto& [k, v] : s)
+    if (std::find(p.begin(), p.end(), std::get<0>(k)) == p.end()) p.push_back(std::get<0>(k));
+  return p;
+}
+static std::vector<std::string> actuators_of(const std::map<SummaryKey, Summary>& s) {
+  const std::vector<std::string> order = {"right_aileron", "left_aileron", "rudder", "none"};
+  std::set<std::string> seen;
+  for (const auto& [k, v] : s) seen.insert(std::get<2>(k));
+  std::vector<std::string> out;
+  for (const auto& a : order)
+    if (seen.count(a)) out.push_back(a);
+  for (const auto& a : seen)
+    if (std::find(order.begin(), order.end(), a) == order.end()) out.push_back(a);
+  return out;
+}
+static const Summary* find(const std::map<SummaryKey, Summary>& s, const std::string& p,
+                           const std::string& proto, const std::string& a) {
+  auto it = s.find({p, proto, a});
+  return it == s.end() ? nullptr : &it->second;
+}
+
+std::string table1_markdown(const std::map<SummaryKey, Summary>& s) {
+  std::ostringstream o;
+  o << "| policy | actuator | static MPE | static MaxPE | static WC | static SD | static div. "
+       "| flutter MPE | flutter MaxPE | flutter WC | flutter SD | flutter div. |\n";
+  o << "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
+  for (const auto& p : policies_of(s)) {
+    for (const auto& a : actuators_of(s)) {
+      const Summary* st = find(s, p, "static", a);
+      const Summary* fl = find(s, p, "flutter", a);
+      if (!st && !fl) continue;
+      o << "| " << p << " | " << a;
+      for (const Summary* x : {st, fl}) {
+        if (!x)
+          o << " | – | – | – | – | –";
+        else
+          o << " | " << fmt(x->mpe_mean) << " | " << fmt(x->maxpe_mean) << " | "
+            << fmt(x->maxpe_worst) << " | " << fmt(x->maxpe_sd) << " | " << x->divergences;
+      }
+      o << " |\n";
+    }
+  }
+  return o.str();
+}
+
+std::string table1_csv(const std::map<SummaryKey, Summary>& s) {
+  std::ostringstream o;
+  o << "policy,protocol,actuator,episodes,mpe_mean,maxpe_mean,maxpe_worst,maxpe_sd,divergences\n";
+  for (const auto& [k, v] : s)
+    o << std::get<0>(k) << ',' << std::get<1>(k) << ',' << std::get<2>(k) << ',' << v.episodes
+      << ',' << num(v.mpe_mean) << ',' << num(v.maxpe_mean) << ',' << num(v.maxpe_worst) << ','
+      << num(v.maxpe_sd) << ',' << v.divergences << '\n';
+  return o.str();
+}
+
+std::string deflection_csv(const std::vector<DeflectionPoint>& points) {
+  std::ostringstream o;
+  o << "policy,protocol,actuator,lam_bar,episodes,maxpe_mean\n";
+  for (const auto& d : points)
+    o << d.policy << ',' << d.protocol << ',' << d.actuator << ',' << num(d.lam_bar) << ','
+      << d.episodes << ',' << num(d.maxpe_mean) << '\n';
+  return o.str();
+}
+
+int64_t worst_case(const std::vector<EpisodeRecord>& records, const std::string& policy,
+                   const std::string& protocol) {
+  int64_t best = -1;
+  for (std::size_t i = 0; i < records.size(); ++i) {
+    const auto& r = records[i];
+    if (r.policy != policy || r.protocol != protocol) continue;
+    if (best < 0 || r.maxpe > records[static_cast<std::size_t>(best)].maxpe)
+      best = static_cast<int64_t>(i);
+  }
+  return best;
+}
+
+}  // namespace hyperrl::eval

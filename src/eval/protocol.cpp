@@ -1,0 +1,231 @@
+// Evaluation protocols: fixed episode sets flown by a deterministic policy, batched across rows.
+#include "hyperrl/eval/protocol.h"
+
+#include <torch/script.h>
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+
+#include "hyperrl/core/error.h"
+#include "hyperrl/env/flight_env.h"
+#include "hyperrl/export/torchscript.h"
+#include "hyperrl/nn/actor_critic.h"
+#include "hyperrl/nn/fast_actor.h"
+
+namespace hyperrl::eval {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+// A trained actor evaluated with the hand-written forward of its weights.
+class SnapshotPolicy final : public Policy {
+ public:
+  explicit SnapshotPolicy(const nn::ActorSnapshot& s) : actor_(s) {}
+  void act(const float* obs, const float* lam, int n, float* actions) override {
+    actor_.forward(obs, lam, n, actions);
+  }
+
+ private:
+  nn::FastActor actor_;
+};
+
+// An exported TorchScript actor: forward(obs, lam) -> mean.
+class TorchScriptPolicy final : public Policy {
+ public:
+  explicit TorchScriptPolicy(torch::jit::Module m) : module_(std::move(m)) { module_.eval(); }
+  void act(const float* obs, const float* lam, int n, float* actions) override {
+    c10::InferenceMode guard;
+    auto o = torch::from_blob(const_cast<float*>(obs), {n, env::kObsDim}, torch::kFloat32);
+    auto l = torch::from_blob(const_cast<float*>(lam), {n, env::kLamDim}, torch::kFloat32);
+    auto out = module_.forward({o, l}).toTensor().contiguous();
+    std::memcpy(actions, out.data_ptr<float>(), sizeof(float) * static_cast<std::size_t>(n) * env::kActDim);
+  }
+
+ private:
+  torch::jit::Module module_;
+};
+
+class TrimPolicy final : public Policy {
+ public:
+  void act(const float*, const float*, int n, float* actions) override {
+    std::fill(actions, actions + static_cast<std::ptrdiff_t>(n) * env::kActDim, 0.0f);
+  }
+};
+
+std::string label_of(const std::string& path) {
+  fs::path p(path);
+  if (p.filename().empty()) p = p.parent_path();  // trailing slash
+  std::string stem = fs::is_directory(p) ? p.filename().string() : p.stem().string();
+  if (stem.size() > 8 && stem.substr(stem.size() - 8) == ".weights") stem.resize(stem.size() - 8);
+  return stem;
+}
+
+bool is_torchscript(const std::string& path) {
+  // TorchScript archives are zip files whose first entry is <name>/data.pkl or similar.
+  std::ifstream in(path, std::ios::binary);
+  char magic[2] = {0, 0};
+  in.read(magic, 2);
+  return in && magic[0] == 'P' && magic[1] == 'K' && fs::path(path).extension() == ".pt";
+}
+
+}  // namespace
+
+std::unique_ptr<Policy> load_policy(const std::string& path) {
+  if (!fs::exists(path)) throw CheckpointError("policy '" + path + "' does not exist");
+  std::unique_ptr<Policy> policy;
+  if (!fs::is_directory(path) && is_torchscript(path)) {
+    try {
+      policy = std::make_unique<TorchScriptPolicy>(torch::jit::load(path));
+    } catch (const c10::Error& e) {
+      throw CheckpointError("cannot load TorchScript policy '" + path + "': " + e.what_without_backtrace());
+    }
+  } else {
+    const std::string weights = exporter::find_policy_weights(path);
+    nn::LoadedPolicy lp = nn::load_policy(weights);
+    if (lp.dims.obs != env::kObsDim || lp.dims.lam != env::kLamDim || lp.dims.act != env::kActDim)
+      throw CheckpointError("policy '" + path + "' is not a CZ-150 path-following policy (dims " +
+                            std::to_string(lp.dims.obs) + "/" + std::to_string(lp.dims.lam) + "/" +
+                            std::to_string(lp.dims.act) + ")");
+    policy = std::make_unique<SnapshotPolicy>(lp.model->actor_snapshot());
+  }
+  policy->set_label(label_of(path));
+  return policy;
+}
+
+std::unique_ptr<Policy> trim_policy() {
+  auto p = std::make_unique<TrimPolicy>();
+  p->set_label("trim");
+  return p;
+}
+
+namespace {
+
+// Buffers of one batched env run.
+struct Buffers {
+  explicit Buffers(int n)
+      : obs(static_cast<std::size_t>(n) * env::kObsDim), lam(static_cast<std::size_t>(n) * env::kLamDim),
+        act(static_cast<std::size_t>(n) * env::kActDim), rew(n), term(n), trunc(n),
+        final_obs(obs.size()), final_lam(lam.size()) {}
+  env::StepOutputs outputs() {
+    return {obs.data(), lam.data(), rew.data(), term.data(), trunc.data(), final_obs.data(), final_lam.data()};
+  }
+  std::vector<float> obs, lam, act, rew;
+  std::vector<uint8_t> term, trunc;
+  std::vector<float> final_obs, final_lam;
+};
+
+env::EnvConfig eval_config(const env::EnvConfig& cfg) {
+  env::EnvConfig c = cfg;
+  c.mode = "eval";
+  return c;
+}
+
+}  // namespace
+
+std::vector<EpisodeRecord> run_protocol(Policy& policy, const env::EnvConfig& cfg,
+                                        const ProtocolOptions& opt, const Progress& progress) {
+  if (opt.episodes < 1) throw Error("eval: --episodes must be >= 1");
+  const int rows = static_cast<int>(std::min<int64_t>(std::max(opt.rows, 1), opt.episodes));
+  env::FlightEnvOptions eo;
+  eo.num_envs = rows;
+  eo.seed = opt.seed;
+  eo.threads = opt.threads;
+  eo.protocol = env::to_string(opt.protocol);
+  eo.first_episode = 0;
+  eo.episode_count = opt.episodes;
+  env::FlightVecEnv venv(eval_config(cfg), eo);
+
+  Buffers b(rows);
+  const env::StepOutputs out = b.outputs();
+  venv.reset(out);
+  std::vector<EpisodeRecord> records;
+  records.reserve(static_cast<std::size_t>(opt.episodes));
+  while (!venv.all_done()) {
+    policy.act(b.obs.data(), b.lam.data(), rows, b.act.data());
+    venv.step(b.act.data(), out);
+    for (const env::EpisodeInfo& info : venv.take_finished()) {
+      EpisodeRecord r;
+      r.policy = policy.label();
+      r.protocol = env::to_string(opt.protocol);
+      r.episode = info.index;
+      r.actuator = info.actuator;
+      r.lam_bar = info.lam_bar;
+      r.mpe = info.mpe;
+      r.maxpe = info.maxpe;
+      r.cause = info.cause;
+      r.diverged = info.cause == "nonfinite" || info.cause == "airspeed";
+      records.push_back(r);
+    }
+    if (progress) progress(static_cast<int64_t>(records.size()), opt.episodes);
+  }
+  std::sort(records.begin(), records.end(),
+            [](const EpisodeRecord& a, const EpisodeRecord& c) { return a.episode < c.episode; });
+  if (static_cast<int64_t>(records.size()) != opt.episodes)
+    throw Error("eval: expected " + std::to_string(opt.episodes) + " episodes, got " +
+                std::to_string(records.size()));
+  return records;
+}
+
+int64_t write_trace(Policy& policy, const env::EnvConfig& cfg, const ProtocolOptions& opt,
+                    int64_t episode, const std::string& path) {
+  env::FlightEnvOptions eo;
+  eo.num_envs = 1;
+  eo.seed = opt.seed;
+  eo.threads = 1;
+  eo.protocol = env::to_string(opt.protocol);
+  eo.first_episode = episode;
+  eo.episode_count = 1;
+  env::FlightVecEnv venv(eval_config(cfg), eo);
+  Buffers b(1);
+  const env::StepOutputs out = b.outputs();
+  venv.reset(out);
+
+  std::ofstream f(path);
+  if (!f) throw Error("cannot write trace '" + path + "'");
+  f << "t,pn,pe,pd,u,v,w,phi,theta,psi,p,q,r,dE,dAl,dAr,dR,n,"
+       "cmd_dE,cmd_dA,cmd_dR,cmd_n,ref_dE,ref_dA,ref_dR,ref_n,"
+       "ref_pn,ref_pe,ref_pd,chi,chi_ref,airspeed,alpha,beta,kappa,gamma,"
+       "lam_fail_ra,lam_val_ra,lam_fail_la,lam_val_la,lam_fail_r,lam_val_r,"
+       "wind_n,wind_e,wind_d,gust_u,gust_v,gust_w,path_error,reward\n";
+  auto row = [&](const env::RowSnapshot& s) {
+    char buf[64];
+    auto put = [&](double v) {
+      std::snprintf(buf, sizeof buf, "%.9g,", v);
+      f << buf;
+    };
+    put(s.time_s);
+    for (double v : s.x) put(v);
+    for (double v : s.cmd) put(v);
+    for (double v : s.cmd_ref) put(v);
+    for (double v : s.p_ref) put(v);
+    put(s.chi);
+    put(s.chi_ref);
+    put(s.airspeed);
+    put(s.alpha);
+    put(s.beta);
+    put(s.kappa);
+    put(s.gamma);
+    for (double v : s.lam) put(v);
+    for (double v : s.wind_steady) put(v);
+    for (double v : s.gust_body) put(v);
+    put(s.path_error);
+    std::snprintf(buf, sizeof buf, "%.9g\n", s.reward);
+    f << buf;
+  };
+  int64_t steps = 0;
+  row(venv.snapshot(0));
+  while (!venv.all_done()) {
+    policy.act(b.obs.data(), b.lam.data(), 1, b.act.data());
+    venv.step(b.act.data(), out);
+    (void)venv.take_finished();
+    if (!venv.row_active(0)) break;
+    row(venv.snapshot(0));
+    ++steps;
+  }
+  return steps;
+}
+
+}  // namespace hyperrl::eval

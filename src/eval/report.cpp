@@ -1,0 +1,258 @@
+// Tables II–IV and Lipschitz bounds from run directories and evaluated episodes.
+#include "hyperrl/eval/report.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <regex>
+#include <sstream>
+
+#include "hyperrl/core/error.h"
+#include "hyperrl/export/torchscript.h"
+#include "hyperrl/nn/actor_critic.h"
+#include "hyperrl/nn/analysis.h"
+
+namespace hyperrl::eval {
+
+namespace fs = std::filesystem;
+
+std::string variant_of(const std::string& label) {
+  static const std::regex seed_suffix("^(.*)_s[0-9]+$");
+  std::smatch m;
+  return std::regex_match(label, m, seed_suffix) ? m[1].str() : label;
+}
+
+namespace {
+
+// Iterations, time and steps from the last row of progress.csv.
+void read_progress(const fs::path& csv, RunFacts* f) {
+  f->seconds_per_iteration = std::numeric_limits<double>::quiet_NaN();
+  std::ifstream in(csv);
+  if (!in) return;
+  std::string header, line, last;
+  std::getline(in, header);
+  while (std::getline(in, line))
+    if (!line.empty()) last = line;
+  if (last.empty()) return;
+  auto split = [](const std::string& s) {
+    std::vector<std::string> v;
+    std::stringstream ss(s);
+    for (std::string x; std::getline(ss, x, ',');) v.push_back(x);
+    return v;
+  };
+  const auto keys = split(header), vals = split(last);
+  auto get = [&](const std::string& k) -> double {
+    for (std::size_t i = 0; i < keys.size() && i < vals.size(); ++i)
+      if (keys[i] == k) return std::strtod(vals[i].c_str(), nullptr);
+    return std::numeric_limits<double>::quiet_NaN();
+  };
+  const double it = get("time/iterations"), t = get("time/time_elapsed"), n = get("time/total_timesteps");
+  if (std::isfinite(it) && it > 0) {
+    f->iterations = static_cast<int64_t>(it);
+    if (std::isfinite(t)) f->seconds_per_iteration = t / it;
+  }
+  if (std::isfinite(n)) f->timesteps = static_cast<int64_t>(n);
+}
+
+std::string fmt(double v, int prec = 2) {
+  if (!std::isfinite(v)) return "–";
+  char b[64];
+  std::snprintf(b, sizeof b, "%.*f", prec, v);
+  return b;
+}
+std::string num(double v) {
+  char b[64];
+  std::snprintf(b, sizeof b, "%.10g", v);
+  return b;
+}
+std::string thousands(int64_t v) {
+  std::string s = std::to_string(v), out;
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    if (i && (s.size() - i) % 3 == 0) out += ',';
+    out += s[i];
+  }
+  return out;
+}
+
+// Mean over seeds, with the [min–max] range when there is more than one.
+struct Spread {
+  std::vector<double> v;
+  double mean() const {
+    double s = 0;
+    for (double x : v) s += x;
+    return v.empty() ? std::numeric_limits<double>::quiet_NaN() : s / static_cast<double>(v.size());
+  }
+  std::string md(int prec = 2) const {
+    if (v.empty()) return "–";
+    std::string s = fmt(mean(), prec);
+    if (v.size() > 1) {
+      const auto [lo, hi] = std::minmax_element(v.begin(), v.end());
+      s += " [" + fmt(*lo, prec) + "–" + fmt(*hi, prec) + "]";
+    }
+    return s;
+  }
+};
+
+// Per-variant, per-protocol rudder MPE/MaxPE spreads over seeds.
+struct RudderCells {
+  Spread mpe[2], maxpe[2];  // [static, flutter]
+};
+std::map<std::string, RudderCells> rudder_cells(const std::vector<RunFacts>& runs,
+                                                const std::vector<EpisodeRecord>& records) {
+  const auto s = summarise(records);
+  std::map<std::string, RudderCells> out;
+  for (const auto& r : runs) {
+    auto& c = out[r.variant];
+    const char* protos[2] = {"static", "flutter"};
+    for (int p = 0; p < 2; ++p) {
+      auto it = s.find({r.label, protos[p], "rudder"});
+      if (it == s.end()) continue;
+      c.mpe[p].v.push_back(it->second.mpe_mean);
+      c.maxpe[p].v.push_back(it->second.maxpe_mean);
+    }
+  }
+  return out;
+}
+
+// Variants in a stable order: the paper's, then any others.
+std::vector<std::string> variant_order(const std::vector<RunFacts>& runs) {
+  const std::vector<std::string> paper = {"mlp", "film", "film_hc", "lora8", "lora16", "lora16_hc",
+                                          "lora32", "lora48", "lora64"};
+  std::vector<std::string> seen;
+  for (const auto& r : runs)
+    if (std::find(seen.begin(), seen.end(), r.variant) == seen.end()) seen.push_back(r.variant);
+  std::vector<std::string> out;
+  for (const auto& p : paper)
+    if (std::find(seen.begin(), seen.end(), p) != seen.end()) out.push_back(p);
+  for (const auto& v : seen)
+    if (std::find(out.begin(), out.end(), v) == out.end()) out.push_back(v);
+  return out;
+}
+const RunFacts* first_of(const std::vector<RunFacts>& runs, const std::string& variant) {
+  for (const auto& r : runs)
+    if (r.variant == variant) return &r;
+  return nullptr;
+}
+
+void rudder_table(const std::vector<std::string>& variants, const std::map<std::string, RudderCells>& cells,
+                  bool with_lipschitz, const std::vector<RunFacts>& runs, std::string* md,
+                  std::string* csv) {
+  std::ostringstream m, c;
+  m << "| policy | static MPE | static MaxPE | flutter MPE | flutter MaxPE |"
+    << (with_lipschitz ? " Lipschitz (λ=0) | Lipschitz (worst λ) |" : "") << "\n";
+  m << "|---|---:|---:|---:|---:|" << (with_lipschitz ? "---:|---:|" : "") << "\n";
+  c << "policy,seeds,static_mpe,static_maxpe,flutter_mpe,flutter_maxpe"
+    << (with_lipschitz ? ",lipschitz_nominal,lipschitz_worst" : "") << "\n";
+  for (const auto& v : variants) {
+    auto it = cells.find(v);
+    if (it == cells.end()) continue;
+    const RudderCells& x = it->second;
+    Spread ln, lw;
+    for (const auto& r : runs)
+      if (r.variant == v) {
+        ln.v.push_back(r.lipschitz_nominal);
+        lw.v.push_back(r.lipschitz_worst);
+      }
+    m << "| " << v << " | " << x.mpe[0].md() << " | " << x.maxpe[0].md() << " | " << x.mpe[1].md()
+      << " | " << x.maxpe[1].md() << " |";
+    if (with_lipschitz) m << " " << ln.md() << " | " << lw.md() << " |";
+    m << "\n";
+    c << v << ',' << ln.v.size() << ',' << num(x.mpe[0].mean()) << ',' << num(x.maxpe[0].mean()) << ','
+      << num(x.mpe[1].mean()) << ',' << num(x.maxpe[1].mean());
+    if (with_lipschitz) c << ',' << num(ln.mean()) << ',' << num(lw.mean());
+    c << "\n";
+  }
+  *md = m.str();
+  *csv = c.str();
+}
+
+}  // namespace
+
+RunFacts run_facts(const std::string& run_dir) {
+  RunFacts f;
+  fs::path p(run_dir);
+  if (p.filename().empty()) p = p.parent_path();
+  f.label = fs::is_directory(p) ? p.filename().string() : p.stem().string();
+  f.variant = variant_of(f.label);
+  const std::string weights = exporter::find_policy_weights(run_dir);
+  nn::LoadedPolicy lp = nn::load_policy(weights);
+  const nn::ModelConfig& cfg = lp.config;
+  f.architecture = nn::architecture_name(cfg);
+  f.kind = cfg.kind;
+  f.lora_rank = cfg.kind == "lora" ? cfg.lora_rank : 0;
+  f.hyper_critic = cfg.hyper_critic;
+  const nn::ParamCount pc = lp.model->parameter_count();
+  f.params_real = pc.real;
+  f.params_sb3 = pc.sb3_equivalent;
+  f.actor_flops = nn::actor_flops(cfg, lp.dims);
+  const nn::ActorSnapshot snap = lp.model->actor_snapshot();
+  f.lipschitz_nominal = nn::lipschitz_bound(snap, std::vector<float>(static_cast<std::size_t>(lp.dims.lam), 0.f)).bound;
+  f.lipschitz_worst =
+      nn::worst_lipschitz_bound(snap, nn::failure_grid(nn::training_lambda_values())).bound.bound;
+  if (fs::is_directory(p)) read_progress(p / "progress.csv", &f);
+  else f.seconds_per_iteration = std::numeric_limits<double>::quiet_NaN();
+  return f;
+}
+
+Report make_report(const std::vector<RunFacts>& runs, const std::vector<EpisodeRecord>& records) {
+  Report rep;
+  const auto variants = variant_order(runs);
+  const auto cells = rudder_cells(runs, records);
+
+  // Table II: FiLM and LoRA with and without the hyper-conditioned critic.
+  std::vector<std::string> t2;
+  for (const auto& v : variants) {
+    const RunFacts* r = first_of(runs, v);
+    if (r && r->kind != "mlp") {
+      // a variant enters when its HC / non-HC partner is present too
+      const std::string partner = r->hyper_critic ? v.substr(0, v.size() - 3) : v + "_hc";
+      if (first_of(runs, partner)) t2.push_back(v);
+    }
+  }
+  rudder_table(t2, cells, false, runs, &rep.table2_md, &rep.table2_csv);
+
+  // Table III: LoRA ranks (no HC), sorted by rank.
+  std::vector<std::pair<int, std::string>> ranked;
+  for (const auto& v : variants) {
+    const RunFacts* r = first_of(runs, v);
+    if (r && r->kind == "lora" && !r->hyper_critic) ranked.push_back({r->lora_rank, v});
+  }
+  std::sort(ranked.begin(), ranked.end());
+  std::vector<std::string> t3;
+  for (const auto& [rank, v] : ranked) t3.push_back(v);
+  rudder_table(t3, cells, true, runs, &rep.table3_md, &rep.table3_csv);
+
+  // Table IV and the Lipschitz table: one row per variant (seeds averaged where they differ).
+  std::ostringstream m4, c4, ml, cl;
+  m4 << "| policy | parameters (ours) | parameters (SB3-equivalent) | train time / iter (s) | actor FLOPs |\n"
+     << "|---|---:|---:|---:|---:|\n";
+  c4 << "policy,params_real,params_sb3,seconds_per_iteration,actor_flops,iterations,timesteps\n";
+  ml << "| policy | Lipschitz bound (λ = 0) | Lipschitz bound (worst training λ) |\n|---|---:|---:|\n";
+  cl << "policy,seed_run,lipschitz_nominal,lipschitz_worst\n";
+  for (const auto& v : variants) {
+    Spread spi, ln, lw;
+    const RunFacts* r0 = first_of(runs, v);
+    for (const auto& r : runs) {
+      if (r.variant != v) continue;
+      if (std::isfinite(r.seconds_per_iteration)) spi.v.push_back(r.seconds_per_iteration);
+      ln.v.push_back(r.lipschitz_nominal);
+      lw.v.push_back(r.lipschitz_worst);
+      cl << v << ',' << r.label << ',' << num(r.lipschitz_nominal) << ',' << num(r.lipschitz_worst) << "\n";
+    }
+    m4 << "| " << v << " | " << thousands(r0->params_real) << " | " << thousands(r0->params_sb3) << " | "
+       << spi.md() << " | " << thousands(r0->actor_flops) << " |\n";
+    c4 << v << ',' << r0->params_real << ',' << r0->params_sb3 << ',' << num(spi.mean()) << ','
+       << r0->actor_flops << ',' << r0->iterations << ',' << r0->timesteps << "\n";
+    ml << "| " << v << " | " << ln.md() << " | " << lw.md() << " |\n";
+  }
+  rep.table4_md = m4.str();
+  rep.table4_csv = c4.str();
+  rep.lipschitz_md = ml.str();
+  rep.lipschitz_csv = cl.str();
+  return rep;
+}
+
+}  // namespace hyperrl::eval

@@ -1,0 +1,207 @@
+// SB3 PPO.train in LibTorch: losses, gradient clipping, Adam and the epoch/minibatch loop.
+#include "hyperrl/rl/ppo.h"
+
+#include <torch/torch.h>
+
+#include <chrono>
+#include <cmath>
+#include <sstream>
+
+#include "hyperrl/core/error.h"
+
+namespace hyperrl::rl {
+
+RolloutTensors RolloutTensors::index(const torch::Tensor& idx) const {
+  RolloutTensors r;
+  r.obs = obs.index_select(0, idx);
+  if (lam.defined()) r.lam = lam.index_select(0, idx);
+  r.actions = actions.index_select(0, idx);
+  r.old_log_prob = old_log_prob.index_select(0, idx);
+  r.old_values = old_values.index_select(0, idx);
+  r.advantages = advantages.index_select(0, idx);
+  r.returns = returns.index_select(0, idx);
+  return r;
+}
+
+LossTerms ppo_loss(const nn::Evaluation& ev, const RolloutTensors& mb, const LossOptions& opt) {
+  LossTerms t;
+  const torch::Tensor values = ev.value.flatten();
+  // Normalise the advantages over this minibatch (unbiased std, as torch's default).
+  torch::Tensor adv = mb.advantages;
+  if (opt.normalize_advantage && adv.numel() > 1) adv = (adv - adv.mean()) / (adv.std() + 1e-8);
+  // Clipped surrogate.
+  const torch::Tensor ratio = torch::exp(ev.log_prob - mb.old_log_prob);
+  const torch::Tensor l1 = adv * ratio;
+  const torch::Tensor l2 = adv * torch::clamp(ratio, 1 - opt.clip_range, 1 + opt.clip_range);
+  t.policy_loss = -torch::min(l1, l2).mean();
+  // Value loss: plain MSE to the GAE returns, optionally clipped around the rollout's values.
+  torch::Tensor values_pred = values;
+  if (opt.clip_range_vf > 0.0)
+    values_pred = mb.old_values +
+                  torch::clamp(values - mb.old_values, -opt.clip_range_vf, opt.clip_range_vf);
+  t.value_loss = torch::mse_loss(mb.returns, values_pred);
+  // Entropy bonus.
+  t.entropy_loss = -torch::mean(ev.entropy);
+  t.loss = t.policy_loss + opt.ent_coef * t.entropy_loss + opt.vf_coef * t.value_loss;
+  // Diagnostics without a graph.
+  {
+    torch::NoGradGuard ng;
+    t.clip_fraction = torch::mean((torch::abs(ratio - 1) > opt.clip_range).to(torch::kFloat));
+    const torch::Tensor log_ratio = ev.log_prob - mb.old_log_prob;
+    t.approx_kl = torch::mean((torch::exp(log_ratio) - 1) - log_ratio);
+  }
+  return t;
+}
+
+double clip_grad_norm(const std::vector<torch::Tensor>& params, double max_norm) {
+  std::vector<torch::Tensor> grads;
+  for (const auto& p : params)
+    if (p.grad().defined()) grads.push_back(p.grad());
+  if (grads.empty()) return 0.0;
+  torch::NoGradGuard ng;
+  // total = norm(stack([norm(g) for g])), as the Python implementation (even for one tensor).
+  std::vector<torch::Tensor> norms;
+  norms.reserve(grads.size());
+  for (const auto& g : grads) norms.push_back(torch::norm(g.detach(), 2.0));
+  const torch::Tensor total = torch::norm(torch::stack(norms), 2.0);
+  const torch::Tensor coef = max_norm / (total + 1e-6);
+  const torch::Tensor coef_clamped = torch::clamp(coef, c10::nullopt, 1.0);
+  for (auto& g : grads) g.detach().mul_(coef_clamped);
+  return total.item<double>();
+}
+
+double learning_rate(const PpoConfig& cfg, double progress_remaining) {
+  if (cfg.lr_schedule == "linear") return cfg.lr * progress_remaining;
+  return cfg.lr;
+}
+
+std::vector<int64_t> random_permutation(int64_t n, Rng& rng) {
+  std::vector<int64_t> p(static_cast<size_t>(n));
+  for (int64_t i = 0; i < n; ++i) p[i] = i;
+  for (int64_t i = n - 1; i > 0; --i) {
+    const int64_t j = static_cast<int64_t>(rng.below(static_cast<uint64_t>(i + 1)));
+    std::swap(p[i], p[j]);
+  }
+  return p;
+}
+
+struct PpoLearner::Impl {
+  std::shared_ptr<nn::ActorCriticImpl> model;
+  PpoConfig cfg;
+  std::vector<torch::Tensor> params;
+  std::unique_ptr<torch::optim::Adam> adam;
+};
+
+PpoLearner::PpoLearner(std::shared_ptr<nn::ActorCriticImpl> model, const PpoConfig& cfg)
+    : impl_(std::make_unique<Impl>()) {
+  impl_->model = std::move(model);
+  impl_->cfg = cfg;
+  impl_->params = impl_->model->parameters();
+  impl_->adam = std::make_unique<torch::optim::Adam>(
+      impl_->params, torch::optim::AdamOptions(cfg.lr).eps(cfg.adam_eps));
+}
+
+PpoLearner::~PpoLearner() = default;
+
+void PpoLearner::set_learning_rate(double lr) {
+  for (auto& group : impl_->adam->param_groups())
+    static_cast<torch::optim::AdamOptions&>(group.options()).lr(lr);
+}
+
+bool PpoLearner::minibatch_step(const RolloutTensors& mb, LossTerms* terms) {
+  const PpoConfig& c = impl_->cfg;
+  LossOptions opt;
+  opt.clip_range = c.clip_range;
+  opt.clip_range_vf = c.clip_range_vf;
+  opt.ent_coef = c.ent_coef;
+  opt.vf_coef = c.vf_coef;
+  opt.normalize_advantage = c.normalize_advantage;
+  const nn::Evaluation ev = impl_->model->evaluate(mb.obs, mb.lam, mb.actions);
+  *terms = ppo_loss(ev, mb, opt);
+  // Target-KL stop: checked on this minibatch before its step (SB3 ≥ 1.0).
+  if (c.target_kl > 0.0 && terms->approx_kl.item<double>() > 1.5 * c.target_kl) return false;
+  impl_->adam->zero_grad();
+  terms->loss.backward();
+  clip_grad_norm(impl_->params, c.max_grad_norm);
+  impl_->adam->step();
+  return true;
+}
+
+UpdateStats PpoLearner::update(const RolloutTensors& data, double progress_remaining,
+                               const Permutation& permute) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const PpoConfig& c = impl_->cfg;
+  UpdateStats s;
+  s.learning_rate = learning_rate(c, progress_remaining);
+  set_learning_rate(s.learning_rate);
+  impl_->model->train();
+  const int64_t n = data.size();
+  double pg = 0, vl = 0, el = 0, cf = 0;
+  int64_t count = 0;
+  bool keep_going = true;
+  for (int epoch = 0; epoch < c.n_epochs && keep_going; ++epoch) {
+    const std::vector<int64_t> perm = permute(n);
+    if (static_cast<int64_t>(perm.size()) != n)
+      throw Error("ppo: the permutation has " + std::to_string(perm.size()) + " entries, expected " +
+                  std::to_string(n));
+    const torch::Tensor idx_all = torch::from_blob(const_cast<int64_t*>(perm.data()), {n}, torch::kInt64);
+    double kl_sum = 0;
+    int64_t kl_count = 0;
+    for (int64_t start = 0; start < n; start += c.batch_size) {
+      const int64_t len = std::min<int64_t>(c.batch_size, n - start);
+      const RolloutTensors mb = data.index(idx_all.narrow(0, start, len));
+      LossTerms t;
+      const bool stepped = minibatch_step(mb, &t);
+      pg += t.policy_loss.item<double>();
+      vl += t.value_loss.item<double>();
+      el += t.entropy_loss.item<double>();
+      cf += t.clip_fraction.item<double>();
+      ++count;
+      kl_sum += t.approx_kl.item<double>();
+      ++kl_count;
+      s.loss = t.loss.item<double>();
+      if (!stepped) {
+        keep_going = false;
+        s.early_stopped = true;
+        break;
+      }
+      ++s.minibatch_steps;
+    }
+    ++n_updates_;
+    ++s.epochs;
+    s.approx_kl = kl_count ? kl_sum / static_cast<double>(kl_count) : 0.0;
+  }
+  if (count > 0) {
+    s.policy_gradient_loss = pg / count;
+    s.value_loss = vl / count;
+    s.entropy_loss = el / count;
+    s.clip_fraction = cf / count;
+  }
+  {
+    torch::NoGradGuard ng;
+    s.std = torch::exp(impl_->model->log_std).mean().item<double>();
+  }
+  s.n_updates = n_updates_;
+  s.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return s;
+}
+
+std::string PpoLearner::save_optimizer() const {
+  torch::serialize::OutputArchive ar;
+  impl_->adam->save(ar);
+  std::ostringstream os;
+  ar.save_to(os);
+  return os.str();
+}
+
+void PpoLearner::load_optimizer(const std::string& bytes) {
+  try {
+    torch::serialize::InputArchive ar;
+    ar.load_from(bytes.data(), bytes.size());
+    impl_->adam->load(ar);
+  } catch (const c10::Error& e) {
+    throw CheckpointError(std::string("optimizer state is unreadable: ") + e.what_without_backtrace());
+  }
+}
+
+}  // namespace hyperrl::rl

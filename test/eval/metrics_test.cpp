@@ -1,0 +1,80 @@
+// eval metrics: Table I aggregation and formatting on a hand-computed fixture.
+#include <catch2/catch.hpp>
+
+#include <fstream>
+#include <sstream>
+
+#include "hyperrl/core/error.h"
+#include "hyperrl/eval/metrics.h"
+
+using namespace hyperrl::eval;
+
+namespace {
+std::vector<EpisodeRecord> fixture() {
+  const std::string path = std::string(HYPERRL_SOURCE_DIR) + "/test/data/eval/episodes_small.csv";
+  std::ifstream in(path);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return parse_episodes_csv(ss.str(), path);
+}
+}  // namespace
+
+TEST_CASE("eval: MPE and MaxPE of a hand-computed path-error series", "[eval]") {
+  PathErrorStats s;
+  for (double e : {1.0, 4.0, 2.5, 0.5}) s.add(e);
+  CHECK(s.mean() == Approx(2.0).epsilon(1e-15));
+  CHECK(s.max() == 4.0);
+  CHECK(s.count() == 4);
+}
+
+TEST_CASE("eval: Table I numbers from the fixture", "[eval]") {
+  const auto recs = fixture();
+  REQUIRE(recs.size() == 12);
+  const auto s = summarise(recs);
+  const Summary& mf = s.at({"mlp", "flutter", "rudder"});
+  CHECK(mf.episodes == 2);
+  CHECK(mf.mpe_mean == Approx(6.5));
+  CHECK(mf.maxpe_mean == Approx(40.0));
+  CHECK(mf.maxpe_worst == 60.0);
+  CHECK(mf.maxpe_sd == Approx(28.284271247461902));  // statistics.stdev([60, 20])
+  CHECK(mf.divergences == 1);
+  const Summary& ms = s.at({"mlp", "static", "rudder"});
+  CHECK(ms.maxpe_sd == Approx(2.8284271247461903));
+  CHECK(s.at({"film_hc", "flutter", "right_aileron"}).maxpe_sd == 0.0);  // one episode
+}
+
+TEST_CASE("eval: Table I Markdown layout", "[eval]") {
+  const std::string md = table1_markdown(summarise(fixture()));
+  std::istringstream in(md);
+  std::vector<std::string> lines;
+  for (std::string l; std::getline(in, l);) lines.push_back(l);
+  REQUIRE(lines.size() == 6);  // header, rule, 2 policies × 2 actuators
+  CHECK(lines[2] == "| film_hc | right_aileron | 0.50 | 4.00 | 4.00 | 0.00 | 0 | 1.25 | 5.50 | 5.50 | 0.00 | 0 |");
+  CHECK(lines[5] == "| mlp | rudder | 2.50 | 12.00 | 14.00 | 2.83 | 0 | 6.50 | 40.00 | 60.00 | 28.28 | 1 |");
+}
+
+TEST_CASE("eval: per-episode CSV round trip and malformed input", "[eval]") {
+  const auto recs = fixture();
+  const auto back = parse_episodes_csv(episodes_csv(recs), "x.csv");
+  REQUIRE(back.size() == recs.size());
+  CHECK(back[3].maxpe == 60.0);
+  CHECK(back[3].diverged);
+  CHECK_THROWS_WITH(parse_episodes_csv("policy,protocol,episode\nmlp,static\n", "bad.csv"),
+                    "bad.csv: line 2: expected 9 fields, got 2");
+}
+
+TEST_CASE("eval: worst-case episode and Fig. 2 points", "[eval]") {
+  const auto recs = fixture();
+  CHECK(worst_case(recs, "mlp", "flutter") == 3);
+  CHECK(worst_case(recs, "film_hc", "flutter") == 10);
+  CHECK(worst_case(recs, "nobody", "flutter") == -1);
+  const auto pts = maxpe_by_deflection(recs);
+  bool found = false;
+  for (const auto& p : pts)
+    if (p.policy == "mlp" && p.protocol == "flutter" && p.actuator == "rudder" && p.lam_bar == 0.5) {
+      CHECK(p.episodes == 2);
+      CHECK(p.maxpe_mean == Approx(40.0));
+      found = true;
+    }
+  CHECK(found);
+}

@@ -1,0 +1,284 @@
+// The training loop on Pendulum: seeding, exact resume, checkpoint robustness (in-process and through
+// the real binary with SIGKILL mid-write), and the [slow] learning regression (return > −250).
+#include <signal.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
+#include <torch/torch.h>
+#include <unistd.h>
+
+#include <catch2/catch.hpp>
+#include <chrono>
+#include <cstdlib>
+#include <fstream>
+#include <thread>
+
+#include "hyperrl/core/error.h"
+#include "hyperrl/nn/actor_critic.h"
+#include "hyperrl/rl/checkpoint.h"
+#include "hyperrl/rl/embedded.h"
+#include "hyperrl/rl/trainer.h"
+
+namespace rl = hyperrl::rl;
+
+namespace {
+
+// A tiny Pendulum run: 4 envs × 64 steps, 2 epochs of 4 minibatches.
+rl::ExperimentConfig tiny_pendulum(int64_t seed = 1) {
+  rl::ExperimentConfig c;
+  c.run.task = "pendulum";
+  c.run.seed = seed;
+  c.run.threads = 2;
+  c.model.hidden = {16, 16};
+  c.ppo.n_envs = 4;
+  c.ppo.n_steps = 64;
+  c.ppo.batch_size = 64;
+  c.ppo.n_epochs = 2;
+  c.ppo.lr = 1e-3;
+  c.ppo.gamma = 0.9;
+  c.ppo.total_timesteps = 100000;
+  c.ppo.eval_every = 0;
+  c.pendulum.max_steps = 50;  // several truncations per rollout
+  return c;
+}
+
+std::vector<torch::Tensor> params_of(rl::Trainer& t) {
+  std::vector<torch::Tensor> p;
+  for (const auto& x : t.model()->parameters()) p.push_back(x.detach().clone());
+  return p;
+}
+
+bool same(const std::vector<torch::Tensor>& a, const std::vector<torch::Tensor>& b) {
+  if (a.size() != b.size()) return false;
+  for (size_t i = 0; i < a.size(); ++i)
+    if (!torch::equal(a[i], b[i])) return false;
+  return true;
+}
+
+std::string temp_dir(const std::string& tag) {
+  std::string t = "/tmp/hyperrl_rl_test_" + tag + "_" + std::to_string(::getpid());
+  std::system(("rm -rf " + t).c_str());
+  return t;
+}
+
+bool exists(const std::string& p) {
+  struct stat st;
+  return ::stat(p.c_str(), &st) == 0;
+}
+
+}  // namespace
+
+TEST_CASE("same seed gives the same parameters after two iterations; another seed does not", "[rl]") {
+  rl::Trainer a(tiny_pendulum(1)), b(tiny_pendulum(1)), c(tiny_pendulum(2));
+  for (int i = 0; i < 2; ++i) {
+    a.iterate();
+    b.iterate();
+    c.iterate();
+  }
+  CHECK(a.num_timesteps() == 2 * 4 * 64);
+  CHECK(same(params_of(a), params_of(b)));
+  CHECK_FALSE(same(params_of(a), params_of(c)));
+}
+
+TEST_CASE("the worker count does not change the result", "[rl]") {
+  auto c1 = tiny_pendulum(3);
+  c1.run.threads = 1;
+  auto c2 = tiny_pendulum(3);
+  c2.run.threads = 2;
+  rl::Trainer a(c1), b(c2);
+  a.iterate();
+  b.iterate();
+  CHECK(same(params_of(a), params_of(b)));
+}
+
+TEST_CASE("torch and fast rollout inference train alike", "[rl]") {
+  auto cf = tiny_pendulum(4), ct = tiny_pendulum(4);
+  ct.ppo.rollout_inference = "torch";
+  rl::Trainer a(cf), b(ct);
+  const auto la = a.iterate(), lb = b.iterate();
+  // The two forwards differ by float rounding only; one update later the weights are still close.
+  const auto pa = params_of(a), pb = params_of(b);
+  for (size_t i = 0; i < pa.size(); ++i) CHECK((pa[i] - pb[i]).abs().max().item<float>() < 1e-3f);
+  CHECK(la.value_loss == Approx(lb.value_loss).epsilon(1e-3));
+}
+
+TEST_CASE("resume from a checkpoint equals the uninterrupted run bit for bit", "[rl]") {
+  rl::Trainer full(tiny_pendulum(5));
+  for (int i = 0; i < 4; ++i) full.iterate();
+
+  std::string bytes;
+  {
+    rl::Trainer first(tiny_pendulum(5));
+    first.iterate();
+    first.iterate();
+    bytes = first.checkpoint_bytes();
+  }
+  rl::Trainer second(tiny_pendulum(5));
+  second.load_checkpoint_bytes(bytes);
+  CHECK(second.iteration() == 2);
+  rl::IterationLog last;
+  second.iterate();
+  last = second.iterate();
+  CHECK(second.num_timesteps() == full.num_timesteps());
+  CHECK(same(params_of(full), params_of(second)));
+  // A resumed run also continues with the same optimiser state and logs the same statistics.
+  rl::Trainer again(tiny_pendulum(5));
+  again.load_checkpoint_bytes(full.checkpoint_bytes());
+  CHECK(same(params_of(again), params_of(full)));
+  CHECK(std::isfinite(last.ep_rew_mean));
+}
+
+TEST_CASE("a truncated or foreign checkpoint is refused with a clear error", "[rl]") {
+  rl::Trainer t(tiny_pendulum(6));
+  const std::string bytes = t.checkpoint_bytes();
+  CHECK_THROWS_AS(t.load_checkpoint_bytes(bytes.substr(0, bytes.size() / 2), "half.pt"),
+                  hyperrl::CheckpointError);
+  CHECK_THROWS_AS(t.load_checkpoint_bytes("not a checkpoint", "junk.pt"), hyperrl::CheckpointError);
+  auto other = tiny_pendulum(6);
+  other.ppo.n_envs = 8;
+  other.ppo.batch_size = 64;
+  rl::Trainer u(other);
+  CHECK_THROWS_AS(u.load_checkpoint_bytes(bytes, "four_envs.pt"), hyperrl::CheckpointError);
+}
+
+TEST_CASE("the run directory holds config, progress.csv with SB3 keys, checkpoint and weights", "[rl]") {
+  const std::string dir = temp_dir("rundir");
+  auto c = tiny_pendulum(7);
+  c.ppo.total_timesteps = 3 * 4 * 64;
+  c.ppo.eval_every = 2;
+  c.eval.episodes = 3;
+  rl::TrainerOptions o;
+  o.run_dir = dir;
+  {
+    rl::Trainer t(c, nullptr, o);
+    t.train();
+  }
+  for (const char* f : {"config.yaml", "progress.csv", "checkpoint.pt", "policy.weights", "best.weights"})
+    CHECK(exists(dir + "/" + f));
+  std::ifstream csv(dir + "/progress.csv");
+  std::string header, line;
+  std::getline(csv, header);
+  for (const char* key : {"rollout/ep_rew_mean", "rollout/ep_len_mean", "train/policy_gradient_loss",
+                          "train/value_loss", "train/entropy_loss", "train/approx_kl",
+                          "train/clip_fraction", "train/explained_variance", "train/std", "time/fps",
+                          "time/total_timesteps", "rollout/mpe_mean", "rollout/maxpe_mean",
+                          "rollout/termination_rate"})
+    CHECK(header.find(key) != std::string::npos);
+  int rows = 0;
+  while (std::getline(csv, line)) ++rows;
+  CHECK(rows == 3);
+  // A second fresh run into the same directory is refused (it would overwrite the run).
+  CHECK_THROWS_AS(
+      [&] {
+        rl::Trainer t(c, nullptr, o);
+        t.iterate();
+      }(),
+      hyperrl::Error);
+  // Resuming continues it: the CSV gets the new rows after the old ones.
+  {
+    auto t = rl::Trainer::resume(dir, {}, {"ppo.total_timesteps=1280"});
+    CHECK(t->iteration() == 3);
+    t->train();
+    CHECK(t->iteration() == 5);
+  }
+  std::ifstream csv2(dir + "/progress.csv");
+  rows = -1;
+  while (std::getline(csv2, line)) ++rows;
+  CHECK(rows == 5);
+  std::system(("rm -rf " + dir).c_str());
+}
+
+TEST_CASE("SIGKILL in the middle of a checkpoint write leaves the previous checkpoint loadable", "[e2e]") {
+  const std::string dir = temp_dir("sigkill");
+  const std::string exe = HYPERRL_BINARY;
+  // Iteration 1 writes checkpoint.pt normally; the run is resumed with the stall hook, so its next
+  // checkpoint write stops half-way through checkpoint.pt.tmp, where the test kills it.
+  const std::string common = " --set run.task=pendulum --set ppo.n_envs=4 --set ppo.n_steps=64"
+                             " --set ppo.batch_size=64 --set ppo.n_epochs=1 --set ppo.checkpoint_every=1"
+                             " --set ppo.eval_every=0 --set model.kind=mlp --set model.hyper_critic=false"
+                             " --set model.hidden=[16,16]";
+  const std::string first = exe + " train --iterations 1 --set run.out_dir=" + dir +
+                            " --set run.name=r" + common + " > " + dir + ".log1 2>&1";
+  REQUIRE(std::system(first.c_str()) == 0);
+  REQUIRE(exists(dir + "/r/checkpoint.pt"));
+  const std::string before = rl::read_file(dir + "/r/checkpoint.pt");
+
+  const pid_t pid = ::fork();
+  REQUIRE(pid >= 0);
+  if (pid == 0) {
+    ::setenv("HYPERRL_TEST_STALL_WRITE", "checkpoint.pt", 1);
+    const std::string log = dir + ".log2";
+    freopen(log.c_str(), "w", stdout);
+    freopen(log.c_str(), "a", stderr);
+    const std::string rdir = dir + "/r";
+    execl(exe.c_str(), exe.c_str(), "train", "--resume", rdir.c_str(), "--iterations", "3",
+          static_cast<char*>(nullptr));
+    _exit(127);
+  }
+  // Wait for the half-written temporary file, then kill the writer.
+  const std::string tmp = dir + "/r/checkpoint.pt.tmp";
+  bool seen = false;
+  for (int i = 0; i < 600 && !seen; ++i) {
+    struct stat st;
+    seen = ::stat(tmp.c_str(), &st) == 0 && st.st_size > 0;
+    if (!seen) std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
+  ::kill(pid, SIGKILL);
+  int status = 0;
+  ::waitpid(pid, &status, 0);
+  REQUIRE(seen);
+  CHECK(WIFSIGNALED(status));
+  // The old checkpoint is untouched and a run resumes from it.
+  CHECK(rl::read_file(dir + "/r/checkpoint.pt") == before);
+  auto t = rl::Trainer::resume(dir + "/r", {});
+  CHECK(t->iteration() == 1);
+  t->iterate();
+  CHECK(t->iteration() == 2);
+  std::system(("rm -rf " + dir + " " + dir + ".log1 " + dir + ".log2").c_str());
+}
+
+TEST_CASE("the embedded experiments are the files in experiments/", "[rl]") {
+  for (const std::string name : {"quick", "pendulum"}) {
+    const std::string text =
+        rl::read_file(std::string(HYPERRL_SOURCE_DIR) + "/experiments/" + name + ".yaml");
+    REQUIRE(rl::embedded_experiment(name) != nullptr);
+    CHECK(std::string(rl::embedded_experiment(name)) == text);
+  }
+}
+
+TEST_CASE("PPO learns Pendulum-v1: mean return above -250", "[slow]") {
+  auto cfg = hyperrl::config::load_file<rl::ExperimentConfig>(std::string(HYPERRL_SOURCE_DIR) +
+                                                              "/experiments/pendulum.yaml");
+  rl::Trainer t(cfg);
+  rl::IterationLog log;
+  double best = -1e9;
+  while (!t.finished()) {
+    log = t.iterate();
+    if (std::isfinite(log.ep_rew_mean)) best = std::max(best, log.ep_rew_mean);
+  }
+  WARN("Pendulum: final rollout/ep_rew_mean " << log.ep_rew_mean << " (best " << best << ") after "
+                                               << t.num_timesteps() << " steps");
+  CHECK(log.ep_rew_mean > -250.0);
+}
+
+TEST_CASE("the quick experiment trains two iterations through the binary, exports and flies", "[e2e]") {
+  const std::string dir = temp_dir("quick_e2e");
+  const std::string exe = HYPERRL_BINARY;
+  const std::string src = HYPERRL_SOURCE_DIR;
+  // Train (the built-in quick experiment, i.e. no file) for two iterations; it writes policy.pt.
+  const std::string train = "cd " + src + " && " + exe + " train --iterations 2 --set run.out_dir=" +
+                            dir + " --set ppo.eval_every=2 --set eval.episodes=4 > " + dir +
+                            ".train.log 2>&1";
+  REQUIRE(std::system(train.c_str()) == 0);
+  for (const char* f : {"config.yaml", "progress.csv", "checkpoint.pt", "policy.weights", "policy.pt"})
+    CHECK(exists(dir + "/quick/" + f));
+  // Export again from the run directory, then fly both TorchScript files on a few static episodes.
+  const std::string exp = "cd " + src + " && " + exe + " export " + dir + "/quick --out " + dir +
+                          "/exported.pt > " + dir + ".export.log 2>&1";
+  REQUIRE(std::system(exp.c_str()) == 0);
+  const std::string fly = "cd " + src + " && " + exe + " eval " + dir + "/quick/policy.pt " + dir +
+                          "/exported.pt --protocol static --episodes 4 --rows 4 --no-traces --out " +
+                          dir + "/eval > " + dir + ".eval.log 2>&1";
+  CHECK(std::system(fly.c_str()) == 0);
+  CHECK(exists(dir + "/eval"));
+  std::system(("rm -rf " + dir + " " + dir + ".*.log").c_str());
+}
