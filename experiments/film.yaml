@@ -1,6 +1,7 @@
 # FiLM hypernetwork actor, plain MLP critic (paper §IV-A; Table IV: 23,405 SB3-equivalent parameters).
 # `hyperrl info experiments/film.yaml` prints its parameter counts (paper Table IV), FLOPs and Lipschitz bound.
 model:
+  log_std_init: -1.0   # std 0.37 of the actuator range (SB3 default 0 crashes the airframe early; docs/assumptions.md)
   kind: film
   hyper_critic: false
   hidden: [64, 64]

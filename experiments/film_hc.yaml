@@ -1,6 +1,7 @@
 # FiLM hypernetwork actor and hyper-conditioned critic, FiLM + HC (Table IV: 31,510 SB3-equivalent parameters).
 # `hyperrl info experiments/film_hc.yaml` prints its parameter counts (paper Table IV), FLOPs and Lipschitz bound.
 model:
+  log_std_init: -1.0   # std 0.37 of the actuator range (SB3 default 0 crashes the airframe early; docs/assumptions.md)
   kind: film
   hyper_critic: true
   hidden: [64, 64]

@@ -1,6 +1,7 @@
 # LoRA(16) hypernetwork actor, plain MLP critic (Table IV: 19,629 SB3-equivalent parameters).
 # `hyperrl info experiments/lora16.yaml` prints its parameter counts (paper Table IV), FLOPs and Lipschitz bound.
 model:
+  log_std_init: -1.0   # std 0.37 of the actuator range (SB3 default 0 crashes the airframe early; docs/assumptions.md)
   kind: lora
   lora_rank: 16
   hyper_critic: false

@@ -1,6 +1,7 @@
 # LoRA(16) actor and hyper-conditioned critic, LoRA(16) + HC (Table IV: 23,958 SB3-equivalent parameters).
 # `hyperrl info experiments/lora16_hc.yaml` prints its parameter counts (paper Table IV), FLOPs and Lipschitz bound.
 model:
+  log_std_init: -1.0   # std 0.37 of the actuator range (SB3 default 0 crashes the airframe early; docs/assumptions.md)
   kind: lora
   lora_rank: 16
   hyper_critic: true

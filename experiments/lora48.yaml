@@ -1,6 +1,7 @@
 # LoRA(48) hypernetwork actor, plain MLP critic (paper §V-C: the unstable non-power-of-two rank).
 # `hyperrl info experiments/lora48.yaml` prints its parameter counts (paper Table IV), FLOPs and Lipschitz bound.
 model:
+  log_std_init: -1.0   # std 0.37 of the actuator range (SB3 default 0 crashes the airframe early; docs/assumptions.md)
   kind: lora
   lora_rank: 48
   hyper_critic: false

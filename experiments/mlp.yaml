@@ -1,6 +1,7 @@
 # MLP baseline: actor and critic 40-64-64 tanh on [obs, λ] (paper §IV-A; Table IV: 13,897 parameters).
 # `hyperrl info experiments/mlp.yaml` prints its parameter counts (paper Table IV), FLOPs and Lipschitz bound.
 model:
+  log_std_init: -1.0   # std 0.37 of the actuator range (SB3 default 0 crashes the airframe early; docs/assumptions.md)
   kind: mlp
   hidden: [64, 64]
   spectral_norm: false

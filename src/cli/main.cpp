@@ -6,6 +6,7 @@
 #include <iostream>
 
 #include "commands.h"
+#include "hyperrl/core/allocator.h"
 #include "hyperrl/core/error.h"
 #include "hyperrl/core/log.h"
 #include "hyperrl/core/version.h"
@@ -18,6 +19,7 @@ Globals& globals() {
 }  // namespace hyperrl::cli
 
 int main(int argc, char** argv) {
+  hyperrl::tune_allocator();
   // One BLAS thread: torch intra-op threads and our workers are the only parallelism (toolchain.md).
   setenv("OPENBLAS_NUM_THREADS", "1", 0);
   setenv("OMP_NUM_THREADS", "1", 0);

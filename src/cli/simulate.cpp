@@ -7,6 +7,7 @@
 #include "commands.h"
 #include "hyperrl/core/error.h"
 #include "hyperrl/env/flight_env.h"
+#include "hyperrl/env/trace.h"
 
 namespace hyperrl::cli {
 
@@ -49,40 +50,16 @@ void add_simulate_command(CLI::App& app) {
     e.reset(out);
     std::ofstream f(o->trace);
     if (!f) throw Error("cannot write " + o->trace);
-    f << "step,t_s,tau_s,pn,pe,pd,u,v,w,phi,theta,psi,p,q,r,dE,dAl,dAr,dR,n,"
-         "cmd_dE,cmd_dA,cmd_dR,cmd_n,ref_dE,ref_dA,ref_dR,ref_n,pn_ref,pe_ref,pd_ref,"
-         "chi,chi_ref,psi_ref,phi_ref,theta_ref,kappa,gamma,airspeed,alpha,beta,path_error,"
-         "lam_fail_Ar,lam_val_Ar,lam_fail_Al,lam_val_Al,lam_fail_R,lam_val_R,"
-         "gust_u,gust_v,gust_w,wind_n,wind_e,wind_d,dCX,dCY,dCZ,dCl,dCm,dCn,reward\n";
-    auto row = [&](const env::RowSnapshot& s) {
-      char b[64];
-      auto put = [&](double v) {
-        std::snprintf(b, sizeof b, ",%.10g", v);
-        f << b;
-      };
-      f << s.step;
-      put(s.time_s);
-      put(s.tau_s);
-      for (double v : s.x) put(v);
-      for (double v : s.cmd) put(v);
-      for (double v : s.cmd_ref) put(v);
-      for (double v : s.p_ref) put(v);
-      put(s.chi), put(s.chi_ref), put(s.psi_ref), put(s.phi_ref), put(s.theta_ref);
-      put(s.kappa), put(s.gamma), put(s.airspeed), put(s.alpha), put(s.beta), put(s.path_error);
-      for (double v : s.lam) put(v);
-      for (double v : s.gust_body) put(v);
-      for (double v : s.wind_steady) put(v);
-      for (double v : s.delta_C) put(v);
-      put(s.reward);
-      f << "\n";
-    };
+    auto row = [&](const env::RowSnapshot& snap) { f << env::trace_row(snap); };
+    f << env::trace_header();
     const env::ScenarioSpec spec = e.scenario(0);
     row(e.snapshot(0));
     std::vector<env::EpisodeInfo> done;
+    e.set_capture_final(true);
     while (done.empty()) {
       e.step(act.data(), out);
       done = e.take_finished();
-      if (done.empty()) row(e.snapshot(0));
+      row(done.empty() ? e.snapshot(0) : e.final_snapshot(0));
     }
     const env::EpisodeInfo& d = done.front();
     std::printf("episode %lld (%s, %s, lambda %.3f, onset step %lld): %lld steps, end %s, "

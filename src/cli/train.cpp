@@ -7,6 +7,8 @@
 #include <iostream>
 
 #include "commands.h"
+#include "hyperrl/export/metadata.h"
+#include "hyperrl/sim/aircraft.h"
 #include "hyperrl/core/error.h"
 #include "hyperrl/export/torchscript.h"
 #include "hyperrl/nn/actor_critic.h"
@@ -63,7 +65,12 @@ void add_train_command(CLI::App& app) {
     trainer->train(o->iterations, [] { return g_stop.load(); });
     std::signal(SIGINT, SIG_DFL);
     const auto& dims = trainer->model()->dims();
-    exporter::ExportMetadata meta = exporter::default_metadata(dims);
+    // The flight task records its observation layout, scales and action scaling in the module.
+    const auto& ecfg = trainer->config();
+    exporter::ExportMetadata meta =
+        ecfg.run.task == "flight"
+            ? exporter::flight_metadata(ecfg.env, sim::load_aircraft(ecfg.env.aircraft))
+            : exporter::default_metadata(dims);
     meta.source = trainer->run_dir() + "/checkpoint.pt";
     const auto paths = exporter::export_policy(*trainer->model(), meta, trainer->run_dir() + "/policy.pt");
     std::cout << "trained " << trainer->num_timesteps() << " steps; TorchScript policy: " << paths.module

@@ -93,6 +93,8 @@ struct FreeDeleter {
 
 }  // namespace
 
+RowSnapshot snapshot_of(const FlightVecEnv::Impl& m, std::size_t i);
+
 struct FlightVecEnv::Impl {
   EnvConfig cfg;
   sim::Aircraft ac;
@@ -116,6 +118,7 @@ struct FlightVecEnv::Impl {
   RngLanes rng_dry, rng_dc, rng_noise;
   DrydenLanes dl;
   std::vector<RowMeta> meta;
+  std::vector<RowSnapshot> final_snaps;  // [N] last step of the episode that just ended (when captured)
   std::vector<Path> paths;
   std::vector<EpisodeInfo> pending;
   std::vector<uint8_t> has_pending;
@@ -756,6 +759,7 @@ struct FlightVecEnv::Impl {
       info.lam_bar = m.spec.lam_bar;
       has_pending[i] = 1;
       m.cause = cause;
+      if (!final_snaps.empty()) final_snaps[i] = snapshot_of(*this, i);
       reset_row(i);
       write_row(i, out);
     }
@@ -958,8 +962,10 @@ bool FlightVecEnv::all_done() const {
 }
 
 RowSnapshot FlightVecEnv::snapshot(int row) const {
-  const Impl& m = *impl_;
-  const std::size_t i = static_cast<std::size_t>(row);
+  return snapshot_of(*impl_, static_cast<std::size_t>(row));
+}
+
+RowSnapshot snapshot_of(const FlightVecEnv::Impl& m, std::size_t i) {
   RowSnapshot s;
   const RowMeta& r = m.meta[i];
   s.active = r.active != 0;
@@ -999,6 +1005,14 @@ RowSnapshot FlightVecEnv::snapshot(int row) const {
   s.reward = m.d[kReward][i];
   for (int j = 0; j < kObsDim; ++j) s.obs[j] = m.o[j][i];
   return s;
+}
+
+void FlightVecEnv::set_capture_final(bool on) {
+  impl_->final_snaps.assign(on ? impl_->N : 0, RowSnapshot{});
+}
+const RowSnapshot& FlightVecEnv::final_snapshot(int row) const {
+  if (impl_->final_snaps.empty()) throw Error("final_snapshot: call set_capture_final(true) first");
+  return impl_->final_snaps[static_cast<std::size_t>(row)];
 }
 
 const ScenarioSpec& FlightVecEnv::scenario(int row) const { return impl_->meta[row].spec; }

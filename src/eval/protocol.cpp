@@ -10,6 +10,7 @@
 
 #include "hyperrl/core/error.h"
 #include "hyperrl/env/flight_env.h"
+#include "hyperrl/env/trace.h"
 #include "hyperrl/export/torchscript.h"
 #include "hyperrl/nn/actor_critic.h"
 #include "hyperrl/nn/fast_actor.h"
@@ -185,45 +186,20 @@ int64_t write_trace(Policy& policy, const env::EnvConfig& cfg, const ProtocolOpt
 
   std::ofstream f(path);
   if (!f) throw Error("cannot write trace '" + path + "'");
-  f << "t,pn,pe,pd,u,v,w,phi,theta,psi,p,q,r,dE,dAl,dAr,dR,n,"
-       "cmd_dE,cmd_dA,cmd_dR,cmd_n,ref_dE,ref_dA,ref_dR,ref_n,"
-       "ref_pn,ref_pe,ref_pd,chi,chi_ref,airspeed,alpha,beta,kappa,gamma,"
-       "lam_fail_ra,lam_val_ra,lam_fail_la,lam_val_la,lam_fail_r,lam_val_r,"
-       "wind_n,wind_e,wind_d,gust_u,gust_v,gust_w,path_error,reward\n";
-  auto row = [&](const env::RowSnapshot& s) {
-    char buf[64];
-    auto put = [&](double v) {
-      std::snprintf(buf, sizeof buf, "%.9g,", v);
-      f << buf;
-    };
-    put(s.time_s);
-    for (double v : s.x) put(v);
-    for (double v : s.cmd) put(v);
-    for (double v : s.cmd_ref) put(v);
-    for (double v : s.p_ref) put(v);
-    put(s.chi);
-    put(s.chi_ref);
-    put(s.airspeed);
-    put(s.alpha);
-    put(s.beta);
-    put(s.kappa);
-    put(s.gamma);
-    for (double v : s.lam) put(v);
-    for (double v : s.wind_steady) put(v);
-    for (double v : s.gust_body) put(v);
-    put(s.path_error);
-    std::snprintf(buf, sizeof buf, "%.9g\n", s.reward);
-    f << buf;
-  };
+  f << env::trace_header();
+  auto row = [&](const env::RowSnapshot& s) { f << env::trace_row(s); };
+  venv.set_capture_final(true);
   int64_t steps = 0;
   row(venv.snapshot(0));
   while (!venv.all_done()) {
     policy.act(b.obs.data(), b.lam.data(), 1, b.act.data());
     venv.step(b.act.data(), out);
-    (void)venv.take_finished();
-    if (!venv.row_active(0)) break;
-    row(venv.snapshot(0));
     ++steps;
+    if (!venv.take_finished().empty()) {
+      row(venv.final_snapshot(0));  // the episode's last step, before the reset
+      break;
+    }
+    row(venv.snapshot(0));
   }
   return steps;
 }

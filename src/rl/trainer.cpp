@@ -4,7 +4,6 @@
 #include "hyperrl/rl/trainer.h"
 
 #include <ATen/Parallel.h>
-#include <malloc.h>
 #include <spdlog/spdlog.h>
 #include <sys/stat.h>
 #include <torch/torch.h>
@@ -161,10 +160,6 @@ static std::unique_ptr<env::VecEnv> make_eval_env(const ExperimentConfig& cfg, c
 void configure_threads(const RunConfig& run) {
   static std::once_flag once;
   std::call_once(once, [&] {
-    // Keep freed tensor buffers in the heap: with glibc's default (dynamic mmap threshold, trim at
-    // 128 KiB) every batch-4096 activation is a fresh mmap + page faults, 2-9x slower updates.
-    mallopt(M_MMAP_THRESHOLD, 256 << 20);
-    mallopt(M_TRIM_THRESHOLD, 1 << 30);
     at::set_num_threads(run.torch_threads);
     try {
       at::set_num_interop_threads(1);

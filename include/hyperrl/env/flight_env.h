@@ -105,6 +105,11 @@ class FlightVecEnv final : public VecEnv {
   /// True when no row is active.
   bool all_done() const;
   RowSnapshot snapshot(int row) const;
+  /// Keeps, for every row, the snapshot of the last step of the episode that ended there (taken
+  /// before the auto-reset), so traces include the final step. Off by default (costs a copy per end).
+  void set_capture_final(bool on);
+  /// The last step of the episode that most recently ended in `row` (needs set_capture_final).
+  const RowSnapshot& final_snapshot(int row) const;
   const ScenarioSpec& scenario(int row) const;
   const Path& path(int row) const;
   int64_t episode_index(int row) const;

@@ -1,0 +1,43 @@
+// Episode trace CSV: the columns of trace_header(), one line per step.
+#include "hyperrl/env/trace.h"
+
+#include <cstdio>
+
+namespace hyperrl::env {
+
+const std::string& trace_header() {
+  static const std::string h =
+      "step,t_s,tau_s,pn,pe,pd,u,v,w,phi,theta,psi,p,q,r,dE,dAl,dAr,dR,n,"
+      "cmd_dE,cmd_dA,cmd_dR,cmd_n,ref_dE,ref_dA,ref_dR,ref_n,pn_ref,pe_ref,pd_ref,"
+      "chi,chi_ref,psi_ref,phi_ref,theta_ref,kappa,gamma,airspeed,alpha,beta,path_error,"
+      "lam_fail_Ar,lam_val_Ar,lam_fail_Al,lam_val_Al,lam_fail_R,lam_val_R,"
+      "gust_u,gust_v,gust_w,wind_n,wind_e,wind_d,dCX,dCY,dCZ,dCl,dCm,dCn,reward\n";
+  return h;
+}
+
+std::string trace_row(const RowSnapshot& s) {
+  std::string line = std::to_string(s.step);
+  char b[64];
+  auto put = [&](double v) {
+    std::snprintf(b, sizeof b, ",%.10g", v);
+    line += b;
+  };
+  put(s.time_s);
+  put(s.tau_s);
+  for (double v : s.x) put(v);
+  for (double v : s.cmd) put(v);
+  for (double v : s.cmd_ref) put(v);
+  for (double v : s.p_ref) put(v);
+  for (double v : {s.chi, s.chi_ref, s.psi_ref, s.phi_ref, s.theta_ref, s.kappa, s.gamma, s.airspeed,
+                   s.alpha, s.beta, s.path_error})
+    put(v);
+  for (double v : s.lam) put(v);
+  for (double v : s.gust_body) put(v);
+  for (double v : s.wind_steady) put(v);
+  for (double v : s.delta_C) put(v);
+  put(s.reward);
+  line += '\n';
+  return line;
+}
+
+}  // namespace hyperrl::env

@@ -1,0 +1,94 @@
+// eval protocols: identical episode sets across policies and runs; the worst-case trace.
+#include <catch2/catch.hpp>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "hyperrl/env/env_config.h"
+#include "hyperrl/eval/protocol.h"
+
+using namespace hyperrl;
+
+namespace {
+// Constant small action: a policy that flies differently from trim.
+class ConstantPolicy final : public eval::Policy {
+ public:
+  void act(const float*, const float*, int n, float* a) override {
+    for (int i = 0; i < n * 4; ++i) a[i] = (i % 4 == 1) ? 0.05f : 0.0f;
+  }
+};
+env::EnvConfig short_config() {
+  env::EnvConfig c;
+  c.aircraft = std::string(HYPERRL_SOURCE_DIR) + "/configs/aircraft/cz150_surrogate.yaml";
+  c.episode_s = 4.0;  // 100 steps: enough for a flutter onset in the first 70 %
+  return c;
+}
+}  // namespace
+
+TEST_CASE("eval: every policy flies the identical episode set, every run", "[eval]") {
+  const env::EnvConfig cfg = short_config();
+  for (env::Protocol proto : {env::Protocol::kStatic, env::Protocol::kFlutter}) {
+    eval::ProtocolOptions o;
+    o.protocol = proto;
+    o.episodes = 12;
+    o.rows = 5;  // several episodes per row
+    o.threads = 2;
+    auto trim = eval::trim_policy();
+    ConstantPolicy other;
+    other.set_label("const");
+    const auto a = eval::run_protocol(*trim, cfg, o);
+    const auto b = eval::run_protocol(other, cfg, o);
+    o.rows = 12;
+    o.threads = 1;
+    const auto c = eval::run_protocol(*trim, cfg, o);
+    REQUIRE(a.size() == 12);
+    REQUIRE(b.size() == 12);
+    REQUIRE(c.size() == 12);
+    bool some_differ = false;
+    for (std::size_t i = 0; i < a.size(); ++i) {
+      CHECK(a[i].episode == static_cast<int64_t>(i));
+      CHECK(a[i].actuator == b[i].actuator);
+      CHECK(a[i].lam_bar == b[i].lam_bar);
+      // the same policy on another batch layout and thread count: bit-identical metrics
+      CHECK(a[i].mpe == c[i].mpe);
+      CHECK(a[i].maxpe == c[i].maxpe);
+      some_differ |= a[i].mpe != b[i].mpe;
+    }
+    CHECK(some_differ);  // the two policies really flew differently
+  }
+}
+
+TEST_CASE("eval: the worst-case trace is the episode with the largest MaxPE", "[eval]") {
+  const env::EnvConfig cfg = short_config();
+  eval::ProtocolOptions o;
+  o.protocol = env::Protocol::kStatic;
+  o.episodes = 8;
+  auto trim = eval::trim_policy();
+  const auto recs = eval::run_protocol(*trim, cfg, o);
+  const int64_t w = eval::worst_case(recs, "trim", "static");
+  REQUIRE(w >= 0);
+  for (const auto& r : recs) CHECK(r.maxpe <= recs[static_cast<std::size_t>(w)].maxpe);
+  const std::string path = (std::filesystem::temp_directory_path() / "hyperrl_worst_trace.csv").string();
+  const int64_t steps = eval::write_trace(*trim, cfg, o, recs[static_cast<std::size_t>(w)].episode, path);
+  CHECK(steps > 0);
+  // The trace's largest path error is the record's MaxPE (same episode, same stream).
+  std::ifstream in(path);
+  std::string header;
+  std::getline(in, header);
+  std::vector<std::string> cols;
+  std::stringstream hs(header);
+  for (std::string c; std::getline(hs, c, ',');) cols.push_back(c);
+  const auto col = std::find(cols.begin(), cols.end(), "path_error") - cols.begin();
+  REQUIRE(col < static_cast<long>(cols.size()));
+  double trace_max = 0;
+  for (std::string line; std::getline(in, line);) {
+    std::stringstream ls(line);
+    std::string f;
+    for (long i = 0; i <= col; ++i) std::getline(ls, f, ',');
+    trace_max = std::max(trace_max, std::stod(f));
+  }
+  CHECK(trace_max == Approx(recs[static_cast<std::size_t>(w)].maxpe).epsilon(1e-6));
+  std::filesystem::remove(path);
+}
