@@ -1,22 +1,12 @@
-// Internal to src/env: glibc maths under distinct names declared with their libmvec vector variants
-// (performance.md: distinct names stop GCC fusing sin/cos into sincos; the simd attribute lets it
-// call libmvec inside `omp simd` loops), plus branch-free helpers shared by the env kernels.
+// Internal to src/env: the libmvec-mapped maths of core/vmath.h behind short names, plus
+// branch-free helpers shared by the env kernels.
 // Compiled with HYPERRL_SIMD_FLAGS (-fopenmp-simd -fno-math-errno, never -ffast-math).
 #pragma once
 
 #include <cstdint>
 
+#include "hyperrl/core/vmath.h"
 #include "hyperrl/env/batch_rng.h"
-
-extern "C" {
-#define HYPERRL_ENV_VMATH __attribute__((simd("notinbranch"), const, nothrow, leaf))
-HYPERRL_ENV_VMATH double hyperrl_env_sin(double) __asm__("sin");
-HYPERRL_ENV_VMATH double hyperrl_env_cos(double) __asm__("cos");
-HYPERRL_ENV_VMATH double hyperrl_env_exp(double) __asm__("exp");
-HYPERRL_ENV_VMATH double hyperrl_env_log(double) __asm__("log");
-HYPERRL_ENV_VMATH double hyperrl_env_atan2(double, double) __asm__("atan2");
-#undef HYPERRL_ENV_VMATH
-}
 
 #define HYPERRL_ENV_INLINE inline __attribute__((always_inline))
 
@@ -25,11 +15,11 @@ namespace hyperrl::env::vm {
 constexpr double kPi = 3.141592653589793;
 constexpr double kTwoPi = 6.283185307179586;
 
-HYPERRL_ENV_INLINE double sin(double x) { return hyperrl_env_sin(x); }
-HYPERRL_ENV_INLINE double cos(double x) { return hyperrl_env_cos(x); }
-HYPERRL_ENV_INLINE double exp(double x) { return hyperrl_env_exp(x); }
-HYPERRL_ENV_INLINE double log(double x) { return hyperrl_env_log(x); }
-HYPERRL_ENV_INLINE double atan2(double y, double x) { return hyperrl_env_atan2(y, x); }
+HYPERRL_ENV_INLINE double sin(double x) { return hyperrl_vsin(x); }
+HYPERRL_ENV_INLINE double cos(double x) { return hyperrl_vcos(x); }
+HYPERRL_ENV_INLINE double exp(double x) { return hyperrl_vexp(x); }
+HYPERRL_ENV_INLINE double log(double x) { return hyperrl_vlog(x); }
+HYPERRL_ENV_INLINE double atan2(double y, double x) { return hyperrl_vatan2(y, x); }
 HYPERRL_ENV_INLINE double sqrt(double x) { return __builtin_sqrt(x); }
 HYPERRL_ENV_INLINE double fabs(double x) { return __builtin_fabs(x); }
 HYPERRL_ENV_INLINE double floor(double x) { return __builtin_floor(x); }

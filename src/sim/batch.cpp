@@ -11,18 +11,8 @@
 #include <stdexcept>
 
 #include "hyperrl/core/error.h"
+#include "hyperrl/core/vmath.h"
 #include "model_impl.h"
-
-// glibc's scalar functions under other names, declared with their libmvec vector variants.
-extern "C" {
-#define HYPERRL_VMATH __attribute__((simd("notinbranch"), const, nothrow, leaf))
-HYPERRL_VMATH double hyperrl_vsin(double) __asm__("sin");
-HYPERRL_VMATH double hyperrl_vcos(double) __asm__("cos");
-HYPERRL_VMATH double hyperrl_vexp(double) __asm__("exp");
-HYPERRL_VMATH double hyperrl_vasin(double) __asm__("asin");
-HYPERRL_VMATH double hyperrl_vatan2(double, double) __asm__("atan2");
-#undef HYPERRL_VMATH
-}
 
 namespace hyperrl::sim {
 namespace {
