@@ -138,15 +138,15 @@ std::unique_ptr<env::VecEnv> make_env(const ExperimentConfig& cfg) {
   return std::make_unique<env::FlightVecEnv>(ec, o);
 }
 
-// The fixed evaluation set: a separate env, one episode per row, keyed by env.eval_seed.
+// The fixed validation set: a separate env, one episode per row, keyed by eval.seed.
 static std::unique_ptr<env::VecEnv> make_eval_env(const ExperimentConfig& cfg, const env::VecEnv& train) {
   if (cfg.run.task == "pendulum")
     return std::make_unique<env::PendulumVecEnv>(
-        cfg.eval.episodes, static_cast<uint64_t>(cfg.env.eval_seed), cfg.pendulum);
+        cfg.eval.episodes, static_cast<uint64_t>(cfg.eval.seed), cfg.pendulum);
   const auto* flight = dynamic_cast<const env::FlightVecEnv*>(&train);
   env::FlightEnvOptions o;
   o.num_envs = cfg.eval.episodes;
-  o.seed = static_cast<uint64_t>(cfg.env.eval_seed);
+  o.seed = static_cast<uint64_t>(cfg.eval.seed);
   o.threads = cfg.run.threads;
   o.protocol = "static";
   o.first_episode = 0;

@@ -33,12 +33,18 @@ struct RunConfig {
 
 /// `eval:` section: the periodic evaluation during training (every ppo.eval_every iterations), on a
 /// fixed episode set run deterministically (the Gaussian mean), keeping the best model.
-/// The set's episodes are keyed by env.eval_seed (independent of run.seed), so every evaluation of
-/// every run sees the same episodes; flight runs the static-failure protocol without the 25 m stop.
+/// The set's episodes are keyed by eval.seed (independent of run.seed), so every evaluation of every
+/// run sees the same episodes; flight runs the static-failure protocol without the 25 m stop. The
+/// seed differs from env.eval_seed on purpose: the best model is chosen on a validation set that is
+/// not part of the sets `hyperrl eval` reports.
 struct TrainEvalConfig {
-  int episodes = 30;  // episodes in the fixed set (one per row, run in parallel), >= 1
+  int episodes = 30;       // episodes in the fixed set (one per row, run in parallel), >= 1
+  int64_t seed = 1000003;  // seed of the validation set, != env.eval_seed
 
-  void visit(config::Visitor& v) { v.field("episodes", episodes, config::range(1, 100000)); }
+  void visit(config::Visitor& v) {
+    v.field("episodes", episodes, config::range(1, 100000));
+    v.field("seed", seed, config::non_negative());
+  }
 };
 
 /// The whole experiment file.
