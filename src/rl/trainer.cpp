@@ -176,17 +176,24 @@ void configure_threads(const RunConfig& run) {
                  run.threads, run.torch_threads, hw);
 }
 
+// Loads a checkpoint archive and checks its format tag; c10::Error passes to the caller.
+static void open_checkpoint(torch::serialize::InputArchive& ar, const std::string& bytes,
+                            const std::string& what) {
+  ar.load_from(bytes.data(), bytes.size());
+  c10::IValue v;
+  ar.read("format", v);
+  if (!v.isString() || v.toStringRef() != kCheckpointFormat)
+    throw CheckpointError(what + ": not a hyperrl checkpoint (format mismatch)");
+}
+
 ExperimentConfig checkpoint_config(const std::string& checkpoint_path,
                                    const std::vector<std::string>& overrides) {
   const std::string bytes = read_file(checkpoint_path);
   std::string yaml;
   try {
     torch::serialize::InputArchive ar;
-    ar.load_from(bytes.data(), bytes.size());
+    open_checkpoint(ar, bytes, checkpoint_path);
     c10::IValue v;
-    ar.read("format", v);
-    if (!v.isString() || v.toStringRef() != kCheckpointFormat)
-      throw CheckpointError(checkpoint_path + ": not a hyperrl checkpoint (format mismatch)");
     ar.read("config", v);
     yaml = v.toStringRef();
   } catch (const c10::Error& e) {
@@ -671,11 +678,7 @@ void Trainer::load_checkpoint_bytes(const std::string& bytes, const std::string&
   Impl& m = *impl_;
   try {
     torch::serialize::InputArchive ar;
-    ar.load_from(bytes.data(), bytes.size());
-    c10::IValue v;
-    ar.read("format", v);
-    if (!v.isString() || v.toStringRef() != kCheckpointFormat)
-      throw CheckpointError(what + ": not a hyperrl checkpoint (format mismatch)");
+    open_checkpoint(ar, bytes, what);
     // A fresh tensor per key: InputArchive::read into a defined tensor would set_() it in place.
     const auto get = [&](const char* key) {
       torch::Tensor x;
