@@ -257,7 +257,10 @@ class Reader final : public Visitor {
   void field(std::string_view key, int& v, const Rule& rule) override {
     int64_t t = v;
     field(key, t, rule);
-    if (t >= INT32_MIN && t <= INT32_MAX) v = static_cast<int>(t);
+    if (t < INT32_MIN || t > INT32_MAX)  // reported, never dropped for the default
+      fail(key, "must fit in a 32-bit integer, got " + std::to_string(t));
+    else
+      v = static_cast<int>(t);
   }
   void field(std::string_view key, int64_t& v, const Rule& rule) override {
     scalar(key, rule, [&](const YAML::Node& n, const std::string& text) -> std::string {

@@ -88,6 +88,11 @@ TEST_CASE("config: --set overrides go through the same checks", "[unit][config]"
   CHECK(o.n_envs == 16);
 }
 
+TEST_CASE("config: an int field that overflows is an error, not a silent default", "[unit][config]") {
+  CHECK(problems_of("n_envs: 3000000000\n") ==
+        "x.yaml: 1 problem\n  n_envs (line 1): must fit in a 32-bit integer, got 3000000000");
+}
+
 TEST_CASE("config: cross-field checks from visit()", "[unit][config]") {
   CHECK(problems_of("n_envs: 1\nppo: {kind: lora}\n") ==
         "x.yaml: 1 problem\n  n_envs (line 1): lora needs n_envs >= 2");
