@@ -14,13 +14,13 @@ run:
   seed: 1
   threads: 2
   torch_threads: 1
-ppo:                   # the quick experiment's settings (docs/assumptions.md, PPO), run 10x longer
+ppo:                   # the quick experiment's settings, run 10x longer with a linear lr (docs/assumptions.md, PPO)
   n_envs: 64
   n_steps: 64
   batch_size: 1024
   n_epochs: 5
   lr: 3.0e-4
-  lr_schedule: constant
+  lr_schedule: linear  # annealed to 0 (CleanRL default); constant lr drifts after ~3 M steps (docs/assumptions.md)
   gamma: 0.99
   gae_lambda: 0.95
   clip_range: 0.2

@@ -1,35 +1,46 @@
 #!/usr/bin/env bash
 # Trains all nine paper variants, evaluates them on the identical 1000-episode static and flutter
 # sets, writes Tables I–IV and the figures.
-#   tools/reproduce_paper.sh [--seeds K] [--episodes E] [--out DIR] [--set k=v]...
+#   tools/reproduce_paper.sh [--seeds K] [--episodes E] [--jobs J] [--out DIR] [--set k=v]...
+# --jobs J trains J runs at once, each with one env worker (run.threads=1; results are identical at
+# any thread count). On 2 cores --jobs 2 is ~1.6x faster: PPO's update is single-threaded.
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 bin=${HYPERRL:-$root/build/src/cli/hyperrl}
-seeds=1 episodes=1000 out=reproduction
+seeds=1 episodes=1000 jobs=1 out=reproduction
 sets=()
 while [ $# -gt 0 ]; do
   case "$1" in
     --seeds) seeds=$2; shift 2 ;;
     --episodes) episodes=$2; shift 2 ;;
+    --jobs) jobs=$2; shift 2 ;;
     --out) out=$2; shift 2 ;;
     --set) sets+=(--set "$2"); shift 2 ;;
-    -h|--help) sed -n '2,4p' "$0"; exit 0 ;;
+    -h|--help) sed -n '2,6p' "$0"; exit 0 ;;
     *) echo "reproduce_paper: unknown option $1" >&2; exit 2 ;;
   esac
 done
+[[ "$jobs" =~ ^[1-9][0-9]*$ ]] || { echo "reproduce_paper: --jobs must be a positive integer, got '$jobs'" >&2; exit 2; }
+mkdir -p "$out" && out=$(cd "$out" && pwd)
+cd "$root"   # the experiment files name the aircraft relative to the project root
 [ -x "$bin" ] || { echo "reproduce_paper: $bin not found; build first" >&2; exit 2; }
+[ "$jobs" -gt 1 ] && sets=(--set run.threads=1 "${sets[@]}")
+mkdir -p "$out/runs"
 variants=(mlp film film_hc lora8 lora16 lora16_hc lora32 lora48 lora64)
-runs=()
+runs=() failed=0
 for v in "${variants[@]}"; do
   for s in $(seq 1 "$seeds"); do
     name="${v}_s${s}"
-    if [ -f "$out/runs/$name/policy.weights" ]; then echo "reproduce_paper: $name done, skipping"; else
-      "$bin" train "$root/experiments/$v.yaml" --set run.seed="$s" --set run.name="$name" \
-        --set run.out_dir="$out/runs" "${sets[@]}"
-    fi
     runs+=("$out/runs/$name")
+    if [ -f "$out/runs/$name/policy.weights" ]; then echo "reproduce_paper: $name done, skipping"; continue; fi
+    while [ "$(jobs -rp | wc -l)" -ge "$jobs" ]; do wait -n || failed=1; done
+    "$bin" train "$root/experiments/$v.yaml" --set run.seed="$s" --set run.name="$name" \
+      --set run.out_dir="$out/runs" "${sets[@]}" >"$out/runs/$name.log" 2>&1 &
+    echo "reproduce_paper: training $name (log $out/runs/$name.log)"
   done
 done
+while [ "$(jobs -rp | wc -l)" -gt 0 ]; do wait -n || failed=1; done
+[ "$failed" -eq 0 ] || { echo "reproduce_paper: a training run failed; see $out/runs/*.log" >&2; exit 1; }
 "$bin" eval "${runs[@]}" --protocol static,flutter --episodes "$episodes" --out "$out/eval"
 "$bin" report "${runs[@]}" --eval "$out/eval" --out "$out/report"
 /usr/bin/python3 "$root/tools/plot_fig2.py" "$out/eval/maxpe_by_deflection.csv" "$out/report/fig2_maxpe.png"
