@@ -7,3 +7,5 @@ if(HYPERRL_NATIVE)
   # GCC 12 tunes this CPU (znver3 tuning) for 128-bit vectors; the batch kernel wants 8 lanes.
   set_source_files_properties(batch.cpp PROPERTIES COMPILE_OPTIONS "-mprefer-vector-width=512")
 endif()
+# Relative aircraft paths fall back to the source tree (find_aircraft_file).
+set_source_files_properties(aircraft.cpp PROPERTIES COMPILE_DEFINITIONS "HYPERRL_DATA_DIR=\"${PROJECT_SOURCE_DIR}\"")

@@ -3,6 +3,7 @@
 #include "hyperrl/sim/aircraft.h"
 
 #include <cmath>
+#include <filesystem>
 
 namespace hyperrl::sim {
 namespace {
@@ -171,8 +172,20 @@ double Aircraft::actuator_max(int a) const {
   }
 }
 
+std::string find_aircraft_file(const std::string& path) {
+  namespace fs = std::filesystem;
+  const fs::path p(path);
+  std::error_code ec;
+  if (p.is_absolute() || fs::exists(p, ec)) return path;
+#ifdef HYPERRL_DATA_DIR
+  const fs::path in_project = fs::path(HYPERRL_DATA_DIR) / p;
+  if (fs::exists(in_project, ec)) return in_project.string();
+#endif
+  return path;  // not found anywhere: load_file reports it under the name given
+}
+
 Aircraft load_aircraft(const std::string& path, const std::vector<std::string>& overrides) {
-  return Aircraft(config::load_file<AircraftParams>(path, overrides, /*strict=*/true));
+  return Aircraft(config::load_file<AircraftParams>(find_aircraft_file(path), overrides, /*strict=*/true));
 }
 
 }  // namespace hyperrl::sim

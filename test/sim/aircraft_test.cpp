@@ -2,6 +2,7 @@
 // constants.
 #include <catch2/catch.hpp>
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 
@@ -46,6 +47,20 @@ TEST_CASE("both aircraft files load strictly; derived values are computed once",
   CHECK(ac.G5 == Approx((1.10 - 0.53) / 0.65));
   CHECK(simtest::aerosonde().p.name == "aerosonde_mavsim");
   CHECK(simtest::aerosonde().p.Cl_dA == 0.17);
+}
+
+TEST_CASE("a relative aircraft path resolves from any working directory", "[unit][sim]") {
+  namespace fs = std::filesystem;
+  const fs::path cwd = fs::current_path();
+  fs::current_path(fs::temp_directory_path());  // no configs/ here
+  const std::string found = find_aircraft_file("configs/aircraft/cz150_surrogate.yaml");
+  const std::string missing = find_aircraft_file("configs/aircraft/no_such_airframe.yaml");
+  const std::string name = load_aircraft("configs/aircraft/cz150_surrogate.yaml").p.name;
+  fs::current_path(cwd);
+  CHECK(fs::equivalent(found, fs::path(HYPERRL_SOURCE_DIR) / "configs/aircraft/cz150_surrogate.yaml"));
+  CHECK(missing == "configs/aircraft/no_such_airframe.yaml");  // reported under the name given
+  CHECK(name == "cz150_surrogate");
+  CHECK(find_aircraft_file("/abs/olute.yaml") == "/abs/olute.yaml");
 }
 
 TEST_CASE("a missing aircraft parameter is an error with file and line", "[unit][sim]") {

@@ -81,7 +81,7 @@ struct StepProfile {
 class FlightVecEnv final : public VecEnv {
  public:
   FlightVecEnv(const EnvConfig& cfg, const sim::Aircraft& aircraft, const FlightEnvOptions& opt);
-  /// Loads cfg.aircraft (relative paths are taken from the working directory).
+  /// Loads cfg.aircraft (a relative path: the working directory, then the source tree).
   FlightVecEnv(const EnvConfig& cfg, const FlightEnvOptions& opt);
   ~FlightVecEnv() override;
   FlightVecEnv(const FlightVecEnv&) = delete;

@@ -100,6 +100,10 @@ struct Aircraft {
 
 /// Loads an aircraft file through the config layer (strict: every parameter required; unknown,
 /// missing or out-of-range keys raise config::ConfigError with file and line).
+/// A relative `path` is looked up in the working directory, then in the project's source tree (so
+/// `configs/aircraft/cz150_surrogate.yaml`, every config's default, works from any directory).
 Aircraft load_aircraft(const std::string& path, const std::vector<std::string>& overrides = {});
+/// Where load_aircraft() reads `path` from (the path itself when it is found nowhere).
+std::string find_aircraft_file(const std::string& path);
 
 }  // namespace hyperrl::sim
