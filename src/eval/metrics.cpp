@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <regex>
 #include <set>
 #include <sstream>
 
@@ -109,11 +110,14 @@ std::vector<EpisodeRecord> parse_episodes_csv(const std::string& text, const std
   return out;
 }
 
-// Policies and actuators in first-seen order of the summary keys, actuators in the paper's order.
+// Policies in the paper's variant order (then others by name), actuators in the paper's order.
 static std::vector<std::string> policies_of(const std::map<SummaryKey, Summary>& s) {
   std::vector<std::string> p;
   for (const auto& [k, v] : s)
     if (std::find(p.begin(), p.end(), std::get<0>(k)) == p.end()) p.push_back(std::get<0>(k));
+  std::stable_sort(p.begin(), p.end(), [](const std::string& a, const std::string& b) {
+    return paper_rank(variant_of(a)) < paper_rank(variant_of(b));
+  });
   return p;
 }
 static std::vector<std::string> actuators_of(const std::map<SummaryKey, Summary>& s) {
@@ -173,6 +177,105 @@ std::string deflection_csv(const std::vector<DeflectionPoint>& points) {
   for (const auto& d : points)
     o << d.policy << ',' << d.protocol << ',' << d.actuator << ',' << num(d.lam_bar) << ','
       << d.episodes << ',' << num(d.maxpe_mean) << '\n';
+  return o.str();
+}
+
+std::string variant_of(const std::string& label) {
+  static const std::regex seed_suffix("^(.*)_s[0-9]+$");
+  std::smatch m;
+  return std::regex_match(label, m, seed_suffix) ? m[1].str() : label;
+}
+
+int paper_rank(const std::string& variant) {
+  static const char* paper[] = {"mlp",    "film",   "film_hc", "lora8", "lora16",
+                                "lora16_hc", "lora32", "lora48",  "lora64"};
+  for (int i = 0; i < 9; ++i)
+    if (variant == paper[i]) return i;
+  return 9;
+}
+
+std::vector<EpisodeRecord> pool_seeds(const std::vector<EpisodeRecord>& records) {
+  std::vector<EpisodeRecord> out = records;
+  for (auto& r : out) r.policy = variant_of(r.policy);
+  return out;
+}
+
+namespace {
+// Per variant: the runs (seeds) in first-seen order, each run's all-actuator MaxPE mean per protocol
+// (NaN where the run has no such episodes), and all runs' divergences.
+struct SeedRows {
+  std::vector<std::string> variants;
+  std::map<std::string, std::vector<std::string>> runs;
+  std::map<std::pair<std::string, std::string>, double> maxpe;  // (run, protocol) -> mean MaxPE
+  std::map<std::string, int64_t> divergences;                    // variant -> count
+};
+SeedRows seed_rows(const std::vector<EpisodeRecord>& records) {
+  SeedRows s;
+  std::map<std::pair<std::string, std::string>, std::pair<int64_t, double>> acc;
+  for (const auto& r : records) {
+    const std::string v = variant_of(r.policy);
+    if (!s.runs.count(v)) s.variants.push_back(v);
+    auto& rs = s.runs[v];
+    if (std::find(rs.begin(), rs.end(), r.policy) == rs.end()) rs.push_back(r.policy);
+    auto& a = acc[{r.policy, r.protocol}];
+    a.first += 1;
+    a.second += r.maxpe;
+    s.divergences[v] += r.diverged ? 1 : 0;
+  }
+  for (const auto& [k, a] : acc) s.maxpe[k] = a.second / static_cast<double>(a.first);
+  return s;
+}
+// Mean and range over the runs of one variant that have the protocol.
+struct Stat {
+  std::vector<double> v;
+  double mean() const {
+    double t = 0;
+    for (double x : v) t += x;
+    return v.empty() ? std::nan("") : t / static_cast<double>(v.size());
+  }
+};
+Stat protocol_stat(const SeedRows& s, const std::string& variant, const std::string& protocol) {
+  Stat st;
+  for (const auto& run : s.runs.at(variant)) {
+    auto it = s.maxpe.find({run, protocol});
+    if (it != s.maxpe.end()) st.v.push_back(it->second);
+  }
+  return st;
+}
+}  // namespace
+
+std::string seed_spread_markdown(const std::vector<EpisodeRecord>& records) {
+  const SeedRows s = seed_rows(records);
+  std::ostringstream o;
+  o << "| variant | seeds | static MaxPE (all actuators) | flutter MaxPE (all actuators) | static MaxPE per seed "
+       "| flutter MaxPE per seed | divergences |\n"
+       "|---|---:|---:|---:|---|---|---:|\n";
+  for (const auto& v : s.variants) {
+    const Stat st = protocol_stat(s, v, "static"), fl = protocol_stat(s, v, "flutter");
+    auto list = [](const Stat& x) {
+      std::string t;
+      for (double y : x.v) t += (t.empty() ? "" : ", ") + fmt(y);
+      return t.empty() ? std::string("–") : t;
+    };
+    auto mean = [](const Stat& x) { return x.v.empty() ? std::string("–") : fmt(x.mean()); };
+    o << "| " << v << " | " << s.runs.at(v).size() << " | " << mean(st) << " | " << mean(fl) << " | "
+      << list(st) << " | " << list(fl) << " | " << s.divergences.at(v) << " |\n";
+  }
+  return o.str();
+}
+
+std::string seed_spread_csv(const std::vector<EpisodeRecord>& records) {
+  const SeedRows s = seed_rows(records);
+  std::ostringstream o;
+  o << "variant,run,static_maxpe,flutter_maxpe\n";
+  for (const auto& v : s.variants)
+    for (const auto& run : s.runs.at(v)) {
+      auto get = [&](const char* p) {
+        auto it = s.maxpe.find({run, p});
+        return it == s.maxpe.end() ? std::string() : num(it->second);
+      };
+      o << v << ',' << run << ',' << get("static") << ',' << get("flutter") << '\n';
+    }
   return o.str();
 }
 

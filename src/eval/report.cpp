@@ -7,7 +7,6 @@
 #include <filesystem>
 #include <fstream>
 #include <limits>
-#include <regex>
 #include <sstream>
 
 #include "hyperrl/core/error.h"
@@ -18,12 +17,6 @@
 namespace hyperrl::eval {
 
 namespace fs = std::filesystem;
-
-std::string variant_of(const std::string& label) {
-  static const std::regex seed_suffix("^(.*)_s[0-9]+$");
-  std::smatch m;
-  return std::regex_match(label, m, seed_suffix) ? m[1].str() : label;
-}
 
 namespace {
 
@@ -117,19 +110,14 @@ std::map<std::string, RudderCells> rudder_cells(const std::vector<RunFacts>& run
   return out;
 }
 
-// Variants in a stable order: the paper's, then any others.
+// Variants in the paper's order, then any others in first-seen order.
 std::vector<std::string> variant_order(const std::vector<RunFacts>& runs) {
-  const std::vector<std::string> paper = {"mlp", "film", "film_hc", "lora8", "lora16", "lora16_hc",
-                                          "lora32", "lora48", "lora64"};
   std::vector<std::string> seen;
   for (const auto& r : runs)
     if (std::find(seen.begin(), seen.end(), r.variant) == seen.end()) seen.push_back(r.variant);
-  std::vector<std::string> out;
-  for (const auto& p : paper)
-    if (std::find(seen.begin(), seen.end(), p) != seen.end()) out.push_back(p);
-  for (const auto& v : seen)
-    if (std::find(out.begin(), out.end(), v) == out.end()) out.push_back(v);
-  return out;
+  std::stable_sort(seen.begin(), seen.end(),
+                   [](const std::string& a, const std::string& b) { return paper_rank(a) < paper_rank(b); });
+  return seen;
 }
 const RunFacts* first_of(const std::vector<RunFacts>& runs, const std::string& variant) {
   for (const auto& r : runs)
@@ -199,6 +187,17 @@ RunFacts run_facts(const std::string& run_dir) {
 
 Report make_report(const std::vector<RunFacts>& runs, const std::vector<EpisodeRecord>& records) {
   Report rep;
+  std::vector<EpisodeRecord> mine;  // the given runs' episodes (an eval directory may hold more)
+  for (const auto& r : records)
+    if (std::any_of(runs.begin(), runs.end(), [&](const RunFacts& f) { return f.label == r.policy; }))
+      mine.push_back(r);
+  if (!mine.empty()) {
+    const auto pooled = summarise(pool_seeds(mine));
+    rep.table1_md = table1_markdown(pooled);
+    rep.table1_csv = table1_csv(pooled);
+    rep.seeds_md = seed_spread_markdown(mine);
+    rep.seeds_csv = seed_spread_csv(mine);
+  }
   const auto variants = variant_order(runs);
   const auto cells = rudder_cells(runs, records);
 

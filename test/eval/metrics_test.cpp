@@ -48,9 +48,9 @@ TEST_CASE("eval: Table I Markdown layout", "[eval]") {
   std::istringstream in(md);
   std::vector<std::string> lines;
   for (std::string l; std::getline(in, l);) lines.push_back(l);
-  REQUIRE(lines.size() == 6);  // header, rule, 2 policies × 2 actuators
-  CHECK(lines[2] == "| film_hc | right_aileron | 0.50 | 4.00 | 4.00 | 0.00 | 0 | 1.25 | 5.50 | 5.50 | 0.00 | 0 |");
-  CHECK(lines[5] == "| mlp | rudder | 2.50 | 12.00 | 14.00 | 2.83 | 0 | 6.50 | 40.00 | 60.00 | 28.28 | 1 |");
+  REQUIRE(lines.size() == 6);  // header, rule, 2 policies × 2 actuators, in the paper's order
+  CHECK(lines[4] == "| film_hc | right_aileron | 0.50 | 4.00 | 4.00 | 0.00 | 0 | 1.25 | 5.50 | 5.50 | 0.00 | 0 |");
+  CHECK(lines[3] == "| mlp | rudder | 2.50 | 12.00 | 14.00 | 2.83 | 0 | 6.50 | 40.00 | 60.00 | 28.28 | 1 |");
 }
 
 TEST_CASE("eval: per-episode CSV round trip and malformed input", "[eval]") {
@@ -77,4 +77,36 @@ TEST_CASE("eval: worst-case episode and Fig. 2 points", "[eval]") {
       found = true;
     }
   CHECK(found);
+}
+
+TEST_CASE("eval: seeds pool into one Table I row per variant, with the seed spread", "[eval]") {
+  // Two seeds of "mlp" on the same set: seed 2 has every MaxPE doubled and no divergence.
+  std::vector<EpisodeRecord> recs;
+  for (const auto& r : fixture()) {
+    if (r.policy != "mlp") continue;
+    EpisodeRecord a = r, b = r;
+    a.policy = "mlp_s1";
+    b.policy = "mlp_s2";
+    b.maxpe *= 2.0;
+    b.diverged = false;
+    recs.push_back(a);
+    recs.push_back(b);
+  }
+  CHECK(variant_of("lora16_hc_s12") == "lora16_hc");
+  CHECK(variant_of("lora16_hc") == "lora16_hc");
+  CHECK(variant_of("mlp_sx") == "mlp_sx");
+  const auto s = summarise(pool_seeds(recs));
+  REQUIRE(s.size() == 4);  // mlp × {static, flutter} × {rudder, right_aileron}
+  const Summary& f = s.at({"mlp", "flutter", "rudder"});
+  CHECK(f.episodes == 4);
+  CHECK(f.maxpe_mean == Approx(60.0));  // mean of seed means 40 and 80
+  CHECK(f.maxpe_worst == 120.0);        // worst over both seeds
+  CHECK(f.divergences == 1);
+  // Seed spread: all-actuator mean MaxPE per seed. Seed 1 static (10+14+5)/3, flutter (60+20+6.5)/3.
+  const std::string md = seed_spread_markdown(recs);
+  CHECK(md.find("| mlp | 2 | 14.50 | 43.25 | 9.67, 19.33 | 28.83, 57.67 | 1 |") != std::string::npos);
+  CHECK(seed_spread_csv(recs) ==
+        "variant,run,static_maxpe,flutter_maxpe\n"
+        "mlp,mlp_s1,9.6666666666666661,28.833333333333332\n"
+        "mlp,mlp_s2,19.333333333333332,57.666666666666664\n");
 }

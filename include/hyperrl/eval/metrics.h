@@ -76,6 +76,23 @@ std::string table1_csv(const std::map<SummaryKey, Summary>& s);
 /// Fig. 2 data as CSV.
 std::string deflection_csv(const std::vector<DeflectionPoint>& points);
 
+/// "lora16_s2" -> "lora16"; labels without a seed suffix are returned unchanged.
+std::string variant_of(const std::string& label);
+
+/// Position of a variant in the paper's order (mlp, film, film_hc, lora8, lora16, lora16_hc, lora32,
+/// lora48, lora64); 9 for any other. Tables list policies in this order.
+int paper_rank(const std::string& variant);
+
+/// Records relabelled to their variant. Every seed flies the same episode set, so a summary of the
+/// pooled records holds, per variant, the mean over seeds (MPE, MaxPE), the worst case over seeds,
+/// the SD over all seeds' episodes and the total divergences.
+std::vector<EpisodeRecord> pool_seeds(const std::vector<EpisodeRecord>& records);
+
+/// Seed spread per variant: all-actuator average MaxPE of each seed (run) for static and flutter,
+/// with the mean over seeds, and the divergences of all seeds. Markdown and CSV.
+std::string seed_spread_markdown(const std::vector<EpisodeRecord>& records);
+std::string seed_spread_csv(const std::vector<EpisodeRecord>& records);
+
 /// Index of the record with the largest MaxPE for `policy` in `protocol` (-1 if none).
 int64_t worst_case(const std::vector<EpisodeRecord>& records, const std::string& policy,
                    const std::string& protocol);

@@ -31,12 +31,11 @@ struct RunFacts {
 /// Reads a run directory (or a weights / TorchScript-side weights file). Throws CheckpointError.
 RunFacts run_facts(const std::string& run_dir);
 
-/// "lora16_s2" -> "lora16"; labels without a seed suffix are returned unchanged.
-std::string variant_of(const std::string& label);
-
 /// Tables from run facts and evaluated episodes (records may hold several seeds per variant: each
 /// cell is then the mean over seeds, followed by the min–max range in brackets).
 struct Report {
+  std::string table1_md, table1_csv;     // Table I pooled over seeds (pool_seeds), per variant
+  std::string seeds_md, seeds_csv;       // seed spread of the all-actuator MaxPE (seed_spread_*)
   std::string table2_md, table2_csv;     // HC vs non-HC under rudder failures
   std::string table3_md, table3_csv;     // LoRA ranks under rudder failures, with Lipschitz bounds
   std::string table4_md, table4_csv;     // parameters, actor FLOPs, training time per iteration
