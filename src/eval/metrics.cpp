@@ -158,6 +158,17 @@ std::string table1_markdown(const std::map<SummaryKey, Summary>& s) {
       o << " |\n";
     }
   }
+  // Nominal episodes (no failure) in a table of their own.
+  bool nominal = false;
+  for (const auto& [k, v] : s) nominal = nominal || std::get<1>(k) == "nominal";
+  if (nominal) {
+    o << "\n| policy | nominal MPE | nominal MaxPE | nominal WC | nominal SD | nominal div. |\n"
+      << "|---|---:|---:|---:|---:|---:|\n";
+    for (const auto& p : policies_of(s))
+      if (const Summary* x = find(s, p, "nominal", "none"))
+        o << "| " << p << " | " << fmt(x->mpe_mean) << " | " << fmt(x->maxpe_mean) << " | "
+          << fmt(x->maxpe_worst) << " | " << fmt(x->maxpe_sd) << " | " << x->divergences << " |\n";
+  }
   return o.str();
 }
 

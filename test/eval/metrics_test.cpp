@@ -53,6 +53,24 @@ TEST_CASE("eval: Table I Markdown layout", "[eval]") {
   CHECK(lines[3] == "| mlp | rudder | 2.50 | 12.00 | 14.00 | 2.83 | 0 | 6.50 | 40.00 | 60.00 | 28.28 | 1 |");
 }
 
+TEST_CASE("eval: nominal episodes get a table of their own", "[eval]") {
+  std::vector<EpisodeRecord> recs = fixture();
+  EpisodeRecord n;
+  n.policy = "mlp";
+  n.protocol = "nominal";
+  n.actuator = "none";
+  for (double e : {3.0, 5.0}) {
+    n.mpe = e / 2;
+    n.maxpe = e;
+    recs.push_back(n);
+  }
+  const std::string md = table1_markdown(summarise(recs));
+  CHECK(md.find("| policy | nominal MPE | nominal MaxPE | nominal WC | nominal SD | nominal div. |") !=
+        std::string::npos);
+  CHECK(md.find("| mlp | 2.00 | 4.00 | 5.00 | 1.41 | 0 |") != std::string::npos);
+  CHECK(table1_markdown(summarise(fixture())).find("nominal") == std::string::npos);
+}
+
 TEST_CASE("eval: per-episode CSV round trip and malformed input", "[eval]") {
   const auto recs = fixture();
   const auto back = parse_episodes_csv(episodes_csv(recs), "x.csv");
