@@ -2,7 +2,8 @@
 """Paper Fig. 2: average MaxPE against stuck deflection per actuator, static and flutter.
 
 Usage: tools/plot_fig2.py EVAL_DIR/maxpe_by_deflection.csv OUT.png
-Reads the CSV written by `hyperrl eval` (policy,protocol,actuator,lam_bar,episodes,maxpe_mean).
+Reads the CSV written by `hyperrl eval` (one curve per run) or by `hyperrl report` (one per
+variant, pooled over seeds); columns policy,protocol,actuator,lam_bar,episodes,maxpe_mean.
 """
 import csv
 import sys

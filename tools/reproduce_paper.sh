@@ -43,5 +43,5 @@ while [ "$(jobs -rp | wc -l)" -gt 0 ]; do wait -n || failed=1; done
 [ "$failed" -eq 0 ] || { echo "reproduce_paper: a training run failed; see $out/runs/*.log" >&2; exit 1; }
 "$bin" eval "${runs[@]}" --protocol static,flutter --episodes "$episodes" --out "$out/eval"
 "$bin" report "${runs[@]}" --eval "$out/eval" --out "$out/report"
-/usr/bin/python3 "$root/tools/plot_fig2.py" "$out/eval/maxpe_by_deflection.csv" "$out/report/fig2_maxpe.png"
+/usr/bin/python3 "$root/tools/plot_fig2.py" "$out/report/maxpe_by_deflection.csv" "$out/report/fig2_maxpe.png"
 echo "reproduce_paper: tables in $out/report, figures beside them"

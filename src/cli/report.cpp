@@ -41,6 +41,7 @@ void add_report_command(CLI::App& app) {
     const std::pair<const char*, const std::string*> files[] = {
         {"table1.md", &rep.table1_md},       {"table1.csv", &rep.table1_csv},
         {"seeds.md", &rep.seeds_md},         {"seeds.csv", &rep.seeds_csv},
+        {"maxpe_by_deflection.csv", &rep.fig2_csv},
         {"table2.md", &rep.table2_md},       {"table2.csv", &rep.table2_csv},
         {"table3.md", &rep.table3_md},       {"table3.csv", &rep.table3_csv},
         {"table4.md", &rep.table4_md},       {"table4.csv", &rep.table4_csv},

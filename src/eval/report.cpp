@@ -197,6 +197,7 @@ Report make_report(const std::vector<RunFacts>& runs, const std::vector<EpisodeR
     rep.table1_csv = table1_csv(pooled);
     rep.seeds_md = seed_spread_markdown(mine);
     rep.seeds_csv = seed_spread_csv(mine);
+    rep.fig2_csv = deflection_csv(maxpe_by_deflection(pool_seeds(mine)));
   }
   const auto variants = variant_order(runs);
   const auto cells = rudder_cells(runs, records);
