@@ -205,6 +205,22 @@ int paper_rank(const std::string& variant) {
   return 9;
 }
 
+double Spread::mean() const {
+  double t = 0;
+  for (double x : v) t += x;
+  return v.empty() ? std::nan("") : t / static_cast<double>(v.size());
+}
+
+std::string Spread::md(int prec) const {
+  if (v.empty()) return "–";
+  std::string s = fmt(mean(), prec);
+  if (v.size() > 1) {
+    const auto [lo, hi] = std::minmax_element(v.begin(), v.end());
+    s += " [" + fmt(*lo, prec) + "–" + fmt(*hi, prec) + "]";
+  }
+  return s;
+}
+
 std::vector<EpisodeRecord> pool_seeds(const std::vector<EpisodeRecord>& records) {
   std::vector<EpisodeRecord> out = records;
   for (auto& r : out) r.policy = variant_of(r.policy);
@@ -236,17 +252,9 @@ SeedRows seed_rows(const std::vector<EpisodeRecord>& records) {
   for (const auto& [k, a] : acc) s.maxpe[k] = a.second / static_cast<double>(a.first);
   return s;
 }
-// Mean and range over the runs of one variant that have the protocol.
-struct Stat {
-  std::vector<double> v;
-  double mean() const {
-    double t = 0;
-    for (double x : v) t += x;
-    return v.empty() ? std::nan("") : t / static_cast<double>(v.size());
-  }
-};
-Stat protocol_stat(const SeedRows& s, const std::string& variant, const std::string& protocol) {
-  Stat st;
+// The all-actuator MaxPE of each run of `variant` that has the protocol.
+Spread protocol_stat(const SeedRows& s, const std::string& variant, const std::string& protocol) {
+  Spread st;
   for (const auto& run : s.runs.at(variant)) {
     auto it = s.maxpe.find({run, protocol});
     if (it != s.maxpe.end()) st.v.push_back(it->second);
@@ -262,13 +270,13 @@ std::string seed_spread_markdown(const std::vector<EpisodeRecord>& records) {
        "| flutter MaxPE per seed | divergences |\n"
        "|---|---:|---:|---:|---|---|---:|\n";
   for (const auto& v : s.variants) {
-    const Stat st = protocol_stat(s, v, "static"), fl = protocol_stat(s, v, "flutter");
-    auto list = [](const Stat& x) {
+    const Spread st = protocol_stat(s, v, "static"), fl = protocol_stat(s, v, "flutter");
+    auto list = [](const Spread& x) {
       std::string t;
       for (double y : x.v) t += (t.empty() ? "" : ", ") + fmt(y);
       return t.empty() ? std::string("–") : t;
     };
-    auto mean = [](const Stat& x) { return x.v.empty() ? std::string("–") : fmt(x.mean()); };
+    auto mean = [](const Spread& x) { return x.v.empty() ? std::string("–") : fmt(x.mean()); };
     o << "| " << v << " | " << s.runs.at(v).size() << " | " << mean(st) << " | " << mean(fl) << " | "
       << list(st) << " | " << list(fl) << " | " << s.divergences.at(v) << " |\n";
   }

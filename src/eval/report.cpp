@@ -50,12 +50,6 @@ void read_progress(const fs::path& csv, RunFacts* f) {
   if (std::isfinite(n)) f->timesteps = static_cast<int64_t>(n);
 }
 
-std::string fmt(double v, int prec = 2) {
-  if (!std::isfinite(v)) return "–";
-  char b[64];
-  std::snprintf(b, sizeof b, "%.*f", prec, v);
-  return b;
-}
 std::string num(double v) {
   char b[64];
   std::snprintf(b, sizeof b, "%.10g", v);
@@ -69,25 +63,6 @@ std::string thousands(int64_t v) {
   }
   return out;
 }
-
-// Mean over seeds, with the [min–max] range when there is more than one.
-struct Spread {
-  std::vector<double> v;
-  double mean() const {
-    double s = 0;
-    for (double x : v) s += x;
-    return v.empty() ? std::numeric_limits<double>::quiet_NaN() : s / static_cast<double>(v.size());
-  }
-  std::string md(int prec = 2) const {
-    if (v.empty()) return "–";
-    std::string s = fmt(mean(), prec);
-    if (v.size() > 1) {
-      const auto [lo, hi] = std::minmax_element(v.begin(), v.end());
-      s += " [" + fmt(*lo, prec) + "–" + fmt(*hi, prec) + "]";
-    }
-    return s;
-  }
-};
 
 // Per-variant, per-protocol rudder MPE/MaxPE spreads over seeds.
 struct RudderCells {

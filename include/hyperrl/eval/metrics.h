@@ -83,6 +83,14 @@ std::string variant_of(const std::string& label);
 /// lora48, lora64); 9 for any other. Tables list policies in this order.
 int paper_rank(const std::string& variant);
 
+/// Values over seeds: their mean (NaN when empty), and "mean [min–max]" for tables ("–" when empty,
+/// no range for a single value).
+struct Spread {
+  std::vector<double> v;
+  double mean() const;
+  std::string md(int prec = 2) const;
+};
+
 /// Records relabelled to their variant. Every seed flies the same episode set, so a summary of the
 /// pooled records holds, per variant, the mean over seeds (MPE, MaxPE), the worst case over seeds,
 /// the SD over all seeds' episodes and the total divergences.
