@@ -21,25 +21,26 @@ while [ $# -gt 0 ]; do
   esac
 done
 [[ "$jobs" =~ ^[1-9][0-9]*$ ]] || { echo "reproduce_paper: --jobs must be a positive integer, got '$jobs'" >&2; exit 2; }
-mkdir -p "$out" && out=$(cd "$out" && pwd)
-cd "$root"   # the experiment files name the aircraft relative to the project root
+mkdir -p "$out"
 [ -x "$bin" ] || { echo "reproduce_paper: $bin not found; build first" >&2; exit 2; }
 [ "$jobs" -gt 1 ] && sets=(--set run.threads=1 "${sets[@]}")
 mkdir -p "$out/runs"
 variants=(mlp film film_hc lora8 lora16 lora16_hc lora32 lora48 lora64)
-runs=() failed=0
+runs=() pids=() failed=0
+trap 'kill $(jobs -rp) 2>/dev/null || true' INT TERM
 for v in "${variants[@]}"; do
   for s in $(seq 1 "$seeds"); do
     name="${v}_s${s}"
     runs+=("$out/runs/$name")
     if [ -f "$out/runs/$name/policy.weights" ]; then echo "reproduce_paper: $name done, skipping"; continue; fi
-    while [ "$(jobs -rp | wc -l)" -ge "$jobs" ]; do wait -n || failed=1; done
+    while [ "$(jobs -rp | wc -l)" -ge "$jobs" ]; do wait -n || true; done
     "$bin" train "$root/experiments/$v.yaml" --set run.seed="$s" --set run.name="$name" \
       --set run.out_dir="$out/runs" "${sets[@]}" >"$out/runs/$name.log" 2>&1 &
+    pids+=($!)
     echo "reproduce_paper: training $name (log $out/runs/$name.log)"
   done
 done
-while [ "$(jobs -rp | wc -l)" -gt 0 ]; do wait -n || failed=1; done
+for p in "${pids[@]}"; do wait "$p" || failed=1; done  # every run's status, even one that ended early
 [ "$failed" -eq 0 ] || { echo "reproduce_paper: a training run failed; see $out/runs/*.log" >&2; exit 1; }
 "$bin" eval "${runs[@]}" --protocol static,flutter --episodes "$episodes" --out "$out/eval"
 "$bin" report "${runs[@]}" --eval "$out/eval" --out "$out/report"

@@ -36,6 +36,7 @@ void add_report_command(CLI::App& app) {
       records.insert(records.end(), recs.begin(), recs.end());
     }
     const eval::Report rep = eval::make_report(runs, records);
+    for (const auto& w : rep.warnings) std::cerr << "report: warning: " << w << "\n";
     const fs::path out(o->out);
     fs::create_directories(out);
     const std::pair<const char*, const std::string*> files[] = {
@@ -50,7 +51,7 @@ void add_report_command(CLI::App& app) {
       std::ofstream f(out / name);
       if (!(f << *text)) throw Error("report: cannot write '" + (out / name).string() + "'");
     }
-    if (!rep.table1_md.empty())
+    if (!records.empty())
       std::cout << "## Table I over seeds (mean; WC the worst of all seeds)\n\n" << rep.table1_md
                 << "\n## Seed spread (all actuators)\n\n" << rep.seeds_md << "\n";
     std::cout << "## Table II: HC vs non-HC (rudder)\n\n" << rep.table2_md

@@ -52,6 +52,7 @@ std::vector<DeflectionPoint> maxpe_by_deflection(const std::vector<EpisodeRecord
 }
 
 static std::string fmt(double v, int prec = 2) {
+  if (!std::isfinite(v)) return "–";
   char buf[64];
   std::snprintf(buf, sizeof buf, "%.*f", prec, v);
   return buf;
@@ -139,9 +140,12 @@ static const Summary* find(const std::map<SummaryKey, Summary>& s, const std::st
 
 std::string table1_markdown(const std::map<SummaryKey, Summary>& s) {
   std::ostringstream o;
-  o << "| policy | actuator | static MPE | static MaxPE | static WC | static SD | static div. "
-       "| flutter MPE | flutter MaxPE | flutter WC | flutter SD | flutter div. |\n";
-  o << "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
+  bool failures = s.empty();  // an empty summary still gets the header
+  for (const auto& [k, v] : s) failures = failures || std::get<1>(k) != "nominal";
+  if (failures)
+    o << "| policy | actuator | static MPE | static MaxPE | static WC | static SD | static div. "
+         "| flutter MPE | flutter MaxPE | flutter WC | flutter SD | flutter div. |\n"
+         "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
   for (const auto& p : policies_of(s)) {
     for (const auto& a : actuators_of(s)) {
       const Summary* st = find(s, p, "static", a);
@@ -162,7 +166,7 @@ std::string table1_markdown(const std::map<SummaryKey, Summary>& s) {
   bool nominal = false;
   for (const auto& [k, v] : s) nominal = nominal || std::get<1>(k) == "nominal";
   if (nominal) {
-    o << "\n| policy | nominal MPE | nominal MaxPE | nominal WC | nominal SD | nominal div. |\n"
+    o << (failures ? "\n" : "") << "| policy | nominal MPE | nominal MaxPE | nominal WC | nominal SD | nominal div. |\n"
       << "|---|---:|---:|---:|---:|---:|\n";
     for (const auto& p : policies_of(s))
       if (const Summary* x = find(s, p, "nominal", "none"))
@@ -250,6 +254,8 @@ SeedRows seed_rows(const std::vector<EpisodeRecord>& records) {
     s.divergences[v] += r.diverged ? 1 : 0;
   }
   for (const auto& [k, a] : acc) s.maxpe[k] = a.second / static_cast<double>(a.first);
+  std::stable_sort(s.variants.begin(), s.variants.end(),
+                   [](const std::string& a, const std::string& b) { return paper_rank(a) < paper_rank(b); });
   return s;
 }
 // The all-actuator MaxPE of each run of `variant` that has the protocol.
@@ -267,7 +273,7 @@ std::string seed_spread_markdown(const std::vector<EpisodeRecord>& records) {
   const SeedRows s = seed_rows(records);
   std::ostringstream o;
   o << "| variant | seeds | static MaxPE (all actuators) | flutter MaxPE (all actuators) | static MaxPE per seed "
-       "| flutter MaxPE per seed | divergences |\n"
+       "| flutter MaxPE per seed | divergences (all protocols) |\n"
        "|---|---:|---:|---:|---|---|---:|\n";
   for (const auto& v : s.variants) {
     const Spread st = protocol_stat(s, v, "static"), fl = protocol_stat(s, v, "flutter");

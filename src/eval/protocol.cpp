@@ -56,14 +56,6 @@ class TrimPolicy final : public Policy {
   }
 };
 
-std::string label_of(const std::string& path) {
-  fs::path p(path);
-  if (p.filename().empty()) p = p.parent_path();  // trailing slash
-  std::string stem = fs::is_directory(p) ? p.filename().string() : p.stem().string();
-  if (stem.size() > 8 && stem.substr(stem.size() - 8) == ".weights") stem.resize(stem.size() - 8);
-  return stem;
-}
-
 bool is_torchscript(const std::string& path) {
   // TorchScript archives are zip files whose first entry is <name>/data.pkl or similar.
   std::ifstream in(path, std::ios::binary);
@@ -73,6 +65,14 @@ bool is_torchscript(const std::string& path) {
 }
 
 }  // namespace
+
+std::string policy_label(const std::string& path) {
+  fs::path p(path);
+  if (p.filename().empty()) p = p.parent_path();  // trailing slash
+  std::string stem = fs::is_directory(p) ? p.filename().string() : p.stem().string();
+  if (stem.size() > 8 && stem.substr(stem.size() - 8) == ".weights") stem.resize(stem.size() - 8);
+  return stem;
+}
 
 std::unique_ptr<Policy> load_policy(const std::string& path) {
   if (!fs::exists(path)) throw CheckpointError("policy '" + path + "' does not exist");
@@ -92,7 +92,7 @@ std::unique_ptr<Policy> load_policy(const std::string& path) {
                             std::to_string(lp.dims.act) + ")");
     policy = std::make_unique<SnapshotPolicy>(lp.model->actor_snapshot());
   }
-  policy->set_label(label_of(path));
+  policy->set_label(policy_label(path));
   return policy;
 }
 

@@ -8,8 +8,10 @@
 #include <fstream>
 #include <limits>
 #include <sstream>
+#include <tuple>
 
 #include "hyperrl/core/error.h"
+#include "hyperrl/eval/protocol.h"
 #include "hyperrl/export/torchscript.h"
 #include "hyperrl/nn/actor_critic.h"
 #include "hyperrl/nn/analysis.h"
@@ -138,7 +140,7 @@ RunFacts run_facts(const std::string& run_dir) {
   RunFacts f;
   fs::path p(run_dir);
   if (p.filename().empty()) p = p.parent_path();
-  f.label = fs::is_directory(p) ? p.filename().string() : p.stem().string();
+  f.label = policy_label(run_dir);
   f.variant = variant_of(f.label);
   const std::string weights = exporter::find_policy_weights(run_dir);
   nn::LoadedPolicy lp = nn::load_policy(weights);
@@ -162,18 +164,35 @@ RunFacts run_facts(const std::string& run_dir) {
 
 Report make_report(const std::vector<RunFacts>& runs, const std::vector<EpisodeRecord>& records) {
   Report rep;
-  std::vector<EpisodeRecord> mine;  // the given runs' episodes (an eval directory may hold more)
-  for (const auto& r : records)
-    if (std::any_of(runs.begin(), runs.end(), [&](const RunFacts& f) { return f.label == r.policy; }))
-      mine.push_back(r);
-  if (!mine.empty()) {
-    const auto pooled = summarise(pool_seeds(mine));
-    rep.table1_md = table1_markdown(pooled);
-    rep.table1_csv = table1_csv(pooled);
-    rep.seeds_md = seed_spread_markdown(mine);
-    rep.seeds_csv = seed_spread_csv(mine);
-    rep.fig2_csv = deflection_csv(maxpe_by_deflection(pool_seeds(mine)));
+  // The given runs' episodes (an eval directory may hold more). Pooling needs every seed of a
+  // variant on the same set: a run listed twice, or seeds with different episode counts, is an error.
+  std::vector<EpisodeRecord> mine;
+  std::map<std::tuple<std::string, std::string, int64_t>, int> seen;
+  std::map<std::pair<std::string, std::string>, int64_t> count;  // (run, protocol) -> episodes
+  for (const auto& r : records) {
+    if (std::none_of(runs.begin(), runs.end(), [&](const RunFacts& f) { return f.label == r.policy; }))
+      continue;
+    if (seen[{r.policy, r.protocol, r.episode}]++)
+      throw Error("report: " + r.policy + " " + r.protocol + " episode " + std::to_string(r.episode) +
+                  " appears twice (the same run in two --eval directories?)");
+    ++count[{r.policy, r.protocol}];
+    mine.push_back(r);
   }
+  for (const auto& [a, na] : count)
+    for (const auto& [b, nb] : count)
+      if (a.second == b.second && variant_of(a.first) == variant_of(b.first) && na != nb)
+        throw Error("report: seeds of '" + variant_of(a.first) + "' were evaluated on different " +
+                    a.second + " sets (" + a.first + ": " + std::to_string(na) + " episodes, " + b.first +
+                    ": " + std::to_string(nb) + "); evaluate them together with one --episodes/--seed");
+  for (const auto& f : runs)
+    if (!records.empty() && std::none_of(count.begin(), count.end(), [&](const auto& c) { return c.first.first == f.label; }))
+      rep.warnings.push_back("run '" + f.label + "' has no episodes in the --eval directories");
+  const auto pooled = summarise(pool_seeds(mine));
+  rep.table1_md = table1_markdown(pooled);
+  rep.table1_csv = table1_csv(pooled);
+  rep.seeds_md = seed_spread_markdown(mine);
+  rep.seeds_csv = seed_spread_csv(mine);
+  rep.fig2_csv = deflection_csv(maxpe_by_deflection(pool_seeds(mine)));
   const auto variants = variant_order(runs);
   const auto cells = rudder_cells(runs, records);
 

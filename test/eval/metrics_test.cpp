@@ -6,6 +6,7 @@
 
 #include "hyperrl/core/error.h"
 #include "hyperrl/eval/metrics.h"
+#include "hyperrl/eval/report.h"
 
 using namespace hyperrl::eval;
 
@@ -69,6 +70,43 @@ TEST_CASE("eval: nominal episodes get a table of their own", "[eval]") {
         std::string::npos);
   CHECK(md.find("| mlp | 2.00 | 4.00 | 5.00 | 1.41 | 0 |") != std::string::npos);
   CHECK(table1_markdown(summarise(fixture())).find("nominal") == std::string::npos);
+  std::vector<EpisodeRecord> only(recs.end() - 2, recs.end());
+  CHECK(table1_markdown(summarise(only)).rfind("| policy | nominal MPE", 0) == 0);  // no empty Table I
+}
+
+TEST_CASE("eval: the report pools only sets that match, and says when a run has no episodes", "[eval]") {
+  auto facts = [](const std::string& label) {
+    RunFacts f;
+    f.label = label;
+    f.variant = variant_of(label);
+    f.architecture = f.kind = "mlp";
+    return f;
+  };
+  std::vector<EpisodeRecord> recs;
+  for (const auto& r : fixture())
+    if (r.policy == "mlp")
+      for (const char* run : {"mlp_s1", "mlp_s2"}) {
+        EpisodeRecord x = r;
+        x.policy = run;
+        recs.push_back(x);
+      }
+  const std::vector<RunFacts> runs = {facts("mlp_s1"), facts("mlp_s2"), facts("film_s1")};
+  const Report rep = make_report(runs, recs);
+  REQUIRE(rep.warnings.size() == 1);
+  CHECK(rep.warnings[0] == "run 'film_s1' has no episodes in the --eval directories");
+  CHECK(rep.table1_md.find("| mlp | rudder | 2.50 | 12.00 | 14.00 |") != std::string::npos);
+  // Records of runs not given are left out.
+  CHECK(make_report({facts("mlp_s1")}, recs).seeds_csv.find("mlp_s2") == std::string::npos);
+
+  auto twice = recs;
+  twice.push_back(recs.front());
+  CHECK_THROWS_WITH(make_report(runs, twice),
+                    "report: mlp_s1 static episode 0 appears twice (the same run in two --eval directories?)");
+  auto fewer = recs;
+  fewer.erase(fewer.begin() + 1);  // mlp_s2's static episode 0
+  CHECK_THROWS_WITH(make_report(runs, fewer),
+                    "report: seeds of 'mlp' were evaluated on different static sets (mlp_s1: 3 episodes, "
+                    "mlp_s2: 2); evaluate them together with one --episodes/--seed");
 }
 
 TEST_CASE("eval: per-episode CSV round trip and malformed input", "[eval]") {

@@ -30,6 +30,9 @@ class Policy {
 /// Loads a policy from a run directory, a weights file (nn::save_weights) or an exported TorchScript
 /// file (.pt). Throws hyperrl::CheckpointError when nothing loadable is found.
 std::unique_ptr<Policy> load_policy(const std::string& path);
+/// The label a policy file or run directory gets in every table: the directory name, or the file
+/// name without `.pt`, `.weights` or `.weights.bin`.
+std::string policy_label(const std::string& path);
 
 /// The zero-action policy (the trim command): a baseline and a test double.
 std::unique_ptr<Policy> trim_policy();

@@ -41,6 +41,7 @@ struct Report {
   std::string table3_md, table3_csv;     // LoRA ranks under rudder failures, with Lipschitz bounds
   std::string table4_md, table4_csv;     // parameters, actor FLOPs, training time per iteration
   std::string lipschitz_md, lipschitz_csv;
+  std::vector<std::string> warnings;     // e.g. a run without episodes in the eval outputs
 };
 Report make_report(const std::vector<RunFacts>& runs, const std::vector<EpisodeRecord>& records);
 
