@@ -237,7 +237,7 @@ Report make_report(const std::vector<RunFacts>& runs, const std::vector<EpisodeR
       cl << v << ',' << r.label << ',' << num(r.lipschitz_nominal) << ',' << num(r.lipschitz_worst) << "\n";
     }
     m4 << "| " << v << " | " << thousands(r0->params_real) << " | " << thousands(r0->params_sb3) << " | "
-       << spi.md() << " | " << thousands(r0->actor_flops) << " |\n";
+       << spi.md(3) << " | " << thousands(r0->actor_flops) << " |\n";
     c4 << v << ',' << r0->params_real << ',' << r0->params_sb3 << ',' << num(spi.mean()) << ','
        << r0->actor_flops << ',' << r0->iterations << ',' << r0->timesteps << "\n";
     ml << "| " << v << " | " << ln.md() << " | " << lw.md() << " |\n";
