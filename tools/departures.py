@@ -1,10 +1,11 @@
 #!/usr/bin/python3
 """Departures: episodes whose MaxPE exceeds a threshold (default 100 m), per variant and protocol.
 
-Usage: tools/departures.py EVAL_DIR/episodes.csv [--threshold M]
+Usage: tools/departures.py EVAL_DIR/episodes.csv [--threshold M] [--top K]
 Reads the per-episode CSV written by `hyperrl eval`; runs `<variant>_s<seed>` are pooled into their
 variant (every seed flies the same set). Prints a Markdown table: departures / episodes per protocol,
-and the seeds' counts. A departure is an episode the policy lost: the aircraft left the path for good
+and the seeds' counts; then the K episodes (default 5) lost by the most runs, with the failure of
+each protocol's copy of the episode (the sets share wind, gusts and path by index). A departure is an episode the policy lost: the aircraft left the path for good
 (evaluation has no 25 m stop), so these episodes dominate the mean and worst-case MaxPE of Table I.
 """
 import argparse
@@ -19,10 +20,13 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("episodes")
     ap.add_argument("--threshold", type=float, default=100.0)
+    ap.add_argument("--top", type=int, default=5)
     a = ap.parse_args()
     bad, total = Counter(), Counter()
     seeds = OrderedDict()  # variant -> run labels
     protocols = []
+    lost = Counter()  # (protocol, episode) -> runs that lost it
+    failure = {}      # (protocol, episode) -> "actuator λ̄"
     with open(a.episodes) as f:
         for r in csv.DictReader(f):
             v = re.sub(r"_s[0-9]+$", "", r["policy"])
@@ -32,7 +36,10 @@ def main():
             if r["protocol"] not in protocols:
                 protocols.append(r["protocol"])
             total[(v, r["protocol"])] += 1
+            key = (r["protocol"], int(r["episode"]))
+            failure[key] = f"{r['actuator']} {float(r['lam_bar']):+g}"
             if float(r["maxpe"]) > a.threshold:
+                lost[key] += 1
                 bad[(v, r["protocol"])] += 1
                 bad[(r["policy"], r["protocol"])] += 1
     order = sorted(seeds, key=lambda v: (PAPER.index(v) if v in PAPER else len(PAPER), v))
@@ -43,6 +50,11 @@ def main():
         cells = [f"{bad[(v, p)]} / {total[(v, p)]}" for p in protocols]
         per = [", ".join(str(bad[(s, p)]) for s in seeds[v]) for p in protocols]
         print(f"| {v} | " + " | ".join(cells) + " | " + " | ".join(per) + " |")
+    runs = sum(len(s) for s in seeds.values())
+    if a.top > 0 and lost:
+        print(f"\n| protocol | episode | failure | runs that lost it (of {runs}) |\n|---|---:|---|---:|")
+        for (proto, ep), n in sorted(lost.items(), key=lambda kv: (-kv[1], kv[0]))[: a.top * len(protocols)]:
+            print(f"| {proto} | {ep} | {failure[(proto, ep)]} | {n} |")
 
 
 if __name__ == "__main__":
