@@ -116,9 +116,7 @@ static std::vector<std::string> policies_of(const std::map<SummaryKey, Summary>&
   std::vector<std::string> p;
   for (const auto& [k, v] : s)
     if (std::find(p.begin(), p.end(), std::get<0>(k)) == p.end()) p.push_back(std::get<0>(k));
-  std::stable_sort(p.begin(), p.end(), [](const std::string& a, const std::string& b) {
-    return paper_rank(variant_of(a)) < paper_rank(variant_of(b));
-  });
+  sort_paper_order(p);
   return p;
 }
 static std::vector<std::string> actuators_of(const std::map<SummaryKey, Summary>& s) {
@@ -201,12 +199,14 @@ std::string variant_of(const std::string& label) {
   return std::regex_match(label, m, seed_suffix) ? m[1].str() : label;
 }
 
-int paper_rank(const std::string& variant) {
-  static const char* paper[] = {"mlp",    "film",   "film_hc", "lora8", "lora16",
-                                "lora16_hc", "lora32", "lora48",  "lora64"};
-  for (int i = 0; i < 9; ++i)
-    if (variant == paper[i]) return i;
-  return 9;
+void sort_paper_order(std::vector<std::string>& labels) {
+  static const std::vector<std::string> paper = {"mlp",       "film",   "film_hc", "lora8", "lora16",
+                                                 "lora16_hc", "lora32", "lora48",  "lora64"};
+  auto rank = [](const std::string& label) {
+    return std::find(paper.begin(), paper.end(), variant_of(label)) - paper.begin();
+  };
+  std::stable_sort(labels.begin(), labels.end(),
+                   [&](const std::string& a, const std::string& b) { return rank(a) < rank(b); });
 }
 
 double Spread::mean() const {
@@ -254,8 +254,7 @@ SeedRows seed_rows(const std::vector<EpisodeRecord>& records) {
     s.divergences[v] += r.diverged ? 1 : 0;
   }
   for (const auto& [k, a] : acc) s.maxpe[k] = a.second / static_cast<double>(a.first);
-  std::stable_sort(s.variants.begin(), s.variants.end(),
-                   [](const std::string& a, const std::string& b) { return paper_rank(a) < paper_rank(b); });
+  sort_paper_order(s.variants);
   return s;
 }
 // The all-actuator MaxPE of each run of `variant` that has the protocol.
@@ -282,8 +281,7 @@ std::string seed_spread_markdown(const std::vector<EpisodeRecord>& records) {
       for (double y : x.v) t += (t.empty() ? "" : ", ") + fmt(y);
       return t.empty() ? std::string("–") : t;
     };
-    auto mean = [](const Spread& x) { return x.v.empty() ? std::string("–") : fmt(x.mean()); };
-    o << "| " << v << " | " << s.runs.at(v).size() << " | " << mean(st) << " | " << mean(fl) << " | "
+    o << "| " << v << " | " << s.runs.at(v).size() << " | " << fmt(st.mean()) << " | " << fmt(fl.mean()) << " | "
       << list(st) << " | " << list(fl) << " | " << s.divergences.at(v) << " |\n";
   }
   return o.str();

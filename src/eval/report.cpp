@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <fstream>
 #include <limits>
+#include <set>
 #include <sstream>
 #include <tuple>
 
@@ -92,8 +93,7 @@ std::vector<std::string> variant_order(const std::vector<RunFacts>& runs) {
   std::vector<std::string> seen;
   for (const auto& r : runs)
     if (std::find(seen.begin(), seen.end(), r.variant) == seen.end()) seen.push_back(r.variant);
-  std::stable_sort(seen.begin(), seen.end(),
-                   [](const std::string& a, const std::string& b) { return paper_rank(a) < paper_rank(b); });
+  sort_paper_order(seen);
   return seen;
 }
 const RunFacts* first_of(const std::vector<RunFacts>& runs, const std::string& variant) {
@@ -166,12 +166,13 @@ Report make_report(const std::vector<RunFacts>& runs, const std::vector<EpisodeR
   Report rep;
   // The given runs' episodes (an eval directory may hold more). Pooling needs every seed of a
   // variant on the same set: a run listed twice, or seeds with different episode counts, is an error.
+  std::set<std::string> labels;
+  for (const auto& f : runs) labels.insert(f.label);
   std::vector<EpisodeRecord> mine;
   std::map<std::tuple<std::string, std::string, int64_t>, int> seen;
   std::map<std::pair<std::string, std::string>, int64_t> count;  // (run, protocol) -> episodes
   for (const auto& r : records) {
-    if (std::none_of(runs.begin(), runs.end(), [&](const RunFacts& f) { return f.label == r.policy; }))
-      continue;
+    if (!labels.count(r.policy)) continue;
     if (seen[{r.policy, r.protocol, r.episode}]++)
       throw Error("report: " + r.policy + " " + r.protocol + " episode " + std::to_string(r.episode) +
                   " appears twice (the same run in two --eval directories?)");

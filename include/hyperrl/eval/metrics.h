@@ -79,9 +79,10 @@ std::string deflection_csv(const std::vector<DeflectionPoint>& points);
 /// "lora16_s2" -> "lora16"; labels without a seed suffix are returned unchanged.
 std::string variant_of(const std::string& label);
 
-/// Position of a variant in the paper's order (mlp, film, film_hc, lora8, lora16, lora16_hc, lora32,
-/// lora48, lora64); 9 for any other. Tables list policies in this order.
-int paper_rank(const std::string& variant);
+/// Sorts run or variant labels by their variant's place in the paper's order (mlp, film, film_hc,
+/// lora8, lora16, lora16_hc, lora32, lora48, lora64; others after them), keeping the order of ties.
+/// Every table lists policies in this order.
+void sort_paper_order(std::vector<std::string>& labels);
 
 /// Values over seeds: their mean (NaN when empty), and "mean [min–max]" for tables ("–" when empty,
 /// no range for a single value).
