@@ -20,6 +20,9 @@ set_tests_properties(cli.invalid_configs PROPERTIES LABELS "cli;fast")
 add_test(NAME cli.trim_grid COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/trim_grid.sh
          $<TARGET_FILE:hyperrl> ${PROJECT_SOURCE_DIR})
 set_tests_properties(cli.trim_grid PROPERTIES LABELS "cli;fast")
+add_test(NAME cli.episode_seed COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/episode_seed.sh
+         $<TARGET_FILE:hyperrl> ${PROJECT_SOURCE_DIR})
+set_tests_properties(cli.episode_seed PROPERTIES LABELS "cli;fast")
 add_test(NAME cli.help COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/help.sh $<TARGET_FILE:hyperrl>)
 set_tests_properties(cli.help PROPERTIES LABELS "cli;fast")
 

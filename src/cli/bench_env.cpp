@@ -35,6 +35,7 @@ void add_bench_env_command(CLI::App& app) {
     env::FlightEnvOptions opt;
     opt.num_envs = o->envs;
     opt.threads = o->threads;
+    if (cfg.mode == "eval") opt.episodes = cfg.eval_set(env::Protocol::kStatic, -1);
     env::FlightVecEnv e(cfg, opt);
     const std::size_t n = static_cast<std::size_t>(o->envs);
     std::vector<float> obs(n * env::kObsDim), lam(n * env::kLamDim), rew(n),

@@ -67,6 +67,7 @@ void add_eval_command(CLI::App& app) {
     std::vector<env::Protocol> protocols;
     for (const auto& p : split(o->protocols)) protocols.push_back(env::parse_protocol(p));
     if (protocols.empty()) throw Error("eval: --protocol lists no protocol");
+    if (o->seed >= 0) cfg.eval_seed = o->seed;  // --seed picks other episode sets
 
     std::vector<std::unique_ptr<eval::Policy>> policies;
     for (const auto& p : o->policies) policies.push_back(eval::load_policy(p));
@@ -79,9 +80,7 @@ void add_eval_command(CLI::App& app) {
     for (auto& pol : policies) {
       for (env::Protocol proto : protocols) {
         eval::ProtocolOptions po;
-        po.protocol = proto;
-        po.episodes = o->episodes;
-        po.seed = o->seed >= 0 ? static_cast<uint64_t>(o->seed) : static_cast<uint64_t>(cfg.eval_seed);
+        po.episodes = cfg.eval_set(proto, o->episodes);
         po.rows = o->rows;
         po.threads = o->threads;
         const std::string name = pol->label() + " " + env::to_string(proto);
@@ -97,7 +96,7 @@ void add_eval_command(CLI::App& app) {
           const int64_t w = eval::worst_case(recs, pol->label(), env::to_string(proto));
           if (w >= 0) {
             const auto& r = recs[static_cast<std::size_t>(w)];
-            eval::write_trace(*pol, cfg, po, r.episode,
+            eval::write_trace(*pol, cfg, po.episodes.single(r.episode),
                               (out / "traces" / (pol->label() + "_" + r.protocol + "_worst.csv")).string());
           }
         }

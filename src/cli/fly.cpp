@@ -19,7 +19,7 @@ void add_fly_command(CLI::App& app) {
   struct Opts {
     std::string policy, scenario = "static", trace, env_file;
     int64_t episode = 0;
-    uint64_t seed = eval::ProtocolOptions{}.seed;
+    int64_t seed = -1;
   };
   auto o = std::make_shared<Opts>();
   auto* sub = app.add_subcommand("fly", "Fly one evaluation episode with an exported policy; print MPE/MaxPE");
@@ -33,18 +33,18 @@ void add_fly_command(CLI::App& app) {
       ->capture_default_str();
   sub->add_option("--trace", o->trace, "write the episode's per-step history to this CSV");
   sub->add_option("--env-config", o->env_file, "YAML whose env: section configures the environment");
-  sub->add_option("--seed", o->seed, "seed of the episode set (as hyperrl eval --seed)")->capture_default_str();
+  sub->add_option("--seed", o->seed, "seed of the episode set (as hyperrl eval --seed; default: env.eval_seed)")
+      ->check(CLI::NonNegativeNumber);
   on_run(sub, [o] {
     std::unique_ptr<eval::Policy> policy = eval::load_policy(o->policy);
     env::EnvConfig cfg = o->env_file.empty() ? env::EnvConfig{} : env::load_env_config(o->env_file);
     cfg.mode = "eval";
+    if (o->seed >= 0) cfg.eval_seed = o->seed;
+    const env::EpisodeSet episode = cfg.eval_set(env::parse_protocol(o->scenario), 1, o->episode);
     env::FlightEnvOptions eo;
     eo.num_envs = 1;
-    eo.seed = o->seed;
+    eo.episodes = episode;
     eo.threads = 1;
-    eo.protocol = o->scenario;
-    eo.first_episode = o->episode;
-    eo.episode_count = 1;
     env::FlightVecEnv venv(cfg, eo);
 
     // Closed loop: observation -> exported policy -> environment, until the episode ends.
@@ -67,12 +67,7 @@ void add_fly_command(CLI::App& app) {
                 e.lam_bar, static_cast<long long>(e.length), e.cause.c_str());
     std::printf("  MPE %.3f m, MaxPE %.3f m, return %.2f\n", e.mpe, e.maxpe, e.ep_return);
     if (!o->trace.empty()) {
-      eval::ProtocolOptions po;
-      po.protocol = env::parse_protocol(o->scenario);
-      po.seed = o->seed;
-      po.rows = 1;
-      po.threads = 1;
-      const int64_t steps = eval::write_trace(*policy, cfg, po, o->episode, o->trace);
+      const int64_t steps = eval::write_trace(*policy, cfg, episode, o->trace);
       std::printf("  trace: %s (%lld steps)\n", o->trace.c_str(), static_cast<long long>(steps));
     }
     return 0;

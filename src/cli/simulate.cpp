@@ -16,6 +16,7 @@ void add_simulate_command(CLI::App& app) {
     std::string controller = "trim";
     std::string scenario = "static";
     int64_t episode = 0;
+    int64_t seed = -1;
     std::string trace = "trace.csv";
     std::string config;
     std::vector<std::string> set;
@@ -29,6 +30,7 @@ void add_simulate_command(CLI::App& app) {
       ->check(CLI::IsMember({"static", "flutter", "nominal"}))
       ->capture_default_str();
   sub->add_option("--episode", o->episode, "Episode index K of the set")->capture_default_str();
+  sub->add_option("--seed", o->seed, "Seed of the episode set (default: env.eval_seed)")->check(CLI::NonNegativeNumber);
   sub->add_option("--trace", o->trace, "Output CSV")->capture_default_str();
   sub->add_option("--config", o->config, "YAML file with an env: section (defaults otherwise)");
   sub->add_option("--set", o->set, "Override, e.g. --set env.wind.enabled=false");
@@ -36,11 +38,10 @@ void add_simulate_command(CLI::App& app) {
     env::EnvConfig cfg;
     if (!o->config.empty() || !o->set.empty()) cfg = env::load_env_config(o->config, o->set);
     cfg.mode = "eval";
+    if (o->seed >= 0) cfg.eval_seed = o->seed;
     env::FlightEnvOptions opt;
     opt.num_envs = 1;
-    opt.protocol = o->scenario;
-    opt.first_episode = o->episode;
-    opt.episode_count = 1;
+    opt.episodes = cfg.eval_set(env::parse_protocol(o->scenario), 1, o->episode);
     env::FlightVecEnv e(cfg, opt);
     std::vector<float> obs(env::kObsDim), lam(env::kLamDim), rew(1), fobs(env::kObsDim),
         flam(env::kLamDim), act(env::kActDim, 0.0f);

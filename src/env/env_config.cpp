@@ -3,6 +3,8 @@
 
 #include <cmath>
 
+#include "hyperrl/core/error.h"
+
 namespace hyperrl::env {
 namespace {
 
@@ -180,6 +182,11 @@ void TerminationConfig::visit(config::Visitor& v) {
   v.field("airspeed_min_mps", airspeed_min_mps, non_negative());
   v.field("airspeed_max_mps", airspeed_max_mps, positive());
   check_order(v, "airspeed_max_mps", airspeed_min_mps, airspeed_max_mps);
+}
+
+EpisodeSet EnvConfig::eval_set(Protocol protocol, int64_t count, int64_t first) const {
+  if (protocol == Protocol::kTrain) throw Error("eval_set: 'train' is not an evaluation protocol");
+  return EpisodeSet{protocol, static_cast<uint64_t>(eval_seed), first, count};
 }
 
 int64_t EnvConfig::episode_steps() const {

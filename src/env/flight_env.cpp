@@ -107,8 +107,7 @@ struct FlightVecEnv::Impl {
   std::size_t N = 0, P = 0;
   int64_t steps_per_episode = 0;
   bool train = true;
-  Protocol protocol = Protocol::kTrain;
-  int64_t first = 0, count = -1;
+  EpisodeSet set;  // the episodes reset() starts
   Consts k{};
 
   std::unique_ptr<void, FreeDeleter> dbuf, ubuf, fbuf;
@@ -138,10 +137,7 @@ struct FlightVecEnv::Impl {
     P = sim.padded_rows();
     steps_per_episode = cfg.episode_steps();
     train = cfg.mode == "train";
-    protocol = op.protocol.empty() ? (train ? Protocol::kTrain : Protocol::kStatic)
-                                   : parse_protocol(op.protocol);
-    first = op.first_episode;
-    count = op.episode_count;
+    set = op.episodes;
     prims = op.primitives ? op.primitives : std::make_shared<const PrimitiveTable>(a, cfg.path);
     dryden = DrydenDiscrete::make(cfg.dryden, cfg.path.airspeed_mps, cfg.dt);
     if (op.pool) {
@@ -330,8 +326,8 @@ struct FlightVecEnv::Impl {
   /// Starts row i's next episode (or parks it when its set is exhausted); writes its observation.
   void reset_row(std::size_t i) {
     RowMeta& m = meta[i];
-    const int64_t index = first + static_cast<int64_t>(i) + m.started * static_cast<int64_t>(N);
-    if (count >= 0 && index >= first + count) {
+    const int64_t index = set.first + static_cast<int64_t>(i) + m.started * static_cast<int64_t>(N);
+    if (set.bounded() && index >= set.first + set.count) {
       park_row(i);
       return;
     }
@@ -341,10 +337,8 @@ struct FlightVecEnv::Impl {
     m.step = 0;
     m.cursor = 0;
     m.sum_e = m.max_e = m.ret = 0.0;
-    const uint64_t seed = protocol == Protocol::kTrain ? opt.seed
-                                                        : static_cast<uint64_t>(cfg.eval_seed);
     // the episode's generator and its sub-streams, drawn in a fixed order
-    Rng ep(seed, static_cast<uint64_t>(index));
+    Rng ep(set.seed, static_cast<uint64_t>(index));
     const uint64_t seed_scn = ep.next_u64(), seed_dry = ep.next_u64(), seed_dc = ep.next_u64(),
                    seed_noise = ep.next_u64();
     const double wind_speed = ep.uniform(cfg.wind.speed_min_mps, cfg.wind.speed_max_mps);
@@ -356,8 +350,8 @@ struct FlightVecEnv::Impl {
                            ep.uniform(-1.0, 1.0)};
     const double p0[3] = {0.0, 0.0, -cfg.path.altitude_m};
     paths[i] = generate_path(cfg.path, *prims, k.rmax * cfg.episode_s + 10.0, chi0, p0, ep);
-    Rng scn(seed_scn, static_cast<uint64_t>(protocol));
-    m.spec = draw_scenario(cfg.scenario, protocol, steps_per_episode, cfg.dt, scn);
+    Rng scn(seed_scn, static_cast<uint64_t>(set.protocol));
+    m.spec = draw_scenario(cfg.scenario, set.protocol, steps_per_episode, cfg.dt, scn);
 
     // steady wind, delay
     const double ws = cfg.wind.enabled ? wind_speed : 0.0;
@@ -897,7 +891,7 @@ void get(const std::string& s, std::size_t& at, T* p, std::size_t n) {
   std::memcpy(static_cast<void*>(p), s.data() + at, bytes);
   at += bytes;
 }
-constexpr uint64_t kStateMagic = 0x4859504552454E56ULL;  // "HYPERENV"
+constexpr uint64_t kStateMagic = 0x48595045524E5632ULL;  // "HYPERNV2": the set's seed is saved
 }  // namespace
 
 std::string FlightVecEnv::save_state() const {
@@ -905,8 +899,9 @@ std::string FlightVecEnv::save_state() const {
   std::string s;
   const uint64_t head[4] = {kStateMagic, m.N, m.P, static_cast<uint64_t>(kNumD)};
   put(s, head, 4);
-  const int64_t set[3] = {static_cast<int64_t>(m.protocol), m.first, m.count};
-  put(s, set, 3);
+  const int64_t set[4] = {static_cast<int64_t>(m.set.protocol), static_cast<int64_t>(m.set.seed),
+                          m.set.first, m.set.count};
+  put(s, set, 4);
   put(s, static_cast<const double*>(m.dbuf.get()), kNumD * m.P);
   put(s, static_cast<const uint64_t*>(m.ubuf.get()), kNumU * m.P);
   put(s, static_cast<const float*>(m.fbuf.get()), kObsDim * m.P);
@@ -927,11 +922,9 @@ void FlightVecEnv::load_state(const std::string& blob) {
   if (head[0] != kStateMagic || head[1] != m.N || head[2] != m.P || head[3] != kNumD)
     throw CheckpointError("FlightVecEnv::load_state: state is for a different environment (rows " +
                           std::to_string(head[1]) + ", expected " + std::to_string(m.N) + ")");
-  int64_t set[3];
-  get(blob, at, set, 3);
-  m.protocol = static_cast<Protocol>(set[0]);
-  m.first = set[1];
-  m.count = set[2];
+  int64_t set[4];
+  get(blob, at, set, 4);
+  m.set = EpisodeSet{static_cast<Protocol>(set[0]), static_cast<uint64_t>(set[1]), set[2], set[3]};
   get(blob, at, static_cast<double*>(m.dbuf.get()), kNumD * m.P);
   get(blob, at, static_cast<uint64_t*>(m.ubuf.get()), kNumU * m.P);
   get(blob, at, static_cast<float*>(m.fbuf.get()), kObsDim * m.P);
@@ -947,11 +940,8 @@ void FlightVecEnv::load_state(const std::string& blob) {
   std::fill(m.has_pending.begin(), m.has_pending.end(), 0);
 }
 
-void FlightVecEnv::set_episodes(Protocol protocol, int64_t first, int64_t count) {
-  impl_->protocol = protocol;
-  impl_->first = first;
-  impl_->count = count;
-}
+void FlightVecEnv::set_episodes(const EpisodeSet& set) { impl_->set = set; }
+const EpisodeSet& FlightVecEnv::episodes() const { return impl_->set; }
 
 bool FlightVecEnv::row_active(int row) const { return impl_->meta[row].active != 0; }
 

@@ -9,24 +9,6 @@
 
 namespace hyperrl::env {
 
-std::string to_string(Protocol p) {
-  switch (p) {
-    case Protocol::kTrain: return "train";
-    case Protocol::kStatic: return "static";
-    case Protocol::kFlutter: return "flutter";
-    case Protocol::kNominal: return "nominal";
-  }
-  return "?";
-}
-
-Protocol parse_protocol(const std::string& name) {
-  if (name == "train") return Protocol::kTrain;
-  if (name == "static") return Protocol::kStatic;
-  if (name == "flutter") return Protocol::kFlutter;
-  if (name == "nominal") return Protocol::kNominal;
-  throw Error("unknown protocol '" + name + "' (expected train, static, flutter or nominal)");
-}
-
 std::string to_string(Scenario s) {
   switch (s) {
     case Scenario::kNominal: return "nominal";

@@ -128,29 +128,28 @@ env::EnvConfig eval_config(const env::EnvConfig& cfg) {
 
 std::vector<EpisodeRecord> run_protocol(Policy& policy, const env::EnvConfig& cfg,
                                         const ProtocolOptions& opt, const Progress& progress) {
-  if (opt.episodes < 1) throw Error("eval: --episodes must be >= 1");
-  const int rows = static_cast<int>(std::min<int64_t>(std::max(opt.rows, 1), opt.episodes));
+  const env::EpisodeSet& set = opt.episodes;
+  if (set.protocol == env::Protocol::kTrain) throw Error("eval: the training stream is not an evaluation set");
+  if (set.count < 1) throw Error("eval: --episodes must be >= 1");
+  const int rows = static_cast<int>(std::min<int64_t>(std::max(opt.rows, 1), set.count));
   env::FlightEnvOptions eo;
   eo.num_envs = rows;
-  eo.seed = opt.seed;
+  eo.episodes = set;
   eo.threads = opt.threads;
-  eo.protocol = env::to_string(opt.protocol);
-  eo.first_episode = 0;
-  eo.episode_count = opt.episodes;
   env::FlightVecEnv venv(eval_config(cfg), eo);
 
   Buffers b(rows);
   const env::StepOutputs out = b.outputs();
   venv.reset(out);
   std::vector<EpisodeRecord> records;
-  records.reserve(static_cast<std::size_t>(opt.episodes));
+  records.reserve(static_cast<std::size_t>(set.count));
   while (!venv.all_done()) {
     policy.act(b.obs.data(), b.lam.data(), rows, b.act.data());
     venv.step(b.act.data(), out);
     for (const env::EpisodeInfo& info : venv.take_finished()) {
       EpisodeRecord r;
       r.policy = policy.label();
-      r.protocol = env::to_string(opt.protocol);
+      r.protocol = env::to_string(set.protocol);
       r.episode = info.index;
       r.actuator = info.actuator;
       r.lam_bar = info.lam_bar;
@@ -160,25 +159,23 @@ std::vector<EpisodeRecord> run_protocol(Policy& policy, const env::EnvConfig& cf
       r.diverged = info.cause == "nonfinite" || info.cause == "airspeed";
       records.push_back(r);
     }
-    if (progress) progress(static_cast<int64_t>(records.size()), opt.episodes);
+    if (progress) progress(static_cast<int64_t>(records.size()), set.count);
   }
   std::sort(records.begin(), records.end(),
             [](const EpisodeRecord& a, const EpisodeRecord& c) { return a.episode < c.episode; });
-  if (static_cast<int64_t>(records.size()) != opt.episodes)
-    throw Error("eval: expected " + std::to_string(opt.episodes) + " episodes, got " +
+  if (static_cast<int64_t>(records.size()) != set.count)
+    throw Error("eval: expected " + std::to_string(set.count) + " episodes, got " +
                 std::to_string(records.size()));
   return records;
 }
 
-int64_t write_trace(Policy& policy, const env::EnvConfig& cfg, const ProtocolOptions& opt,
-                    int64_t episode, const std::string& path) {
+int64_t write_trace(Policy& policy, const env::EnvConfig& cfg, const env::EpisodeSet& episode,
+                    const std::string& path) {
+  if (episode.count != 1) throw Error("write_trace: expected one episode, got " + episode.describe());
   env::FlightEnvOptions eo;
   eo.num_envs = 1;
-  eo.seed = opt.seed;
+  eo.episodes = episode;
   eo.threads = 1;
-  eo.protocol = env::to_string(opt.protocol);
-  eo.first_episode = episode;
-  eo.episode_count = 1;
   env::FlightVecEnv venv(eval_config(cfg), eo);
   Buffers b(1);
   const env::StepOutputs out = b.outputs();

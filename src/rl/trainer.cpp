@@ -131,7 +131,7 @@ std::unique_ptr<env::VecEnv> make_env(const ExperimentConfig& cfg) {
                                                  cfg.pendulum);
   env::FlightEnvOptions o;
   o.num_envs = cfg.ppo.n_envs;
-  o.seed = static_cast<uint64_t>(cfg.run.seed);
+  o.episodes = cfg.run.train_set();
   o.threads = cfg.run.threads;
   env::EnvConfig ec = cfg.env;
   ec.mode = "train";
@@ -146,11 +146,8 @@ static std::unique_ptr<env::VecEnv> make_eval_env(const ExperimentConfig& cfg, c
   const auto* flight = dynamic_cast<const env::FlightVecEnv*>(&train);
   env::FlightEnvOptions o;
   o.num_envs = cfg.eval.episodes;
-  o.seed = static_cast<uint64_t>(cfg.eval.seed);
+  o.episodes = cfg.eval.validation_set();
   o.threads = cfg.run.threads;
-  o.protocol = "static";
-  o.first_episode = 0;
-  o.episode_count = cfg.eval.episodes;
   if (flight) o.primitives = flight->primitives();  // reuse the solved trims
   env::EnvConfig ec = cfg.env;
   ec.mode = "eval";

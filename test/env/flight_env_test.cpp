@@ -7,6 +7,7 @@
 #include <map>
 #include <vector>
 
+#include "hyperrl/core/error.h"
 #include "hyperrl/env/flight_env.h"
 #include "hyperrl/sim/aircraft.h"
 
@@ -41,7 +42,7 @@ FlightEnvOptions options(int n, int threads, uint64_t seed = 3) {
   FlightEnvOptions o;
   o.num_envs = n;
   o.threads = threads;
-  o.seed = seed;
+  o.episodes.seed = seed;
   o.primitives = table();
   return o;
 }
@@ -230,7 +231,7 @@ TEST_CASE("Disturbance streams are identical under two different action sequence
   c.mode = "eval";  // no 25 m termination, so both runs stay in the same episodes
   const int n = 16;
   FlightEnvOptions o = options(n, 1);
-  o.protocol = "flutter";
+  o.episodes = c.eval_set(Protocol::kFlutter, -1);
   FlightVecEnv e1(c, aircraft(), o), e2(c, aircraft(), o);
   Buffers b1(n), b2(n);
   e1.reset(b1.out());
@@ -324,4 +325,57 @@ TEST_CASE("Checkpointed state continues bit-exactly", "[property]") {
     REQUIRE(b1.obs == b2.obs);
     REQUIRE(b1.rew == b2.rew);
   }
+}
+
+namespace {
+/// The first observation and λ of every episode of `set` (one row per episode): a fingerprint that
+/// two different episodes share only by accident.
+std::vector<std::vector<float>> first_observations(const EnvConfig& c, const EpisodeSet& set) {
+  FlightEnvOptions o = options(static_cast<int>(set.count), 2);
+  o.episodes = set;
+  FlightVecEnv env(c, aircraft(), o);
+  Buffers b(static_cast<int>(set.count));
+  env.reset(b.out());
+  std::vector<std::vector<float>> rows;
+  for (int64_t i = 0; i < set.count; ++i) {
+    std::vector<float> r(b.obs.begin() + i * kObsDim, b.obs.begin() + (i + 1) * kObsDim);
+    r.insert(r.end(), b.lam.begin() + i * kLamDim, b.lam.begin() + (i + 1) * kLamDim);
+    rows.push_back(std::move(r));
+  }
+  return rows;
+}
+}  // namespace
+
+TEST_CASE("The episode seed keys the episodes of an evaluation set", "[episodes]") {
+  EnvConfig c;
+  c.mode = "eval";
+  for (Protocol p : {Protocol::kStatic, Protocol::kFlutter, Protocol::kNominal}) {
+    const EpisodeSet a = c.eval_set(p, 16);
+    EpisodeSet b = a;
+    b.seed = a.seed + 1;
+    const auto oa = first_observations(c, a), oa2 = first_observations(c, a), ob = first_observations(c, b);
+    CHECK(oa == oa2);  // the same set is the same episodes
+    for (std::size_t i = 0; i < oa.size(); ++i) CHECK(oa[i] != ob[i]);  // another seed: other episodes
+  }
+  // the set's first index: episode k of [k, k+1) is episode k of [0, n)
+  const auto all = first_observations(c, c.eval_set(Protocol::kStatic, 8));
+  const auto one = first_observations(c, c.eval_set(Protocol::kStatic, 1, 5));
+  CHECK(one[0] == all[5]);
+  CHECK_THROWS_AS(c.eval_set(Protocol::kTrain, 4), Error);
+}
+
+TEST_CASE("A saved env state keeps its episode set", "[episodes]") {
+  EnvConfig c;
+  c.mode = "eval";
+  FlightEnvOptions o = options(4, 1);
+  o.episodes = EpisodeSet{Protocol::kFlutter, 77, 10, 8};
+  FlightVecEnv e1(c, aircraft(), o);
+  Buffers b(4);
+  e1.reset(b.out());
+  FlightVecEnv e2(c, aircraft(), options(4, 1));
+  e2.load_state(e1.save_state());
+  CHECK(e2.episodes().protocol == Protocol::kFlutter);
+  CHECK(e2.episodes().seed == 77);
+  CHECK(e2.episodes().first == 10);
+  CHECK(e2.episodes().count == 8);
 }

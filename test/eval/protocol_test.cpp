@@ -4,10 +4,14 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <set>
 #include <sstream>
 
+#include "hyperrl/config/config.h"
 #include "hyperrl/env/env_config.h"
+#include "hyperrl/env/flight_env.h"
 #include "hyperrl/eval/protocol.h"
+#include "hyperrl/rl/experiment.h"
 
 using namespace hyperrl;
 
@@ -31,8 +35,7 @@ TEST_CASE("eval: every policy flies the identical episode set, every run", "[eva
   const env::EnvConfig cfg = short_config();
   for (env::Protocol proto : {env::Protocol::kStatic, env::Protocol::kFlutter}) {
     eval::ProtocolOptions o;
-    o.protocol = proto;
-    o.episodes = 12;
+    o.episodes = cfg.eval_set(proto, 12);
     o.rows = 5;  // several episodes per row
     o.threads = 2;
     auto trim = eval::trim_policy();
@@ -63,15 +66,14 @@ TEST_CASE("eval: every policy flies the identical episode set, every run", "[eva
 TEST_CASE("eval: the worst-case trace is the episode with the largest MaxPE", "[eval]") {
   const env::EnvConfig cfg = short_config();
   eval::ProtocolOptions o;
-  o.protocol = env::Protocol::kStatic;
-  o.episodes = 8;
+  o.episodes = cfg.eval_set(env::Protocol::kStatic, 8);
   auto trim = eval::trim_policy();
   const auto recs = eval::run_protocol(*trim, cfg, o);
   const int64_t w = eval::worst_case(recs, "trim", "static");
   REQUIRE(w >= 0);
   for (const auto& r : recs) CHECK(r.maxpe <= recs[static_cast<std::size_t>(w)].maxpe);
   const std::string path = (std::filesystem::temp_directory_path() / "hyperrl_worst_trace.csv").string();
-  const int64_t steps = eval::write_trace(*trim, cfg, o, recs[static_cast<std::size_t>(w)].episode, path);
+  const int64_t steps = eval::write_trace(*trim, cfg, o.episodes.single(recs[static_cast<std::size_t>(w)].episode), path);
   CHECK(steps > 0);
   // The trace's largest path error is the record's MaxPE (same episode, same stream).
   std::ifstream in(path);
@@ -91,4 +93,51 @@ TEST_CASE("eval: the worst-case trace is the episode with the largest MaxPE", "[
   }
   CHECK(trace_max == Approx(recs[static_cast<std::size_t>(w)].maxpe).epsilon(1e-6));
   std::filesystem::remove(path);
+}
+
+namespace {
+// The first observation and λ of every episode of a set: two episodes share them only by accident.
+std::set<std::vector<float>> fingerprints(const env::EnvConfig& cfg, const env::EpisodeSet& set) {
+  env::FlightEnvOptions o;
+  o.num_envs = static_cast<int>(set.count);
+  o.threads = 2;
+  o.episodes = set;
+  env::FlightVecEnv venv(cfg, o);
+  const std::size_t n = static_cast<std::size_t>(set.count);
+  std::vector<float> obs(n * env::kObsDim), lam(n * env::kLamDim);
+  env::StepOutputs out;
+  out.obs = obs.data();
+  out.lam = lam.data();
+  venv.reset(out);
+  std::set<std::vector<float>> fp;
+  for (std::size_t i = 0; i < n; ++i) {
+    std::vector<float> r(obs.begin() + i * env::kObsDim, obs.begin() + (i + 1) * env::kObsDim);
+    r.insert(r.end(), lam.begin() + i * env::kLamDim, lam.begin() + (i + 1) * env::kLamDim);
+    fp.insert(std::move(r));
+  }
+  return fp;
+}
+}  // namespace
+
+TEST_CASE("eval: the validation set shares no episode with any reported set", "[eval]") {
+  // Every shipped experiment: the config itself refuses eval.seed == env.eval_seed ...
+  for (const auto& f : std::filesystem::directory_iterator(std::string(HYPERRL_SOURCE_DIR) + "/experiments")) {
+    const auto cfg = config::load_file<rl::ExperimentConfig>(f.path().string());
+    CHECK(cfg.eval.validation_set().seed != cfg.env.eval_set(env::Protocol::kStatic, 1).seed);
+  }
+  CHECK_THROWS_AS(config::load<rl::ExperimentConfig>(config::Document::parse("eval:\n  seed: 20240601\n")),
+                  config::ConfigError);
+  // ... and the defaults' validation episodes are none of the 1000 episodes of each reported set.
+  rl::ExperimentConfig cfg;
+  cfg.env.aircraft = std::string(HYPERRL_SOURCE_DIR) + "/configs/aircraft/cz150_surrogate.yaml";
+  cfg.env.mode = "eval";
+  const auto val = fingerprints(cfg.env, cfg.eval.validation_set());
+  REQUIRE(val.size() == static_cast<std::size_t>(cfg.eval.episodes));
+  for (env::Protocol p : {env::Protocol::kStatic, env::Protocol::kFlutter, env::Protocol::kNominal}) {
+    const auto rep = fingerprints(cfg.env, cfg.env.eval_set(p, 1000));
+    CHECK(rep.size() == 1000);
+    int shared = 0;
+    for (const auto& v : val) shared += static_cast<int>(rep.count(v));
+    CHECK(shared == 0);
+  }
 }

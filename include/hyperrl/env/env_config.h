@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "hyperrl/config/config.h"
+#include "hyperrl/env/episode_set.h"
 
 namespace hyperrl::env {
 
@@ -169,7 +170,7 @@ struct EnvConfig {
   std::string mode = "train";   // train (mixture, 25 m termination) | eval (fixed sets, no 25 m stop)
   double dt = 0.04;             // control and integration step, s
   double episode_s = 60.0;      // time limit, s (truncation)
-  int64_t eval_seed = 20240601; // seed of the fixed evaluation episode sets
+  int64_t eval_seed = 20240601; // seed of the reported evaluation sets (see eval_set)
   WindConfig wind;
   DrydenConfig dryden;
   NoiseConfig noise;
@@ -184,6 +185,9 @@ struct EnvConfig {
 
   /// Episode length in steps, round(episode_s / dt).
   int64_t episode_steps() const;
+  /// Episodes [first, first + count) of a fixed evaluation set, keyed by eval_seed: the sets that
+  /// `hyperrl eval`, `fly` and `simulate` report (the only place an evaluation set is made).
+  EpisodeSet eval_set(Protocol protocol, int64_t count, int64_t first = 0) const;
   void visit(config::Visitor& v);
 };
 

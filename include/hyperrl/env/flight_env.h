@@ -20,6 +20,7 @@
 
 #include "hyperrl/core/thread_pool.h"
 #include "hyperrl/env/env_config.h"
+#include "hyperrl/env/episode_set.h"
 #include "hyperrl/env/observation.h"
 #include "hyperrl/env/path.h"
 #include "hyperrl/env/scenario.h"
@@ -30,15 +31,11 @@ namespace hyperrl::env {
 
 /// Construction choices that are not part of the config file.
 struct FlightEnvOptions {
-  int num_envs = 1;              // rows N
-  uint64_t seed = 1;             // run seed: episode k's streams are keyed by (seed, k)
-  int threads = 1;               // workers when `pool` is null (the env then owns its pool)
-  ThreadPool* pool = nullptr;    // shared pool (not owned); its size sets the slices
-  /// Episode set: train = the mixture with unbounded indices; static/flutter/nominal = fixed sets.
-  /// Default: train in mode "train", static in mode "eval".
-  std::string protocol = "";
-  int64_t first_episode = 0;     // index of the set's first episode
-  int64_t episode_count = -1;    // episodes in the set (-1: unbounded); row r runs first + r + jN
+  int num_envs = 1;            // rows N
+  int threads = 1;             // workers when `pool` is null (the env then owns its pool)
+  ThreadPool* pool = nullptr;  // shared pool (not owned); its size sets the slices
+  /// The episodes reset() starts (the training stream of seed 1 unless told otherwise).
+  EpisodeSet episodes;
   std::shared_ptr<const PrimitiveTable> primitives;  // reuse trims solved elsewhere (optional)
 };
 
@@ -99,7 +96,8 @@ class FlightVecEnv final : public VecEnv {
 
   // ---- evaluation support ------------------------------------------------------------------
   /// Selects the episode set the next reset() starts (row r runs first + r + jN, j = 0, 1, ...).
-  void set_episodes(Protocol protocol, int64_t first, int64_t count);
+  void set_episodes(const EpisodeSet& set);
+  const EpisodeSet& episodes() const;
   /// False once row `row` has run every episode of its set (its outputs are then zero).
   bool row_active(int row) const;
   /// True when no row is active.

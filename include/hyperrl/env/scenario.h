@@ -8,15 +8,10 @@
 
 #include "hyperrl/core/rng.h"
 #include "hyperrl/env/env_config.h"
+#include "hyperrl/env/episode_set.h"
 #include "hyperrl/sim/dynamics.h"
 
 namespace hyperrl::env {
-
-/// Which episodes a batch runs: the training mixture, or one of the fixed evaluation sets.
-enum class Protocol : int32_t { kTrain = 0, kStatic = 1, kFlutter = 2, kNominal = 3 };
-/// "train", "static", "flutter", "nominal"; parse throws hyperrl::Error on anything else.
-std::string to_string(Protocol p);
-Protocol parse_protocol(const std::string& name);
 
 enum class Scenario : int32_t { kNominal = 0, kStuckStart = 1, kStuckOnset = 2, kFlutter = 3 };
 /// "nominal", "stuck_start", "stuck_onset", "flutter".

@@ -39,11 +39,10 @@ std::unique_ptr<Policy> trim_policy();
 
 /// One protocol run.
 struct ProtocolOptions {
-  env::Protocol protocol = env::Protocol::kStatic;
-  int64_t episodes = 1000;   // episodes in the fixed set
-  uint64_t seed = 20260417;  // seed of the set (the same for every policy)
-  int rows = 1000;           // episodes flown at once (rows of the batch), >= 1
-  int threads = 2;           // environment worker threads
+  /// The fixed set to fly (build it with env::EnvConfig::eval_set); must be bounded and not train.
+  env::EpisodeSet episodes = env::EnvConfig{}.eval_set(env::Protocol::kStatic, 1000);
+  int rows = 1000;  // episodes flown at once (rows of the batch), >= 1
+  int threads = 2;  // environment worker threads
 };
 
 /// Progress: (episodes done, episodes total).
@@ -54,9 +53,9 @@ using Progress = std::function<void(int64_t, int64_t)>;
 std::vector<EpisodeRecord> run_protocol(Policy& policy, const env::EnvConfig& cfg,
                                         const ProtocolOptions& opt, const Progress& progress = {});
 
-/// Flies one episode of a protocol's set alone and writes its per-step history (time, state,
-/// command, reference, λ, wind, path error) as CSV. Returns the number of steps written.
-int64_t write_trace(Policy& policy, const env::EnvConfig& cfg, const ProtocolOptions& opt,
-                    int64_t episode, const std::string& path);
+/// Flies `episode` (one episode, e.g. opt.episodes.single(k)) alone and writes its per-step history
+/// (time, state, command, reference, λ, wind, path error) as CSV. Returns the number of steps written.
+int64_t write_trace(Policy& policy, const env::EnvConfig& cfg, const env::EpisodeSet& episode,
+                    const std::string& path);
 
 }  // namespace hyperrl::eval

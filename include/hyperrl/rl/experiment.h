@@ -6,6 +6,7 @@
 
 #include "hyperrl/config/config.h"
 #include "hyperrl/env/env_config.h"
+#include "hyperrl/env/episode_set.h"
 #include "hyperrl/env/pendulum.h"
 #include "hyperrl/nn/model_config.h"
 #include "hyperrl/rl/ppo_config.h"
@@ -29,14 +30,18 @@ struct RunConfig {
     v.field("torch_threads", torch_threads, config::range(1, 64));
     v.field("task", task, config::one_of({"flight", "pendulum"}));
   }
+  /// The training stream: unbounded episodes of the mixture, keyed by the run seed.
+  env::EpisodeSet train_set() const {
+    return env::EpisodeSet{env::Protocol::kTrain, static_cast<uint64_t>(seed), 0, -1};
+  }
 };
 
 /// `eval:` section: the periodic evaluation during training (every ppo.eval_every iterations), on a
 /// fixed episode set run deterministically (the Gaussian mean), keeping the best model.
-/// The set's episodes are keyed by eval.seed (independent of run.seed), so every evaluation of every
+/// The validation set is keyed by eval.seed (independent of run.seed), so every evaluation of every
 /// run sees the same episodes; flight runs the static-failure protocol without the 25 m stop. The
-/// seed differs from env.eval_seed on purpose: the best model is chosen on a validation set that is
-/// not part of the sets `hyperrl eval` reports.
+/// experiment rejects eval.seed == env.eval_seed: the best model is chosen on episodes that are not
+/// part of the sets `hyperrl eval` reports.
 struct TrainEvalConfig {
   int episodes = 30;       // episodes in the fixed set (one per row, run in parallel), >= 1
   int64_t seed = 1000003;  // seed of the validation set, != env.eval_seed
@@ -44,6 +49,10 @@ struct TrainEvalConfig {
   void visit(config::Visitor& v) {
     v.field("episodes", episodes, config::range(1, 100000));
     v.field("seed", seed, config::non_negative());
+  }
+  /// The validation set: episodes [0, episodes) of the static protocol under eval.seed.
+  env::EpisodeSet validation_set() const {
+    return env::EpisodeSet{env::Protocol::kStatic, static_cast<uint64_t>(seed), 0, episodes};
   }
 };
 
@@ -63,6 +72,10 @@ struct ExperimentConfig {
     v.section("ppo", ppo);
     v.section("pendulum", pendulum);
     v.section("eval", eval);
+    if (v.reading() && eval.seed == env.eval_seed)
+      v.fail("eval.seed", "must differ from env.eval_seed (" + std::to_string(env.eval_seed) +
+                              "): the validation set would be the reported set, got " +
+                              std::to_string(eval.seed));
   }
 };
 
