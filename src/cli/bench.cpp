@@ -3,8 +3,8 @@
 // median of several trials).
 #include <algorithm>
 #include <chrono>
-#include <ctime>
 #include <cstdio>
+#include <ctime>
 #include <iostream>
 #include <memory>
 #include <string>
@@ -83,7 +83,8 @@ void add_bench_sim_command(CLI::App& app) {
       const double c0 = cpu_seconds();
       const auto t0 = std::chrono::steady_clock::now();
       for (long s = 0; s < steps; ++s) batch.step(&pool);
-      const double sec = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      const double sec =
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
       rates.push_back(double(n) * double(steps) / sec);
       cpu_rates.push_back(double(n) * double(steps) / (cpu_seconds() - c0));
     }
@@ -92,18 +93,20 @@ void add_bench_sim_command(CLI::App& app) {
     std::vector<double> sorted = rates;
     std::sort(sorted.begin(), sorted.end());
     const double median = sorted[sorted.size() / 2];
-    std::printf("bench sim: %s, N = %zu (padded %zu), threads = %d, delay = %s, outputs = %s, "
-                "%ld steps x %d trials\n",
-                ac.p.name.c_str(), n, batch.padded_rows(), o->threads, o->delay ? "on" : "off",
-                o->no_outputs ? "off" : "on", steps, o->trials);
+    std::printf(
+        "bench sim: %s, N = %zu (padded %zu), threads = %d, delay = %s, outputs = %s, "
+        "%ld steps x %d trials\n",
+        ac.p.name.c_str(), n, batch.padded_rows(), o->threads, o->delay ? "on" : "off",
+        o->no_outputs ? "off" : "on", steps, o->trials);
     std::printf("trials [M aircraft-steps/s]:");
     for (double r : rates) std::printf(" %.2f", r / 1e6);
     std::sort(cpu_rates.begin(), cpu_rates.end());
     const double cpu_median = cpu_rates[cpu_rates.size() / 2];
     std::printf("\naircraft-steps/s (median): %.4g  (%.1f ns per aircraft-step per thread)\n",
                 median, 1e9 * o->threads / median);
-    std::printf("aircraft-steps per CPU-second (median): %.4g  (%.1f ns of CPU per aircraft-step)\n",
-                cpu_median, 1e9 / cpu_median);
+    std::printf(
+        "aircraft-steps per CPU-second (median): %.4g  (%.1f ns of CPU per aircraft-step)\n",
+        cpu_median, 1e9 / cpu_median);
     if (bad) std::printf("warning: %zu rows non-finite at the end\n", bad);
     return 0;
   });

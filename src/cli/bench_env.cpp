@@ -21,7 +21,8 @@ void add_bench_env_command(CLI::App& app) {
   };
   auto o = std::make_shared<Opts>();
   auto* sub = bench_command(app)->add_subcommand(
-      "env", "Full path-following env steps/s with random actions (observation and reward included)");
+      "env",
+      "Full path-following env steps/s with random actions (observation and reward included)");
   sub->add_option("--envs", o->envs, "Rows N")->capture_default_str();
   sub->add_option("--threads", o->threads, "Worker threads")->capture_default_str();
   sub->add_option("--steps", o->steps, "Timed steps")->capture_default_str();
@@ -38,10 +39,10 @@ void add_bench_env_command(CLI::App& app) {
     if (cfg.mode == "eval") opt.episodes = cfg.eval_set(env::Protocol::kStatic, -1);
     env::FlightVecEnv e(cfg, opt);
     const std::size_t n = static_cast<std::size_t>(o->envs);
-    std::vector<float> obs(n * env::kObsDim), lam(n * env::kLamDim), rew(n),
-        fobs(n * env::kObsDim), flam(n * env::kLamDim);
+    std::vector<float> obs(n * env::kObsDim), lam(n * env::kLamDim), rew(n), fobs(n * env::kObsDim),
+        flam(n * env::kLamDim);
     std::vector<uint8_t> term(n), trunc(n);
-    const env::StepOutputs out{obs.data(), lam.data(), rew.data(), term.data(),
+    const env::StepOutputs out{obs.data(),   lam.data(),  rew.data(), term.data(),
                                trunc.data(), fobs.data(), flam.data()};
     e.reset(out);
     // random actions: a few pre-drawn batches, cycled (drawing is not part of the env's cost)
@@ -58,15 +59,16 @@ void add_bench_env_command(CLI::App& app) {
     const std::size_t ended = e.take_finished().size();
     const env::StepProfile p = e.profile();
     const double rate = static_cast<double>(n) * o->steps / s;
-    std::printf("bench env: N = %d, threads = %d, steps = %d: %.3f s, %.2f M env-steps/s "
-                "(%.1f ns per env-step per thread), %zu episodes ended\n",
-                o->envs, o->threads, o->steps, s, rate / 1e6, 1e9 * s * o->threads / (n * o->steps),
-                ended);
+    std::printf(
+        "bench env: N = %d, threads = %d, steps = %d: %.3f s, %.2f M env-steps/s "
+        "(%.1f ns per env-step per thread), %zu episodes ended\n",
+        o->envs, o->threads, o->steps, s, rate / 1e6, 1e9 * s * o->threads / (n * o->steps), ended);
     const double ps = 1e6 / static_cast<double>(p.steps);
-    std::printf("worker 0, us per step: actions %.1f | dynamics %.1f | disturbances %.1f | "
-                "segments %.1f | reward+obs %.1f | outputs+resets %.1f | wall %.1f\n",
-                p.act * ps, p.sim * ps, p.disturb * ps, p.reference * ps, p.obs * ps,
-                p.finish * ps, p.total * ps);
+    std::printf(
+        "worker 0, us per step: actions %.1f | dynamics %.1f | disturbances %.1f | "
+        "segments %.1f | reward+obs %.1f | outputs+resets %.1f | wall %.1f\n",
+        p.act * ps, p.sim * ps, p.disturb * ps, p.reference * ps, p.obs * ps, p.finish * ps,
+        p.total * ps);
     return 0;
   });
 }

@@ -2,14 +2,14 @@
 // TorchScript module and the hand-written FastActor, per architecture and batch size, plus the cost
 // of a PPO-style forward+backward with and without running the hypernetwork once per distinct λ.
 // Median of several timed trials (numbers, not tests).
+#include <torch/script.h>
+#include <torch/torch.h>
+
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <functional>
 #include <sstream>
-
-#include <torch/script.h>
-#include <torch/torch.h>
 
 #include "commands.h"
 #include "hyperrl/core/error.h"
@@ -59,7 +59,8 @@ nn::ModelConfig parse_arch(const std::string& a) {
     c.kind = "lora";
     c.lora_rank = std::stoi(s.substr(4));
   } else {
-    throw Error("bench policy: unknown architecture '" + a + "' (mlp, film, film_hc, lora16, lora16_hc, ...)");
+    throw Error("bench policy: unknown architecture '" + a +
+                "' (mlp, film, film_hc, lora16, lora16_hc, ...)");
   }
   return c;
 }
@@ -68,17 +69,22 @@ nn::ModelConfig parse_arch(const std::string& a) {
 
 void add_bench_policy_command(CLI::App& app) {
   struct Opts {
-    std::vector<std::string> archs = {"mlp", "film", "film_hc", "lora16", "lora16_hc", "lora32", "lora64"};
+    std::vector<std::string> archs = {"mlp",       "film",   "film_hc", "lora16",
+                                      "lora16_hc", "lora32", "lora64"};
     std::vector<int> batches = {1, 64, 1024};
     int train_batch = 2048;
     int trials = 5;
   };
   auto o = std::make_shared<Opts>();
   auto* sub = bench_command(app)->add_subcommand(
-      "policy", "Actor forward latency: torch module vs TorchScript vs FastActor; λ-dedup in training");
+      "policy",
+      "Actor forward latency: torch module vs TorchScript vs FastActor; λ-dedup in training");
   sub->add_option("--arch", o->archs, "architectures")->delimiter(',')->capture_default_str();
-  sub->add_option("--batch", o->batches, "batch sizes of the forward timings")->delimiter(',')->capture_default_str();
-  sub->add_option("--train-batch", o->train_batch, "minibatch of the forward+backward timing (0: skip)")
+  sub->add_option("--batch", o->batches, "batch sizes of the forward timings")
+      ->delimiter(',')
+      ->capture_default_str();
+  sub->add_option("--train-batch", o->train_batch,
+                  "minibatch of the forward+backward timing (0: skip)")
       ->capture_default_str();
   sub->add_option("--trials", o->trials, "timed trials; the median is reported")
       ->check(CLI::PositiveNumber)
@@ -90,12 +96,13 @@ void add_bench_policy_command(CLI::App& app) {
     auto inputs = [&](int64_t b) {
       torch::Tensor obs = torch::rand({b, 34}) * 2 - 1;
       torch::Tensor lam = torch::zeros({b, 6});
-      for (int64_t i = 0; i < b; ++i) lam[i] = torch::tensor(grid[static_cast<size_t>(i * 7) % grid.size()]);
+      for (int64_t i = 0; i < b; ++i)
+        lam[i] = torch::tensor(grid[static_cast<size_t>(i * 7) % grid.size()]);
       return std::make_pair(obs, lam);
     };
     std::printf("actor forward, µs per call (1 torch thread; median of %d trials)\n", o->trials);
-    std::printf("%-11s %6s %12s %12s %12s %12s\n", "arch", "batch", "torch", "torch-nodup", "torchscript",
-                "FastActor");
+    std::printf("%-11s %6s %12s %12s %12s %12s\n", "arch", "batch", "torch", "torch-nodup",
+                "torchscript", "FastActor");
     for (const auto& a : o->archs) {
       const nn::ModelConfig cfg = parse_arch(a);
       nn::ModelConfig nodup_cfg = cfg;
@@ -110,7 +117,8 @@ void add_bench_policy_command(CLI::App& app) {
       model->eval();
       nodup->eval();
       const nn::ActorSnapshot snap = model->actor_snapshot();
-      torch::jit::Module ts = exporter::build_torchscript(snap, exporter::default_metadata(nn::Dims{}));
+      torch::jit::Module ts =
+          exporter::build_torchscript(snap, exporter::default_metadata(nn::Dims{}));
       nn::FastActor fast(snap);
       for (int b : o->batches) {
         const auto [obs, lam] = inputs(b);
@@ -123,9 +131,12 @@ void add_bench_policy_command(CLI::App& app) {
         std::vector<c10::IValue> args{obs, lam};
         const double t_ts = time_us([&] { ts.forward(args); }, o->trials);
         const double t_fast = time_us(
-            [&] { fast.forward(obs.data_ptr<float>(), lam.data_ptr<float>(), b, out.data_ptr<float>()); },
+            [&] {
+              fast.forward(obs.data_ptr<float>(), lam.data_ptr<float>(), b, out.data_ptr<float>());
+            },
             o->trials);
-        std::printf("%-11s %6d %12.2f %12.2f %12.2f %12.2f\n", a.c_str(), b, t_mod, t_nodup, t_ts, t_fast);
+        std::printf("%-11s %6d %12.2f %12.2f %12.2f %12.2f\n", a.c_str(), b, t_mod, t_nodup, t_ts,
+                    t_fast);
       }
       if (o->train_batch > 0 && cfg.kind != "mlp") {
         const auto [obs, lam] = inputs(o->train_batch);
@@ -139,8 +150,9 @@ void add_bench_policy_command(CLI::App& app) {
         };
         const double t_d = time_us([&] { step(*model); }, o->trials);
         const double t_n = time_us([&] { step(*nodup); }, o->trials);
-        std::printf("%-11s %6d forward+backward (evaluate), ms: dedup %.3f, no dedup %.3f (%.2fx)\n", a.c_str(),
-                    o->train_batch, t_d / 1000, t_n / 1000, t_n / t_d);
+        std::printf(
+            "%-11s %6d forward+backward (evaluate), ms: dedup %.3f, no dedup %.3f (%.2fx)\n",
+            a.c_str(), o->train_batch, t_d / 1000, t_n / 1000, t_n / t_d);
       }
     }
     return 0;

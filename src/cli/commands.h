@@ -1,4 +1,5 @@
-// The `hyperrl` subcommands: each file in src/cli defines one add_*_command, registered in main.cpp.
+// The `hyperrl` subcommands: each file in src/cli defines one add_*_command, registered in
+// main.cpp.
 #pragma once
 
 #include <CLI/CLI.hpp>
@@ -21,17 +22,17 @@ inline void on_run(CLI::App* sub, std::function<int()> action) {
 }
 
 void add_config_command(CLI::App& app);
-void add_eval_command(CLI::App& app);       // src/cli/eval.cpp
-void add_report_command(CLI::App& app);     // src/cli/report.cpp
-void add_trim_command(CLI::App& app);       // src/cli/trim.cpp
-void add_train_command(CLI::App& app);      // src/cli/train.cpp
+void add_eval_command(CLI::App& app);    // src/cli/eval.cpp
+void add_report_command(CLI::App& app);  // src/cli/report.cpp
+void add_trim_command(CLI::App& app);    // src/cli/trim.cpp
+void add_train_command(CLI::App& app);   // src/cli/train.cpp
 /// The `bench` parent command, created on first call; each area adds its own `bench <what>` to it.
-CLI::App* bench_command(CLI::App& app);     // src/cli/bench.cpp
-void add_bench_sim_command(CLI::App& app);  // src/cli/bench.cpp
-void add_info_command(CLI::App& app);         // src/cli/info.cpp
-void add_export_command(CLI::App& app);       // src/cli/export.cpp
-void add_bench_policy_command(CLI::App& app); // src/cli/bench_policy.cpp
-void add_fly_command(CLI::App& app);          // src/cli/fly.cpp
+CLI::App* bench_command(CLI::App& app);        // src/cli/bench.cpp
+void add_bench_sim_command(CLI::App& app);     // src/cli/bench.cpp
+void add_info_command(CLI::App& app);          // src/cli/info.cpp
+void add_export_command(CLI::App& app);        // src/cli/export.cpp
+void add_bench_policy_command(CLI::App& app);  // src/cli/bench_policy.cpp
+void add_fly_command(CLI::App& app);           // src/cli/fly.cpp
 void add_turbulence_command(CLI::App& app);    // src/cli/turbulence.cpp
 void add_simulate_command(CLI::App& app);      // src/cli/simulate.cpp
 void add_bench_env_command(CLI::App& app);     // src/cli/bench_env.cpp

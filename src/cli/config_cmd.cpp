@@ -12,7 +12,8 @@ void add_config_command(CLI::App& app) {
     std::vector<std::string> sets;
   };
   auto o = std::make_shared<Opts>();
-  auto* sub = app.add_subcommand("config", "Validate an experiment file and print the resolved config");
+  auto* sub =
+      app.add_subcommand("config", "Validate an experiment file and print the resolved config");
   sub->add_option("file", o->file, "experiment YAML")->required();
   sub->add_option("--set", o->sets, "override a key: --set ppo.gamma=0.98 (repeatable)");
   on_run(sub, [o] {

@@ -1,5 +1,6 @@
 // `hyperrl eval POLICY... --protocol static,flutter --episodes 1000 --out DIR`: every policy flies
-// the identical fixed episode sets; writes per-episode CSV, Table I, Fig. 2 data and worst-case traces.
+// the identical fixed episode sets; writes per-episode CSV, Table I, Fig. 2 data and worst-case
+// traces.
 #include <unistd.h>
 
 #include <cstdio>
@@ -44,15 +45,18 @@ void add_eval_command(CLI::App& app) {
     bool traces = true;
   };
   auto o = std::make_shared<Opts>();
-  auto* sub = app.add_subcommand("eval", "Evaluate policies on identical fixed episode sets (Table I)");
-  sub->add_option("policies", o->policies, "run directories, weights files or TorchScript .pt files")
+  auto* sub =
+      app.add_subcommand("eval", "Evaluate policies on identical fixed episode sets (Table I)");
+  sub->add_option("policies", o->policies,
+                  "run directories, weights files or TorchScript .pt files")
       ->required();
   sub->add_option("--protocol", o->protocols, "comma-separated: static, flutter, nominal")
       ->capture_default_str();
   sub->add_option("--episodes", o->episodes, "episodes per protocol set")->capture_default_str();
   sub->add_option("--seed", o->seed, "seed of the episode sets (default: env.eval_seed)");
   sub->add_option("--out", o->out, "output directory")->capture_default_str();
-  sub->add_option("--env", o->env_file, "YAML file with an env: section (default: built-in defaults)");
+  sub->add_option("--env", o->env_file,
+                  "YAML file with an env: section (default: built-in defaults)");
   sub->add_option("--set", o->sets, "override an env key: --set env.wind.enabled=false");
   sub->add_option("--rows", o->rows, "episodes flown at once")->capture_default_str();
   sub->add_option("--threads", o->threads, "environment worker threads")->capture_default_str();
@@ -85,8 +89,9 @@ void add_eval_command(CLI::App& app) {
         po.threads = o->threads;
         const std::string name = pol->label() + " " + env::to_string(proto);
         auto progress = [&](int64_t done, int64_t total) {
-          if (tty) std::fprintf(stderr, "\r[eval] %-28s %6lld/%lld episodes", name.c_str(),
-                                static_cast<long long>(done), static_cast<long long>(total));
+          if (tty)
+            std::fprintf(stderr, "\r[eval] %-28s %6lld/%lld episodes", name.c_str(),
+                         static_cast<long long>(done), static_cast<long long>(total));
         };
         auto recs = eval::run_protocol(*pol, cfg, po, progress);
         if (tty) std::fprintf(stderr, "\n");
@@ -96,8 +101,9 @@ void add_eval_command(CLI::App& app) {
           const int64_t w = eval::worst_case(recs, pol->label(), env::to_string(proto));
           if (w >= 0) {
             const auto& r = recs[static_cast<std::size_t>(w)];
-            eval::write_trace(*pol, cfg, po.episodes.single(r.episode),
-                              (out / "traces" / (pol->label() + "_" + r.protocol + "_worst.csv")).string());
+            eval::write_trace(
+                *pol, cfg, po.episodes.single(r.episode),
+                (out / "traces" / (pol->label() + "_" + r.protocol + "_worst.csv")).string());
           }
         }
         all.insert(all.end(), recs.begin(), recs.end());
@@ -107,7 +113,8 @@ void add_eval_command(CLI::App& app) {
     write_file(out / "episodes.csv", eval::episodes_csv(all));
     write_file(out / "table1.md", eval::table1_markdown(summary));
     write_file(out / "table1.csv", eval::table1_csv(summary));
-    write_file(out / "maxpe_by_deflection.csv", eval::deflection_csv(eval::maxpe_by_deflection(all)));
+    write_file(out / "maxpe_by_deflection.csv",
+               eval::deflection_csv(eval::maxpe_by_deflection(all)));
     std::cout << eval::table1_markdown(summary);
     std::cerr << "[eval] wrote " << out.string() << "/{episodes.csv,table1.md,table1.csv,"
               << "maxpe_by_deflection.csv,traces/}\n";

@@ -1,12 +1,12 @@
 // `hyperrl export RUN_OR_CHECKPOINT --out policy.pt`: the deployable TorchScript actor, its plain
 // weights file and JSON description (SPEC §7). The observation names and scales and the action
-// scaling come from the environment config (the run's config.yaml env: section, or the defaults) and
-// its aircraft file.
-#include <filesystem>
-#include <iostream>
-
+// scaling come from the environment config (the run's config.yaml env: section, or the defaults)
+// and its aircraft file.
 #include <torch/script.h>
 #include <torch/torch.h>
+
+#include <filesystem>
+#include <iostream>
 
 #include "commands.h"
 #include "hyperrl/core/error.h"
@@ -24,22 +24,27 @@ void add_export_command(CLI::App& app) {
     std::string target, out, env_file, aircraft;
   };
   auto o = std::make_shared<Opts>();
-  auto* sub = app.add_subcommand("export", "Export a run's actor as TorchScript + plain weights + JSON");
-  sub->add_option("target", o->target, "run directory (its policy.weights) or a weights file")->required();
+  auto* sub =
+      app.add_subcommand("export", "Export a run's actor as TorchScript + plain weights + JSON");
+  sub->add_option("target", o->target, "run directory (its policy.weights) or a weights file")
+      ->required();
   sub->add_option("--out", o->out, "TorchScript file to write (default: RUN/policy.pt)");
-  sub->add_option("--env-config", o->env_file,
-                  "YAML with the env: section for observation scales (default: the run's config.yaml)");
+  sub->add_option(
+      "--env-config", o->env_file,
+      "YAML with the env: section for observation scales (default: the run's config.yaml)");
   sub->add_option("--aircraft", o->aircraft, "aircraft YAML (default: env.aircraft)");
   on_run(sub, [o] {
     const std::string weights = exporter::find_policy_weights(o->target);
     nn::LoadedPolicy p = nn::load_policy(weights);
-    const fs::path run = fs::is_directory(o->target) ? fs::path(o->target) : fs::path(weights).parent_path();
+    const fs::path run =
+        fs::is_directory(o->target) ? fs::path(o->target) : fs::path(weights).parent_path();
     const std::string out = o->out.empty() ? (run / "policy.pt").string() : o->out;
     exporter::ExportMetadata meta;
     const nn::Dims& d = p.model->dims();
     if (d.obs == env::kObsDim && d.lam == env::kLamDim && d.act == env::kActDim) {
       std::string env_file = o->env_file;
-      if (env_file.empty() && fs::is_regular_file(run / "config.yaml")) env_file = (run / "config.yaml").string();
+      if (env_file.empty() && fs::is_regular_file(run / "config.yaml"))
+        env_file = (run / "config.yaml").string();
       meta = exporter::flight_metadata(env_file, o->aircraft);
     } else {
       meta = exporter::default_metadata(d);  // e.g. Pendulum: no layout to record
@@ -54,11 +59,16 @@ void add_export_command(CLI::App& app) {
     const auto grid = nn::failure_grid(nn::training_lambda_values());
     torch::Tensor lam = torch::zeros({64, d.lam});
     if (d.lam == 6)
-      for (int64_t i = 0; i < 64; ++i) lam[i] = torch::tensor(grid[static_cast<size_t>(i) % grid.size()]);
+      for (int64_t i = 0; i < 64; ++i)
+        lam[i] = torch::tensor(grid[static_cast<size_t>(i) % grid.size()]);
     torch::jit::Module m = torch::jit::load(paths.module);
-    const double diff = (m.forward({obs, lam}).toTensor() - p.model->action_mean(obs, lam)).abs().max().item<double>();
+    const double diff = (m.forward({obs, lam}).toTensor() - p.model->action_mean(obs, lam))
+                            .abs()
+                            .max()
+                            .item<double>();
     std::cout << "exported " << p.model->architecture() << " from " << weights << "\n"
-              << "  TorchScript  " << paths.module << "  (reloaded: max |action - trained| = " << diff << ")\n"
+              << "  TorchScript  " << paths.module
+              << "  (reloaded: max |action - trained| = " << diff << ")\n"
               << "  weights      " << paths.weights << "\n"
               << "  description  " << paths.json << "\n";
     if (diff > 1e-5) throw Error("export: the reloaded module disagrees with the trained policy");

@@ -22,8 +22,10 @@ void add_fly_command(CLI::App& app) {
     int64_t seed = -1;
   };
   auto o = std::make_shared<Opts>();
-  auto* sub = app.add_subcommand("fly", "Fly one evaluation episode with an exported policy; print MPE/MaxPE");
-  sub->add_option("policy", o->policy, "exported TorchScript file (or a run directory / weights file)")
+  auto* sub = app.add_subcommand(
+      "fly", "Fly one evaluation episode with an exported policy; print MPE/MaxPE");
+  sub->add_option("policy", o->policy,
+                  "exported TorchScript file (or a run directory / weights file)")
       ->required();
   sub->add_option("--scenario", o->scenario, "episode set: static | flutter | nominal")
       ->check(CLI::IsMember({"static", "flutter", "nominal"}))
@@ -32,8 +34,10 @@ void add_fly_command(CLI::App& app) {
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
   sub->add_option("--trace", o->trace, "write the episode's per-step history to this CSV");
-  sub->add_option("--env-config", o->env_file, "YAML whose env: section configures the environment");
-  sub->add_option("--seed", o->seed, "seed of the episode set (as hyperrl eval --seed; default: env.eval_seed)")
+  sub->add_option("--env-config", o->env_file,
+                  "YAML whose env: section configures the environment");
+  sub->add_option("--seed", o->seed,
+                  "seed of the episode set (as hyperrl eval --seed; default: env.eval_seed)")
       ->check(CLI::NonNegativeNumber);
   on_run(sub, [o] {
     std::unique_ptr<eval::Policy> policy = eval::load_policy(o->policy);
@@ -48,11 +52,11 @@ void add_fly_command(CLI::App& app) {
     env::FlightVecEnv venv(cfg, eo);
 
     // Closed loop: observation -> exported policy -> environment, until the episode ends.
-    std::vector<float> obs(env::kObsDim), lam(env::kLamDim), act(env::kActDim), rew(1), fobs(env::kObsDim),
-        flam(env::kLamDim);
+    std::vector<float> obs(env::kObsDim), lam(env::kLamDim), act(env::kActDim), rew(1),
+        fobs(env::kObsDim), flam(env::kLamDim);
     std::vector<uint8_t> term(1), trunc(1);
-    const env::StepOutputs out{obs.data(), lam.data(), rew.data(), term.data(), trunc.data(), fobs.data(),
-                               flam.data()};
+    const env::StepOutputs out{obs.data(),   lam.data(),  rew.data(), term.data(),
+                               trunc.data(), fobs.data(), flam.data()};
     venv.reset(out);
     std::vector<env::EpisodeInfo> done;
     while (done.empty() && !venv.all_done()) {
@@ -62,9 +66,10 @@ void add_fly_command(CLI::App& app) {
     }
     if (done.empty()) throw Error("fly: the episode did not finish");
     const env::EpisodeInfo& e = done.front();
-    std::printf("%s: %s episode %lld (%s, %s, lambda %.3f), %lld steps, end: %s\n", policy->label().c_str(),
-                o->scenario.c_str(), static_cast<long long>(e.index), e.scenario.c_str(), e.actuator.c_str(),
-                e.lam_bar, static_cast<long long>(e.length), e.cause.c_str());
+    std::printf("%s: %s episode %lld (%s, %s, lambda %.3f), %lld steps, end: %s\n",
+                policy->label().c_str(), o->scenario.c_str(), static_cast<long long>(e.index),
+                e.scenario.c_str(), e.actuator.c_str(), e.lam_bar, static_cast<long long>(e.length),
+                e.cause.c_str());
     std::printf("  MPE %.3f m, MaxPE %.3f m, return %.2f\n", e.mpe, e.maxpe, e.ep_return);
     if (!o->trace.empty()) {
       const int64_t steps = eval::write_trace(*policy, cfg, episode, o->trace);

@@ -1,13 +1,14 @@
 // `hyperrl info EXPERIMENT.yaml | RUN_DIR | WEIGHTS`: the paper's Table IV columns for a policy —
 // parameter counts (ours and SB3-equivalent), actor FLOPs per forward — and the actor's Lipschitz
-// bound (product of exact spectral norms, paper §V-D) at λ = 0 and the largest over Λ_train (SPEC §6).
+// bound (product of exact spectral norms, paper §V-D) at λ = 0 and the largest over Λ_train (SPEC
+// §6).
+#include <torch/torch.h>
+
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
 #include <map>
 #include <sstream>
-
-#include <torch/torch.h>
 
 #include "commands.h"
 #include "hyperrl/config/config.h"
@@ -31,7 +32,8 @@ const std::map<std::string, std::pair<int64_t, const char*>>& table_iv() {
 
 std::string grouped(int64_t n) {
   std::string s = std::to_string(n);
-  for (int i = static_cast<int>(s.size()) - 3; i > (n < 0 ? 1 : 0); i -= 3) s.insert(static_cast<size_t>(i), ",");
+  for (int i = static_cast<int>(s.size()) - 3; i > (n < 0 ? 1 : 0); i -= 3)
+    s.insert(static_cast<size_t>(i), ",");
   return s;
 }
 
@@ -53,14 +55,18 @@ void add_info_command(CLI::App& app) {
   };
   auto o = std::make_shared<Opts>();
   auto* sub = app.add_subcommand(
-      "info", "Parameter counts, actor FLOPs and Lipschitz bound of an experiment's or a run's policy");
+      "info",
+      "Parameter counts, actor FLOPs and Lipschitz bound of an experiment's or a run's policy");
   sub->add_option("target", o->target,
-                  "experiment YAML (reads its model: section; fresh SB3 init), run directory or weights file")
+                  "experiment YAML (reads its model: section; fresh SB3 init), run directory or "
+                  "weights file")
       ->required();
   sub->add_option("--set", o->sets, "override a key of the experiment: --set model.lora_rank=32");
   sub->add_option("--seed", o->seed, "torch seed of the fresh initialisation (experiment files)")
       ->capture_default_str();
-  sub->add_option("--dims", o->dims, "obs lam act sizes for experiment files")->expected(3)->capture_default_str();
+  sub->add_option("--dims", o->dims, "obs lam act sizes for experiment files")
+      ->expected(3)
+      ->capture_default_str();
   on_run(sub, [o] {
     std::shared_ptr<nn::ActorCriticImpl> model;
     std::string source;
@@ -95,7 +101,8 @@ void add_info_command(CLI::App& app) {
     }
     std::printf("  parameters       %s ours, %s SB3-equivalent%s\n", grouped(pc.real).c_str(),
                 grouped(pc.sb3_equivalent).c_str(), paper_params.c_str());
-    std::printf("  actor FLOPs      %s per forward%s\n", grouped(flops).c_str(), paper_flops.c_str());
+    std::printf("  actor FLOPs      %s per forward%s\n", grouped(flops).c_str(),
+                paper_flops.c_str());
     model->eval();
     const nn::ActorSnapshot snap = model->actor_snapshot();
     auto norms = [](const nn::LipschitzBound& b) {

@@ -20,7 +20,8 @@ Globals& globals() {
 
 int main(int argc, char** argv) {
   hyperrl::tune_allocator();
-  // One BLAS thread: torch intra-op threads and our workers are the only parallelism (toolchain.md).
+  // One BLAS thread: torch intra-op threads and our workers are the only parallelism
+  // (toolchain.md).
   setenv("OPENBLAS_NUM_THREADS", "1", 0);
   setenv("OMP_NUM_THREADS", "1", 0);
 

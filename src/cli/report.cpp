@@ -1,4 +1,7 @@
-// `hyperrl report RUN... --eval DIR --out DIR`: Table I over seeds, the seed spread, Tables II–IV and Lipschitz bounds (Markdown + CSV).
+// `hyperrl report RUN... --eval DIR --out DIR`: Table I over seeds, the seed spread, Tables II–IV
+// and Lipschitz bounds (Markdown + CSV).
+#include "hyperrl/eval/report.h"
+
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -6,7 +9,6 @@
 
 #include "commands.h"
 #include "hyperrl/core/error.h"
-#include "hyperrl/eval/report.h"
 
 namespace hyperrl::cli {
 
@@ -17,7 +19,8 @@ void add_report_command(CLI::App& app) {
     std::string out = "report";
   };
   auto o = std::make_shared<Opts>();
-  auto* sub = app.add_subcommand("report", "Table I over seeds, Tables II–IV and Lipschitz bounds from runs and eval outputs");
+  auto* sub = app.add_subcommand(
+      "report", "Table I over seeds, Tables II–IV and Lipschitz bounds from runs and eval outputs");
   sub->add_option("runs", o->runs, "run directories (or weights files)")->required();
   sub->add_option("--eval", o->evals, "directories written by `hyperrl eval` (their episodes.csv)");
   sub->add_option("--out", o->out, "output directory")->capture_default_str();
@@ -40,24 +43,32 @@ void add_report_command(CLI::App& app) {
     const fs::path out(o->out);
     fs::create_directories(out);
     const std::pair<const char*, const std::string*> files[] = {
-        {"table1.md", &rep.table1_md},       {"table1.csv", &rep.table1_csv},
-        {"seeds.md", &rep.seeds_md},         {"seeds.csv", &rep.seeds_csv},
+        {"table1.md", &rep.table1_md},
+        {"table1.csv", &rep.table1_csv},
+        {"seeds.md", &rep.seeds_md},
+        {"seeds.csv", &rep.seeds_csv},
         {"maxpe_by_deflection.csv", &rep.fig2_csv},
-        {"table2.md", &rep.table2_md},       {"table2.csv", &rep.table2_csv},
-        {"table3.md", &rep.table3_md},       {"table3.csv", &rep.table3_csv},
-        {"table4.md", &rep.table4_md},       {"table4.csv", &rep.table4_csv},
-        {"lipschitz.md", &rep.lipschitz_md}, {"lipschitz.csv", &rep.lipschitz_csv}};
+        {"table2.md", &rep.table2_md},
+        {"table2.csv", &rep.table2_csv},
+        {"table3.md", &rep.table3_md},
+        {"table3.csv", &rep.table3_csv},
+        {"table4.md", &rep.table4_md},
+        {"table4.csv", &rep.table4_csv},
+        {"lipschitz.md", &rep.lipschitz_md},
+        {"lipschitz.csv", &rep.lipschitz_csv}};
     for (const auto& [name, text] : files) {
       std::ofstream f(out / name);
       if (!(f << *text)) throw Error("report: cannot write '" + (out / name).string() + "'");
     }
     if (!records.empty())
-      std::cout << "## Table I over seeds (mean; WC the worst of all seeds)\n\n" << rep.table1_md
-                << "\n## Seed spread (all actuators)\n\n" << rep.seeds_md << "\n";
-    std::cout << "## Table II: HC vs non-HC (rudder)\n\n" << rep.table2_md
-              << "\n## Table III: LoRA rank (rudder)\n\n" << rep.table3_md
-              << "\n## Table IV: complexity\n\n" << rep.table4_md
-              << "\n## Lipschitz bounds\n\n" << rep.lipschitz_md;
+      std::cout << "## Table I over seeds (mean; WC the worst of all seeds)\n\n"
+                << rep.table1_md << "\n## Seed spread (all actuators)\n\n"
+                << rep.seeds_md << "\n";
+    std::cout << "## Table II: HC vs non-HC (rudder)\n\n"
+              << rep.table2_md << "\n## Table III: LoRA rank (rudder)\n\n"
+              << rep.table3_md << "\n## Table IV: complexity\n\n"
+              << rep.table4_md << "\n## Lipschitz bounds\n\n"
+              << rep.lipschitz_md;
     return 0;
   });
 }

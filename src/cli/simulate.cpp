@@ -22,7 +22,8 @@ void add_simulate_command(CLI::App& app) {
     std::vector<std::string> set;
   };
   auto o = std::make_shared<Opts>();
-  auto* sub = app.add_subcommand("simulate", "Fly one evaluation episode open-loop and write a trace");
+  auto* sub =
+      app.add_subcommand("simulate", "Fly one evaluation episode open-loop and write a trace");
   sub->add_option("--controller", o->controller, "trim (action 0: the reference trim command)")
       ->check(CLI::IsMember({"trim"}))
       ->capture_default_str();
@@ -30,7 +31,8 @@ void add_simulate_command(CLI::App& app) {
       ->check(CLI::IsMember({"static", "flutter", "nominal"}))
       ->capture_default_str();
   sub->add_option("--episode", o->episode, "Episode index K of the set")->capture_default_str();
-  sub->add_option("--seed", o->seed, "Seed of the episode set (default: env.eval_seed)")->check(CLI::NonNegativeNumber);
+  sub->add_option("--seed", o->seed, "Seed of the episode set (default: env.eval_seed)")
+      ->check(CLI::NonNegativeNumber);
   sub->add_option("--trace", o->trace, "Output CSV")->capture_default_str();
   sub->add_option("--config", o->config, "YAML file with an env: section (defaults otherwise)");
   sub->add_option("--set", o->set, "Override, e.g. --set env.wind.enabled=false");
@@ -46,7 +48,7 @@ void add_simulate_command(CLI::App& app) {
     std::vector<float> obs(env::kObsDim), lam(env::kLamDim), rew(1), fobs(env::kObsDim),
         flam(env::kLamDim), act(env::kActDim, 0.0f);
     std::vector<uint8_t> term(1), trunc(1);
-    const env::StepOutputs out{obs.data(), lam.data(), rew.data(), term.data(),
+    const env::StepOutputs out{obs.data(),   lam.data(),  rew.data(), term.data(),
                                trunc.data(), fobs.data(), flam.data()};
     e.reset(out);
     std::ofstream f(o->trace);
@@ -63,12 +65,13 @@ void add_simulate_command(CLI::App& app) {
       row(done.empty() ? e.snapshot(0) : e.final_snapshot(0));
     }
     const env::EpisodeInfo& d = done.front();
-    std::printf("episode %lld (%s, %s, lambda %.3f, onset step %lld): %lld steps, end %s, "
-                "MPE %.2f m, MaxPE %.2f m, return %.2f -> %s\n",
-                static_cast<long long>(d.index), d.scenario.c_str(), d.actuator.c_str(), d.lam_bar,
-                static_cast<long long>(spec.onset_step == env::kNever ? -1 : spec.onset_step),
-                static_cast<long long>(d.length), d.cause.c_str(), d.mpe, d.maxpe, d.ep_return,
-                o->trace.c_str());
+    std::printf(
+        "episode %lld (%s, %s, lambda %.3f, onset step %lld): %lld steps, end %s, "
+        "MPE %.2f m, MaxPE %.2f m, return %.2f -> %s\n",
+        static_cast<long long>(d.index), d.scenario.c_str(), d.actuator.c_str(), d.lam_bar,
+        static_cast<long long>(spec.onset_step == env::kNever ? -1 : spec.onset_step),
+        static_cast<long long>(d.length), d.cause.c_str(), d.mpe, d.maxpe, d.ep_return,
+        o->trace.c_str());
     return 0;
   });
 }

@@ -7,14 +7,14 @@
 #include <iostream>
 
 #include "commands.h"
-#include "hyperrl/export/metadata.h"
-#include "hyperrl/sim/aircraft.h"
 #include "hyperrl/core/error.h"
+#include "hyperrl/export/metadata.h"
 #include "hyperrl/export/torchscript.h"
 #include "hyperrl/nn/actor_critic.h"
 #include "hyperrl/rl/embedded.h"
 #include "hyperrl/rl/experiment.h"
 #include "hyperrl/rl/trainer.h"
+#include "hyperrl/sim/aircraft.h"
 
 namespace hyperrl::cli {
 
@@ -33,8 +33,10 @@ void add_train_command(CLI::App& app) {
   auto o = std::make_shared<Opts>();
   auto* sub = app.add_subcommand(
       "train", "Train a policy with PPO; without a file, runs the built-in quick experiment");
-  sub->add_option("file", o->file, "experiment YAML (default: the embedded experiments/quick.yaml)");
-  sub->add_option("--set", o->sets, "override a key: --set ppo.total_timesteps=200000 (repeatable)");
+  sub->add_option("file", o->file,
+                  "experiment YAML (default: the embedded experiments/quick.yaml)");
+  sub->add_option("--set", o->sets,
+                  "override a key: --set ppo.total_timesteps=200000 (repeatable)");
   sub->add_option("--resume", o->resume, "continue the run in this directory from its checkpoint");
   sub->add_option("--iterations", o->iterations,
                   "stop after this many iterations (checkpointed; continue with --resume)");
@@ -72,9 +74,10 @@ void add_train_command(CLI::App& app) {
             ? exporter::flight_metadata(ecfg.env, sim::load_aircraft(ecfg.env.aircraft))
             : exporter::default_metadata(dims);
     meta.source = trainer->run_dir() + "/checkpoint.pt";
-    const auto paths = exporter::export_policy(*trainer->model(), meta, trainer->run_dir() + "/policy.pt");
-    std::cout << "trained " << trainer->num_timesteps() << " steps; TorchScript policy: " << paths.module
-              << "\n";
+    const auto paths =
+        exporter::export_policy(*trainer->model(), meta, trainer->run_dir() + "/policy.pt");
+    std::cout << "trained " << trainer->num_timesteps()
+              << " steps; TorchScript policy: " << paths.module << "\n";
     return g_stop ? 130 : 0;
   });
 }

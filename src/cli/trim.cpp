@@ -1,5 +1,7 @@
 // `hyperrl trim`: solves one trim (V, κ, γ[, stuck actuator]) and prints it as YAML, or the whole
 // κ×γ grid as the surrogate report's §4.2 table (SPEC §2; cz150_surrogate.md §4.1–4.2).
+#include "hyperrl/sim/trim.h"
+
 #include <cstdio>
 #include <iostream>
 #include <memory>
@@ -9,7 +11,6 @@
 #include "commands.h"
 #include "hyperrl/core/error.h"
 #include "hyperrl/sim/aircraft.h"
-#include "hyperrl/sim/trim.h"
 
 namespace hyperrl::cli {
 namespace {
@@ -21,9 +22,12 @@ void parse_stuck(const std::string& s, sim::TrimRequest& r) {
   if (eq == std::string::npos)
     throw Error("--stuck: expected ACTUATOR=LAMBDA (e.g. right_aileron=0.5), got '" + s + "'");
   const std::string name = s.substr(0, eq), val = s.substr(eq + 1);
-  if (name == "right_aileron") r.mode = sim::TrimMode::kStuckRightAileron;
-  else if (name == "left_aileron") r.mode = sim::TrimMode::kStuckLeftAileron;
-  else if (name == "rudder") r.mode = sim::TrimMode::kStuckRudder;
+  if (name == "right_aileron")
+    r.mode = sim::TrimMode::kStuckRightAileron;
+  else if (name == "left_aileron")
+    r.mode = sim::TrimMode::kStuckLeftAileron;
+  else if (name == "rudder")
+    r.mode = sim::TrimMode::kStuckRudder;
   else
     throw Error("--stuck: unknown actuator '" + name +
                 "' (one of right_aileron, left_aileron, rudder)");
@@ -71,11 +75,13 @@ void print_yaml(const std::string& file, const sim::TrimResult& t) {
   line("thrust", num(t.thrust), "N");
   line("chi_minus_psi", num(t.chi_minus_psi), "rad");
   line("residual", num(t.residual), "max |f| of the 7 trim equations");
-  line("command", "[" + num(t.cmd[0]) + ", " + num(t.cmd[1]) + ", " + num(t.cmd[2]) + ", " +
-                      num(t.cmd[3]) + "]",
+  line("command",
+       "[" + num(t.cmd[0]) + ", " + num(t.cmd[1]) + ", " + num(t.cmd[2]) + ", " + num(t.cmd[3]) +
+           "]",
        "[dE rad, dA rad, dR rad, n rev/s]");
-  line("specific_force", "[" + num(t.specific_force[0]) + ", " + num(t.specific_force[1]) + ", " +
-                             num(t.specific_force[2]) + "]",
+  line("specific_force",
+       "[" + num(t.specific_force[0]) + ", " + num(t.specific_force[1]) + ", " +
+           num(t.specific_force[2]) + "]",
        "body axes, m/s^2");
 }
 
@@ -91,8 +97,7 @@ void add_trim_command(CLI::App& app) {
   };
   auto o = std::make_shared<Opts>();
   auto* sub = app.add_subcommand("trim", "Solve a trim (V, kappa, gamma) and print it as YAML");
-  sub->add_option("--aircraft", o->aircraft, "aircraft YAML (configs/aircraft/*.yaml)")
-      ->required();
+  sub->add_option("--aircraft", o->aircraft, "aircraft YAML (configs/aircraft/*.yaml)")->required();
   auto* v = sub->add_option("--airspeed", o->airspeed, "airspeed V, m/s");
   sub->add_option("--kappa", o->kappa, "inverse horizontal turn radius, 1/m (> 0 right)")
       ->capture_default_str();
@@ -120,8 +125,8 @@ void add_trim_command(CLI::App& app) {
           trims.push_back(sim::solve_trim(ac, q, {}, seed));
         }
       }
-      std::cout << "# " << ac.p.name << " trim grid at V = " << num(V) << " m/s, stuck: "
-                << sim::to_string(r.mode);
+      std::cout << "# " << ac.p.name << " trim grid at V = " << num(V)
+                << " m/s, stuck: " << sim::to_string(r.mode);
       if (r.mode != sim::TrimMode::kNominal) std::cout << " lambda_val = " << num(r.stuck_lambda);
       std::cout << "\n" << sim::trim_table(ac, trims);
       return 0;

@@ -20,7 +20,8 @@ void add_turbulence_command(CLI::App& app) {
     std::vector<std::string> set;
   };
   auto o = std::make_shared<Opts>();
-  auto* sub = app.add_subcommand("turbulence", "Write a Dryden gust time series (body axes) as CSV");
+  auto* sub =
+      app.add_subcommand("turbulence", "Write a Dryden gust time series (body axes) as CSV");
   sub->add_option("--seconds", o->seconds, "Length of the series, s")->capture_default_str();
   sub->add_option("--seed", o->seed, "Random seed")->capture_default_str();
   sub->add_option("--out", o->out, "Output CSV (t_s,u_mps,v_mps,w_mps)")->capture_default_str();
@@ -56,10 +57,11 @@ void add_turbulence_command(CLI::App& app) {
       f << line;
       env::dryden_step(d, lanes, rng, 0, 1);
     }
-    std::printf("wrote %s: %lld samples at dt = %g s; sigma_u = sigma_v = %.3f m/s, sigma_w = %.3f m/s, "
-                "L_u = L_v = %.1f m, L_w = %.1f m, V = %.1f m/s\n",
-                o->out.c_str(), static_cast<long long>(steps + 1), cfg.dt, d.scales.sigma_u,
-                d.scales.sigma_w, d.scales.L_u, d.scales.L_w, d.V);
+    std::printf(
+        "wrote %s: %lld samples at dt = %g s; sigma_u = sigma_v = %.3f m/s, sigma_w = %.3f m/s, "
+        "L_u = L_v = %.1f m, L_w = %.1f m, V = %.1f m/s\n",
+        o->out.c_str(), static_cast<long long>(steps + 1), cfg.dt, d.scales.sigma_u,
+        d.scales.sigma_w, d.scales.L_u, d.scales.L_w, d.V);
     return 0;
   });
 }

@@ -93,8 +93,11 @@ static std::string check_number(const Rule& r, double v) {
   if (r.lo && r.hi)
     return "must be in " + std::string(r.lo_open ? "(" : "[") + num_str(*r.lo) + ", " +
            num_str(*r.hi) + (r.hi_open ? ")" : "]") + ", got " + num_str(v);
-  if (r.lo) return std::string("must be ") + (r.lo_open ? "> " : ">= ") + num_str(*r.lo) + ", got " + num_str(v);
-  return std::string("must be ") + (r.hi_open ? "< " : "<= ") + num_str(*r.hi) + ", got " + num_str(v);
+  if (r.lo)
+    return std::string("must be ") + (r.lo_open ? "> " : ">= ") + num_str(*r.lo) + ", got " +
+           num_str(v);
+  return std::string("must be ") + (r.hi_open ? "< " : "<= ") + num_str(*r.hi) + ", got " +
+         num_str(v);
 }
 
 static std::string join(const std::vector<std::string>& v, const char* sep) {
@@ -147,15 +150,14 @@ Document::~Document() = default;
 
 const std::string& Document::file() const { return impl_->file; }
 
-
 Document Document::parse(const std::string& text, const std::string& name) {
   auto impl = std::make_unique<Impl>();
   impl->file = name;
   try {
     impl->root = YAML::Load(text);
   } catch (const YAML::ParserException& e) {
-    throw ConfigError({{name, "line " + std::to_string(e.mark.line + 1), "",
-                        "YAML syntax error: " + e.msg}});
+    throw ConfigError(
+        {{name, "line " + std::to_string(e.mark.line + 1), "", "YAML syntax error: " + e.msg}});
   }
   if (!impl->root.IsDefined() || impl->root.IsNull()) impl->root = YAML::Node(YAML::NodeType::Map);
   if (!impl->root.IsMap())
@@ -199,8 +201,8 @@ void Document::set(const std::string& assignment) {
       parent[keys[i]] = YAML::Node(YAML::NodeType::Map);
       child = parent[keys[i]];
     } else if (!child.IsMap()) {
-      throw ConfigError({{impl_->file, "--set " + assignment, path,
-                          "'" + keys[i] + "' is not a section"}});
+      throw ConfigError(
+          {{impl_->file, "--set " + assignment, path, "'" + keys[i] + "' is not a section"}});
     }
     chain.push_back(child);
   }
@@ -316,14 +318,14 @@ class Reader final : public Visitor {
     });
   }
   void field(std::string_view key, std::vector<std::string>& v, const Rule& rule) override {
-    list<std::string>(key, v, rule,
-                      [&](const YAML::Node&, const std::string& text, std::string* out) {
-                        if (!rule.one_of.empty() && std::find(rule.one_of.begin(), rule.one_of.end(),
-                                                              text) == rule.one_of.end())
-                          return "must be one of " + join(rule.one_of, ", ") + "; got '" + text + "'";
-                        *out = text;
-                        return std::string();
-                      });
+    list<std::string>(
+        key, v, rule, [&](const YAML::Node&, const std::string& text, std::string* out) {
+          if (!rule.one_of.empty() &&
+              std::find(rule.one_of.begin(), rule.one_of.end(), text) == rule.one_of.end())
+            return "must be one of " + join(rule.one_of, ", ") + "; got '" + text + "'";
+          *out = text;
+          return std::string();
+        });
   }
 
   void fail(std::string_view key, const std::string& message) override {
@@ -372,7 +374,8 @@ class Reader final : public Visitor {
   }
   std::string where(const YAML::Node& n, const std::string& key) const {
     const std::string path = dotted(key);
-    if (auto it = doc_.overrides.find(path); it != doc_.overrides.end()) return "--set " + it->second;
+    if (auto it = doc_.overrides.find(path); it != doc_.overrides.end())
+      return "--set " + it->second;
     const auto m = n.Mark();
     if (m.line < 0) return "";
     return "line " + std::to_string(m.line + 1);
@@ -402,8 +405,10 @@ class Reader final : public Visitor {
       return;
     }
     if (!n.IsScalar()) {
-      add(key, where(n, key), n.IsNull() ? "missing value (null)" : "expected a single value, got a " +
-                                                std::string(n.IsMap() ? "mapping" : "list"));
+      add(key, where(n, key),
+          n.IsNull()
+              ? "missing value (null)"
+              : "expected a single value, got a " + std::string(n.IsMap() ? "mapping" : "list"));
       return;
     }
     const std::string text = n.Scalar();
@@ -421,7 +426,8 @@ class Reader final : public Visitor {
       return;
     }
     if (!n.IsSequence()) {
-      add(key, where(n, key), "expected a list, got '" + (n.IsScalar() ? n.Scalar() : std::string("a mapping")) + "'");
+      add(key, where(n, key),
+          "expected a list, got '" + (n.IsScalar() ? n.Scalar() : std::string("a mapping")) + "'");
       return;
     }
     std::vector<T> out(n.size());
@@ -453,7 +459,8 @@ class Reader final : public Visitor {
       const std::string k = kv.first.as<std::string>();
       if (std::find(f.known.begin(), f.known.end(), k) != f.known.end()) continue;
       std::string msg = "unknown key";
-      if (std::string s = did_you_mean(k, f.known); !s.empty()) msg += "; did you mean '" + s + "'?";
+      if (std::string s = did_you_mean(k, f.known); !s.empty())
+        msg += "; did you mean '" + s + "'?";
       std::string path;
       for (std::size_t i = 1; i < frames_.size(); ++i) path += frames_[i].key + ".";
       std::string w;
@@ -517,7 +524,9 @@ class Writer final : public Visitor {
   void end_section() override { out_ << YAML::EndMap; }
 
  private:
-  YAML::Emitter& kv(std::string_view k) { return out_ << YAML::Key << std::string(k) << YAML::Value; }
+  YAML::Emitter& kv(std::string_view k) {
+    return out_ << YAML::Key << std::string(k) << YAML::Value;
+  }
   // Shortest text that reads back to the same double.
   static std::string num(double v) {
     for (int prec = 6; prec <= 17; ++prec) {

@@ -79,7 +79,8 @@ SecondOrderFilter discretise_second_order(double sigma, double L, double V, doub
   Eigen::Matrix2d Q = Phi * E.block<2, 2>(0, 2);
   Q = 0.5 * (Q + Q.transpose());
   Eigen::LLT<Eigen::Matrix2d> llt(Q);
-  if (llt.info() != Eigen::Success) throw Error("Dryden: step noise covariance not positive definite");
+  if (llt.info() != Eigen::Success)
+    throw Error("Dryden: step noise covariance not positive definite");
   const Eigen::Matrix2d Lq = llt.matrixL();
   SecondOrderFilter f;
   for (int i = 0; i < 2; ++i)
@@ -141,11 +142,11 @@ void dryden_step(const DrydenDiscrete& d, const DrydenLanes& x, const RngLanes& 
       s0[i] = w.s0, s1[i] = w.s1, s2[i] = w.s2, s3[i] = w.s3;
       const double u = au * xu[i] + bu * n0;
       const double v0 = fv.Phi[0][0] * xv0[i] + fv.Phi[0][1] * xv1[i] + fv.Lq[0][0] * n1;
-      const double v1 = fv.Phi[1][0] * xv0[i] + fv.Phi[1][1] * xv1[i] + fv.Lq[1][0] * n1 +
-                        fv.Lq[1][1] * n2;
+      const double v1 =
+          fv.Phi[1][0] * xv0[i] + fv.Phi[1][1] * xv1[i] + fv.Lq[1][0] * n1 + fv.Lq[1][1] * n2;
       const double w0 = fw.Phi[0][0] * xw0[i] + fw.Phi[0][1] * xw1[i] + fw.Lq[0][0] * n3;
-      const double w1 = fw.Phi[1][0] * xw0[i] + fw.Phi[1][1] * xw1[i] + fw.Lq[1][0] * n3 +
-                        fw.Lq[1][1] * n4;
+      const double w1 =
+          fw.Phi[1][0] * xw0[i] + fw.Phi[1][1] * xw1[i] + fw.Lq[1][0] * n3 + fw.Lq[1][1] * n4;
       (void)n5;
       xu[i] = u;
       xv0[i] = v0;
@@ -168,8 +169,8 @@ void dryden_step(const DrydenDiscrete& d, const DrydenLanes& x, const RngLanes& 
       const double u = au * xu[i] + bu * n0;
       const double v0 = av * xv0[i] + bv * n1;
       const double w0 = fw.Phi[0][0] * xw0[i] + fw.Phi[0][1] * xw1[i] + fw.Lq[0][0] * n3;
-      const double w1 = fw.Phi[1][0] * xw0[i] + fw.Phi[1][1] * xw1[i] + fw.Lq[1][0] * n3 +
-                        fw.Lq[1][1] * n4;
+      const double w1 =
+          fw.Phi[1][0] * xw0[i] + fw.Phi[1][1] * xw1[i] + fw.Lq[1][0] * n3 + fw.Lq[1][1] * n4;
       (void)n2;
       (void)n5;
       xu[i] = u;

@@ -88,15 +88,15 @@ void PathConfig::visit(config::Visitor& v) {
   if (v.reading()) {
     for (double k : kappa_set)
       if (!(std::fabs(k) > 0.0) || std::fabs(k) > 0.2)
-        v.fail("kappa_set", "turn curvatures must be non-zero with |κ| <= 0.2 1/m, got " +
-                                std::to_string(k));
+        v.fail("kappa_set",
+               "turn curvatures must be non-zero with |κ| <= 0.2 1/m, got " + std::to_string(k));
     for (double g : gamma_set)
       if (std::fabs(g) > 0.5)
-        v.fail("gamma_set", "flight-path angles must satisfy |γ| <= 0.5 rad, got " +
-                                std::to_string(g));
+        v.fail("gamma_set",
+               "flight-path angles must satisfy |γ| <= 0.5 rad, got " + std::to_string(g));
     if (altitude_m < altitude_min_m || altitude_m > altitude_max_m)
-      v.fail("altitude_m", "must lie inside [altitude_min_m, altitude_max_m], got " +
-                               std::to_string(altitude_m));
+      v.fail("altitude_m",
+             "must lie inside [altitude_min_m, altitude_max_m], got " + std::to_string(altitude_m));
   }
 }
 
@@ -135,8 +135,8 @@ void ScenarioConfig::visit(config::Visitor& v) {
   if (v.reading()) {
     const double s = p_nominal + p_stuck_start + p_stuck_onset;
     if (std::fabs(s - 1.0) > 1e-9)
-      v.fail("p_stuck_onset", "p_nominal + p_stuck_start + p_stuck_onset must be 1, got " +
-                                  std::to_string(s));
+      v.fail("p_stuck_onset",
+             "p_nominal + p_stuck_start + p_stuck_onset must be 1, got " + std::to_string(s));
   }
 }
 

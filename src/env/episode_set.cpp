@@ -7,10 +7,14 @@ namespace hyperrl::env {
 
 std::string to_string(Protocol p) {
   switch (p) {
-    case Protocol::kTrain: return "train";
-    case Protocol::kStatic: return "static";
-    case Protocol::kFlutter: return "flutter";
-    case Protocol::kNominal: return "nominal";
+    case Protocol::kTrain:
+      return "train";
+    case Protocol::kStatic:
+      return "static";
+    case Protocol::kFlutter:
+      return "flutter";
+    case Protocol::kNominal:
+      return "nominal";
   }
   return "?";
 }
@@ -24,7 +28,8 @@ Protocol parse_protocol(const std::string& name) {
 }
 
 std::string EpisodeSet::describe() const {
-  std::string s = to_string(protocol) + " seed " + std::to_string(seed) + " episodes [" + std::to_string(first) + ", ";
+  std::string s = to_string(protocol) + " seed " + std::to_string(seed) + " episodes [" +
+                  std::to_string(first) + ", ";
   s += bounded() ? std::to_string(first + count) + ")" : "...)";
   return s;
 }

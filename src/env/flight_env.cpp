@@ -22,6 +22,7 @@ constexpr std::size_t L = sim::BatchSim::kLanes;
 constexpr std::size_t kChunk = 256;  // rows per pass through the pipeline (cache-resident)
 
 // Double arrays of a row (each padded rows long).
+// clang-format off
 enum DArr : int {
   kAct0 = 0, kAct1, kAct2, kAct3,            // actions of this step (unclipped), -
   kCmd0, kCmd1, kCmd2, kCmd3,                // last applied clipped command [rad, rad, rad, rev/s]
@@ -40,16 +41,22 @@ enum DArr : int {
   kLam0, kLam1, kLam2, kLam3, kLam4, kLam5,  // λ of the next step
   kNumD
 };
+// clang-format on
 constexpr int kNumU = 12;  // three generators (Dryden, Δ_C, noise) × four words
 
 enum Cause : int32_t { kRunning = 0, kTimeLimit, kPathError, kNonfinite, kAirspeed };
 const char* cause_name(int32_t c) {
   switch (c) {
-    case kTimeLimit: return "time_limit";
-    case kPathError: return "path_error";
-    case kNonfinite: return "nonfinite";
-    case kAirspeed: return "airspeed";
-    default: return "running";
+    case kTimeLimit:
+      return "time_limit";
+    case kPathError:
+      return "path_error";
+    case kNonfinite:
+      return "nonfinite";
+    case kAirspeed:
+      return "airspeed";
+    default:
+      return "running";
   }
 }
 
@@ -68,16 +75,16 @@ struct Consts {
 
 /// Per-row scalar bookkeeping (plain data, checkpointed as bytes).
 struct RowMeta {
-  int64_t step = 0;        // steps taken in the episode
-  int64_t index = 0;       // episode index
-  int64_t started = 0;     // episodes started in this row
-  int64_t nonfinite = 0;   // non-finite terminations in this row
-  int32_t seg = 0;         // current segment
-  int32_t cursor = 0;      // flutter hold cursor
-  int32_t active = 1;      // 0: set exhausted
-  int32_t cause = 0;       // Cause of the last ended episode
+  int64_t step = 0;                      // steps taken in the episode
+  int64_t index = 0;                     // episode index
+  int64_t started = 0;                   // episodes started in this row
+  int64_t nonfinite = 0;                 // non-finite terminations in this row
+  int32_t seg = 0;                       // current segment
+  int32_t cursor = 0;                    // flutter hold cursor
+  int32_t active = 1;                    // 0: set exhausted
+  int32_t cause = 0;                     // Cause of the last ended episode
   double sum_e = 0, max_e = 0, ret = 0;  // episode statistics
-  double delay = 0;        // s
+  double delay = 0;                      // s
   ScenarioSpec spec;
 };
 
@@ -117,7 +124,8 @@ struct FlightVecEnv::Impl {
   RngLanes rng_dry, rng_dc, rng_noise;
   DrydenLanes dl;
   std::vector<RowMeta> meta;
-  std::vector<RowSnapshot> final_snaps;  // [N] last step of the episode that just ended (when captured)
+  std::vector<RowSnapshot>
+      final_snaps;  // [N] last step of the episode that just ended (when captured)
   std::vector<Path> paths;
   std::vector<EpisodeInfo> pending;
   std::vector<uint8_t> has_pending;
@@ -208,10 +216,9 @@ struct FlightVecEnv::Impl {
     const std::array<double, kObsDim> sc = obs_scales(cfg.obs_scale, ac);
     for (int j = 0; j < kObsDim; ++j) k.inv_obs[j] = 1.0 / sc[j];
     const NoiseConfig& n = cfg.noise;
-    const double sig[14] = {n.omega_radps, n.omega_radps, n.omega_radps, n.airspeed_mps,
-                            n.phi_rad,     n.theta_rad,   n.psi_rad,     n.chi_rad,
-                            n.xy_m,        n.xy_m,        n.z_m,         n.f_mps2,
-                            n.f_mps2,      n.f_mps2};
+    const double sig[14] = {n.omega_radps, n.omega_radps, n.omega_radps, n.airspeed_mps, n.phi_rad,
+                            n.theta_rad,   n.psi_rad,     n.chi_rad,     n.xy_m,         n.xy_m,
+                            n.z_m,         n.f_mps2,      n.f_mps2,      n.f_mps2};
     for (int j = 0; j < 14; ++j) k.sig[j] = n.enabled ? sig[j] : 0.0;
     const double dcm[6] = {p.dCX_max, p.dCY_max, p.dCZ_max, p.dCl_max, p.dCm_max, p.dCn_max};
     for (int j = 0; j < 6; ++j) k.dc_max[j] = cfg.delta_c.enabled ? dcm[j] : 0.0;
@@ -363,8 +370,10 @@ struct FlightVecEnv::Impl {
 
     // Dryden from its stationary law, Δ_C walk, noise stream
     Rng rd(seed_dry, 0);
-    if (cfg.dryden.enabled) dryden_init_row(dryden, dl, i, rd);
-    else dryden_zero(dl, i, i + 1);
+    if (cfg.dryden.enabled)
+      dryden_init_row(dryden, dl, i, rd);
+    else
+      dryden_zero(dl, i, i + 1);
     rng_dry.set(i, rd);
     Rng rc(seed_dc, 0);
     const double rate[6] = {ac.p.dCX_rate, ac.p.dCY_rate, ac.p.dCZ_rate,
@@ -373,10 +382,10 @@ struct FlightVecEnv::Impl {
       const double mx = k.dc_max[j];
       sim.delta_C[j][i] = rc.uniform(-mx, mx);
       d[kDcT0 + j][i] = rc.uniform(-mx, mx);
-      d[kDcS0 + j][i] = cfg.delta_c.enabled ? rc.uniform(cfg.delta_c.speed_min_frac,
-                                                         cfg.delta_c.speed_max_frac) *
-                                                  rate[j] * cfg.dt
-                                            : 0.0 * rc.uniform();
+      d[kDcS0 + j][i] = cfg.delta_c.enabled
+                            ? rc.uniform(cfg.delta_c.speed_min_frac, cfg.delta_c.speed_max_frac) *
+                                  rate[j] * cfg.dt
+                            : 0.0 * rc.uniform();
     }
     rng_dc.set(i, rc);
     rng_noise.set(i, Rng(seed_noise, 0));
@@ -412,8 +421,10 @@ struct FlightVecEnv::Impl {
     lambda_at(m.spec, 0, &m.cursor, lam);
     apply_lambda(i, lam);
     row_outputs(i);
-    if (cfg.noise.enabled) obs_range<true>(i, i + 1, true);
-    else obs_range<false>(i, i + 1, true);
+    if (cfg.noise.enabled)
+      obs_range<true>(i, i + 1, true);
+    else
+      obs_range<false>(i, i + 1, true);
   }
 
   // ---- vector phases over rows [b, e) ---------------------------------------------------------
@@ -459,8 +470,10 @@ struct FlightVecEnv::Impl {
       const double ct = vm::cos(th[i]), st = vm::sin(th[i]);
       const double cp = vm::cos(psi[i]), sp = vm::sin(psi[i]);
       const double g0 = g[0][i], g1 = g[1][i], g2 = g[2][i];
-      wind[0][i] = ws[0][i] + ct * cp * g0 + (sf * st * cp - cf * sp) * g1 + (cf * st * cp + sf * sp) * g2;
-      wind[1][i] = ws[1][i] + ct * sp * g0 + (sf * st * sp + cf * cp) * g1 + (cf * st * sp - sf * cp) * g2;
+      wind[0][i] =
+          ws[0][i] + ct * cp * g0 + (sf * st * cp - cf * sp) * g1 + (cf * st * cp + sf * sp) * g2;
+      wind[1][i] =
+          ws[1][i] + ct * sp * g0 + (sf * st * sp + cf * cp) * g1 + (cf * st * sp - sf * cp) * g2;
       wind[2][i] = ws[2][i] - st * g0 + sf * ct * g1 + cf * ct * g2;
     }
   }
@@ -506,8 +519,10 @@ struct FlightVecEnv::Impl {
   /// Reference at τ, path error, tracking reward (true state), noisy measurements, observation.
   template <bool kNoise>
   void obs_range(std::size_t b, std::size_t e, bool reward_too) {
-    if (cfg.reward.mode == "sparse") obs_loop<kNoise, true>(b, e, reward_too);
-    else obs_loop<kNoise, false>(b, e, reward_too);
+    if (cfg.reward.mode == "sparse")
+      obs_loop<kNoise, true>(b, e, reward_too);
+    else
+      obs_loop<kNoise, false>(b, e, reward_too);
   }
 
   /// The observation kernel: loop-invariant pointers as members, one row per call (a function
@@ -572,94 +587,97 @@ struct FlightVecEnv::Impl {
     }
 
     HYPERRL_ENV_INLINE void row(std::size_t i) const {
-    // reference point at τ (closed-form helix; a straight when turn = 0)
-    const double s = tau[i] - t0[i];
-    const double chr = chi0[i] + kap[i] * Vh[i] * s;
-    const double sc = vm::sin(chr), cc = vm::cos(chr);
-    const double xs = x0[i] + Vh[i] * s * cos0[i], ys = y0[i] + Vh[i] * s * sin0[i];
-    const double xt = x0[i] + (sc - sin0[i]) * invk[i], yt = y0[i] - (cc - cos0[i]) * invk[i];
-    const double px = xs + turn[i] * (xt - xs), py = ys + turn[i] * (yt - ys);
-    const double pz = z0[i] + Vz[i] * s;
-    const double t0x = cg[i] * cc, t0y = cg[i] * sc, t0z = -sg[i];
-    pref0[i] = px, pref1[i] = py, pref2[i] = pz, chiref[i] = chr;
-    tan0[i] = t0x, tan1[i] = t0y, tan2[i] = t0z;
-    // true state and errors
-    const double phi = X[sim::kPhi][i], th = X[sim::kTheta][i], psi = X[sim::kPsi][i];
-    const double ex = X[sim::kPn][i] - px, ey = X[sim::kPe][i] - py, ez = X[sim::kPd][i] - pz;
-    const double pe = vm::sqrt(ex * ex + ey * ey + ez * ez);
-    perr[i] = pe;
-    eal[i] = t0x * ex + t0y * ey + t0z * ez;
-    const double chi = vm::atan2(vn[1][i], vn[0][i]);
-    double track;
-    {
-      const double cf = vm::cos(phi), sf = vm::sin(phi), ct = vm::cos(th), st = vm::sin(th);
-      const double cp = vm::cos(psi), sp = vm::sin(psi);
-      // R_Ibᵀ e (rows of R_Ib: [ct cp, sf st cp − cf sp, cf st cp + sf sp], ...)
-      const double bx = ct * cp * ex + ct * sp * ey - st * ez;
-      const double by = (sf * st * cp - cf * sp) * ex + (sf * st * sp + cf * cp) * ey + sf * ct * ez;
-      const double bz = (cf * st * cp + sf * sp) * ex + (cf * st * sp - sf * cp) * ey + cf * ct * ez;
-      const double e0 = X[sim::kP][i] - rp[i], e1 = X[sim::kQ][i] - rq[i],
-                   e2 = X[sim::kR][i] - rr[i], e3 = vm::wrap(phi - rphi[i]), e4 = th - rth[i],
-                   e5 = vm::wrap(chi - chr);
-      track = term(0, e0) + term(1, e1) + term(2, e2) + term(3, e3) + term(4, e4) + term(5, e5) +
-              term(6, bx) + term(7, by) + term(8, bz);
-    }
-    rew[i] = track + c.input_weight * rin[i];
-    // measurements: 14 normals from the row's noise stream
-    double n0 = 0, n1 = 0, n2 = 0, n3 = 0, n4 = 0, n5 = 0, n6 = 0, n7 = 0, n8 = 0, n9 = 0,
-           n10 = 0, n11 = 0, n12 = 0, n13 = 0;
-    if constexpr (kNoise) {
-      RngWords w{s0[i], s1[i], s2[i], s3[i]};
-      vm::normal_pair(w, n0, n1);
-      vm::normal_pair(w, n2, n3);
-      vm::normal_pair(w, n4, n5);
-      vm::normal_pair(w, n6, n7);
-      vm::normal_pair(w, n8, n9);
-      vm::normal_pair(w, n10, n11);
-      vm::normal_pair(w, n12, n13);
-      s0[i] = w.s0, s1[i] = w.s1, s2[i] = w.s2, s3[i] = w.s3;
-    }
-    const double mp = X[sim::kP][i] + c.sig[0] * n0, mq = X[sim::kQ][i] + c.sig[1] * n1,
-                 mr = X[sim::kR][i] + c.sig[2] * n2;
-    const double mva = va[i] + c.sig[3] * n3;
-    const double mphi = phi + c.sig[4] * n4, mth = th + c.sig[5] * n5,
-                 mpsi = psi + c.sig[6] * n6;
-    const double mchi = chi + c.sig[7] * n7;
-    const double mx = ex + c.sig[8] * n8, my = ey + c.sig[9] * n9, mz = ez + c.sig[10] * n10;
-    const double cf = vm::cos(mphi), sf = vm::sin(mphi), ct = vm::cos(mth), st = vm::sin(mth);
-    const double cp = vm::cos(mpsi), sp = vm::sin(mpsi);
-    const double bx = ct * cp * mx + ct * sp * my - st * mz;
-    const double by = (sf * st * cp - cf * sp) * mx + (sf * st * sp + cf * cp) * my + sf * ct * mz;
-    const double bz = (cf * st * cp + sf * sp) * mx + (cf * st * sp - sf * cp) * my + cf * ct * mz;
-    const double* ks = c.inv_obs;
-    O[kObsP][i] = vm::obs_clip(mp - rp[i], ks[kObsP]);
-    O[kObsQ][i] = vm::obs_clip(mq - rq[i], ks[kObsQ]);
-    O[kObsR][i] = vm::obs_clip(mr - rr[i], ks[kObsR]);
-    O[kObsVa][i] = vm::obs_clip(mva - c.V, ks[kObsVa]);
-    O[kObsPhi][i] = vm::obs_clip(vm::wrap(mphi - rphi[i]), ks[kObsPhi]);
-    O[kObsTheta][i] = vm::obs_clip(mth - rth[i], ks[kObsTheta]);
-    O[kObsPsi][i] = vm::obs_clip(vm::wrap(mpsi - (chr - rcmp[i])), ks[kObsPsi]);
-    O[kObsXb][i] = vm::obs_clip(bx, ks[kObsXb]);
-    O[kObsYb][i] = vm::obs_clip(by, ks[kObsYb]);
-    O[kObsZb][i] = vm::obs_clip(bz, ks[kObsZb]);
-    O[kObsFx][i] = vm::obs_clip(fb[0][i] + c.sig[11] * n11 - rf[0][i], ks[kObsFx]);
-    O[kObsFy][i] = vm::obs_clip(fb[1][i] + c.sig[12] * n12 - rf[1][i], ks[kObsFy]);
-    O[kObsFz][i] = vm::obs_clip(fb[2][i] + c.sig[13] * n13 - rf[2][i], ks[kObsFz]);
+      // reference point at τ (closed-form helix; a straight when turn = 0)
+      const double s = tau[i] - t0[i];
+      const double chr = chi0[i] + kap[i] * Vh[i] * s;
+      const double sc = vm::sin(chr), cc = vm::cos(chr);
+      const double xs = x0[i] + Vh[i] * s * cos0[i], ys = y0[i] + Vh[i] * s * sin0[i];
+      const double xt = x0[i] + (sc - sin0[i]) * invk[i], yt = y0[i] - (cc - cos0[i]) * invk[i];
+      const double px = xs + turn[i] * (xt - xs), py = ys + turn[i] * (yt - ys);
+      const double pz = z0[i] + Vz[i] * s;
+      const double t0x = cg[i] * cc, t0y = cg[i] * sc, t0z = -sg[i];
+      pref0[i] = px, pref1[i] = py, pref2[i] = pz, chiref[i] = chr;
+      tan0[i] = t0x, tan1[i] = t0y, tan2[i] = t0z;
+      // true state and errors
+      const double phi = X[sim::kPhi][i], th = X[sim::kTheta][i], psi = X[sim::kPsi][i];
+      const double ex = X[sim::kPn][i] - px, ey = X[sim::kPe][i] - py, ez = X[sim::kPd][i] - pz;
+      const double pe = vm::sqrt(ex * ex + ey * ey + ez * ez);
+      perr[i] = pe;
+      eal[i] = t0x * ex + t0y * ey + t0z * ez;
+      const double chi = vm::atan2(vn[1][i], vn[0][i]);
+      double track;
+      {
+        const double cf = vm::cos(phi), sf = vm::sin(phi), ct = vm::cos(th), st = vm::sin(th);
+        const double cp = vm::cos(psi), sp = vm::sin(psi);
+        // R_Ibᵀ e (rows of R_Ib: [ct cp, sf st cp − cf sp, cf st cp + sf sp], ...)
+        const double bx = ct * cp * ex + ct * sp * ey - st * ez;
+        const double by =
+            (sf * st * cp - cf * sp) * ex + (sf * st * sp + cf * cp) * ey + sf * ct * ez;
+        const double bz =
+            (cf * st * cp + sf * sp) * ex + (cf * st * sp - sf * cp) * ey + cf * ct * ez;
+        const double e0 = X[sim::kP][i] - rp[i], e1 = X[sim::kQ][i] - rq[i],
+                     e2 = X[sim::kR][i] - rr[i], e3 = vm::wrap(phi - rphi[i]), e4 = th - rth[i],
+                     e5 = vm::wrap(chi - chr);
+        track = term(0, e0) + term(1, e1) + term(2, e2) + term(3, e3) + term(4, e4) + term(5, e5) +
+                term(6, bx) + term(7, by) + term(8, bz);
+      }
+      rew[i] = track + c.input_weight * rin[i];
+      // measurements: 14 normals from the row's noise stream
+      double n0 = 0, n1 = 0, n2 = 0, n3 = 0, n4 = 0, n5 = 0, n6 = 0, n7 = 0, n8 = 0, n9 = 0,
+             n10 = 0, n11 = 0, n12 = 0, n13 = 0;
+      if constexpr (kNoise) {
+        RngWords w{s0[i], s1[i], s2[i], s3[i]};
+        vm::normal_pair(w, n0, n1);
+        vm::normal_pair(w, n2, n3);
+        vm::normal_pair(w, n4, n5);
+        vm::normal_pair(w, n6, n7);
+        vm::normal_pair(w, n8, n9);
+        vm::normal_pair(w, n10, n11);
+        vm::normal_pair(w, n12, n13);
+        s0[i] = w.s0, s1[i] = w.s1, s2[i] = w.s2, s3[i] = w.s3;
+      }
+      const double mp = X[sim::kP][i] + c.sig[0] * n0, mq = X[sim::kQ][i] + c.sig[1] * n1,
+                   mr = X[sim::kR][i] + c.sig[2] * n2;
+      const double mva = va[i] + c.sig[3] * n3;
+      const double mphi = phi + c.sig[4] * n4, mth = th + c.sig[5] * n5, mpsi = psi + c.sig[6] * n6;
+      const double mchi = chi + c.sig[7] * n7;
+      const double mx = ex + c.sig[8] * n8, my = ey + c.sig[9] * n9, mz = ez + c.sig[10] * n10;
+      const double cf = vm::cos(mphi), sf = vm::sin(mphi), ct = vm::cos(mth), st = vm::sin(mth);
+      const double cp = vm::cos(mpsi), sp = vm::sin(mpsi);
+      const double bx = ct * cp * mx + ct * sp * my - st * mz;
+      const double by =
+          (sf * st * cp - cf * sp) * mx + (sf * st * sp + cf * cp) * my + sf * ct * mz;
+      const double bz =
+          (cf * st * cp + sf * sp) * mx + (cf * st * sp - sf * cp) * my + cf * ct * mz;
+      const double* ks = c.inv_obs;
+      O[kObsP][i] = vm::obs_clip(mp - rp[i], ks[kObsP]);
+      O[kObsQ][i] = vm::obs_clip(mq - rq[i], ks[kObsQ]);
+      O[kObsR][i] = vm::obs_clip(mr - rr[i], ks[kObsR]);
+      O[kObsVa][i] = vm::obs_clip(mva - c.V, ks[kObsVa]);
+      O[kObsPhi][i] = vm::obs_clip(vm::wrap(mphi - rphi[i]), ks[kObsPhi]);
+      O[kObsTheta][i] = vm::obs_clip(mth - rth[i], ks[kObsTheta]);
+      O[kObsPsi][i] = vm::obs_clip(vm::wrap(mpsi - (chr - rcmp[i])), ks[kObsPsi]);
+      O[kObsXb][i] = vm::obs_clip(bx, ks[kObsXb]);
+      O[kObsYb][i] = vm::obs_clip(by, ks[kObsYb]);
+      O[kObsZb][i] = vm::obs_clip(bz, ks[kObsZb]);
+      O[kObsFx][i] = vm::obs_clip(fb[0][i] + c.sig[11] * n11 - rf[0][i], ks[kObsFx]);
+      O[kObsFy][i] = vm::obs_clip(fb[1][i] + c.sig[12] * n12 - rf[1][i], ks[kObsFy]);
+      O[kObsFz][i] = vm::obs_clip(fb[2][i] + c.sig[13] * n13 - rf[2][i], ks[kObsFz]);
 #pragma GCC unroll 4
-    for (int j = 0; j < 4; ++j) {
-      O[kObsRefE + j][i] = vm::obs_clip(rc[j][i], ks[kObsRefE + j]);
-      O[kObsPrevE + j][i] = vm::obs_clip(cmd[j][i], ks[kObsPrevE + j]);
-      O[kObsMarginE + j][i] = vm::obs_clip(mar[j][i], 1.0);
-    }
-    O[kObsKappa][i] = vm::obs_clip(kap[i], ks[kObsKappa]);
-    O[kObsGamma][i] = vm::obs_clip(vm::atan2(sg[i], cg[i]), ks[kObsGamma]);
-    O[kObsXn][i] = vm::obs_clip(mx, ks[kObsXn]);
-    O[kObsYn][i] = vm::obs_clip(my, ks[kObsYn]);
-    O[kObsZn][i] = vm::obs_clip(mz, ks[kObsZn]);
-    O[kObsSinChi][i] = vm::obs_clip(vm::sin(mchi), 1.0);
-    O[kObsCosChi][i] = vm::obs_clip(vm::cos(mchi), 1.0);
-    O[kObsSinChiErr][i] = vm::obs_clip(vm::sin(mchi - chr), 1.0);
-    O[kObsCosChiErr][i] = vm::obs_clip(vm::cos(mchi - chr), 1.0);
+      for (int j = 0; j < 4; ++j) {
+        O[kObsRefE + j][i] = vm::obs_clip(rc[j][i], ks[kObsRefE + j]);
+        O[kObsPrevE + j][i] = vm::obs_clip(cmd[j][i], ks[kObsPrevE + j]);
+        O[kObsMarginE + j][i] = vm::obs_clip(mar[j][i], 1.0);
+      }
+      O[kObsKappa][i] = vm::obs_clip(kap[i], ks[kObsKappa]);
+      O[kObsGamma][i] = vm::obs_clip(vm::atan2(sg[i], cg[i]), ks[kObsGamma]);
+      O[kObsXn][i] = vm::obs_clip(mx, ks[kObsXn]);
+      O[kObsYn][i] = vm::obs_clip(my, ks[kObsYn]);
+      O[kObsZn][i] = vm::obs_clip(mz, ks[kObsZn]);
+      O[kObsSinChi][i] = vm::obs_clip(vm::sin(mchi), 1.0);
+      O[kObsCosChi][i] = vm::obs_clip(vm::cos(mchi), 1.0);
+      O[kObsSinChiErr][i] = vm::obs_clip(vm::sin(mchi - chr), 1.0);
+      O[kObsCosChiErr][i] = vm::obs_clip(vm::cos(mchi - chr), 1.0);
     }
   };
 
@@ -704,11 +722,14 @@ struct FlightVecEnv::Impl {
                          sim.v_ned[0][i] + sim.v_ned[1][i] + sim.v_ned[2][i];
       const bool bad = sim.nonfinite[i] || !std::isfinite(chk);
       int32_t cause = kRunning;
-      if (bad) cause = kNonfinite;
+      if (bad)
+        cause = kNonfinite;
       else if (va < cfg.termination.airspeed_min_mps || va > cfg.termination.airspeed_max_mps)
         cause = kAirspeed;
-      else if (pe > path_limit) cause = kPathError;
-      else if (m.step >= steps_per_episode) cause = kTimeLimit;
+      else if (pe > path_limit)
+        cause = kPathError;
+      else if (m.step >= steps_per_episode)
+        cause = kTimeLimit;
       if (bad) {
         r = 0.0;
         ++m.nonfinite;
@@ -793,8 +814,10 @@ struct FlightVecEnv::Impl {
       phase_segments(cb, ce);
       lap(t_ref);
       // 4. reward and observation
-      if (cfg.noise.enabled) obs_range<true>(cb, ce, true);
-      else obs_range<false>(cb, ce, true);
+      if (cfg.noise.enabled)
+        obs_range<true>(cb, ce, true);
+      else
+        obs_range<false>(cb, ce, true);
       lap(t_obs);
       // 5. outputs, episode ends
       phase_finish(cb, ce, out);

@@ -5,11 +5,11 @@ namespace hyperrl::env {
 
 const std::array<std::string, kObsDim>& obs_names() {
   static const std::array<std::string, kObsDim> names = {
-      "err_p",     "err_q",     "err_r",     "err_va",    "err_phi",   "err_theta", "err_psi",
-      "err_xb",    "err_yb",    "err_zb",    "err_fx",    "err_fy",    "err_fz",    "ref_de",
-      "ref_da",    "ref_dr",    "ref_n",     "prev_de",   "prev_da",   "prev_dr",   "prev_n",
-      "margin_de", "margin_da", "margin_dr", "margin_n",  "kappa",     "gamma",     "err_xn",
-      "err_yn",    "err_zn",    "sin_chi",   "cos_chi",   "sin_chi_err", "cos_chi_err"};
+      "err_p",     "err_q",     "err_r",     "err_va",   "err_phi",     "err_theta",  "err_psi",
+      "err_xb",    "err_yb",    "err_zb",    "err_fx",   "err_fy",      "err_fz",     "ref_de",
+      "ref_da",    "ref_dr",    "ref_n",     "prev_de",  "prev_da",     "prev_dr",    "prev_n",
+      "margin_de", "margin_da", "margin_dr", "margin_n", "kappa",       "gamma",      "err_xn",
+      "err_yn",    "err_zn",    "sin_chi",   "cos_chi",  "sin_chi_err", "cos_chi_err"};
   return names;
 }
 

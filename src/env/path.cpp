@@ -81,8 +81,10 @@ Path generate_path(const PathConfig& cfg, const PrimitiveTable& prims, double mi
   for (double k : cfg.kappa_set) {
     if (n_all == kMaxSet) break;
     all[n_all++] = k;
-    if (k > 0) pos[n_pos++] = k;
-    else neg[n_neg++] = k;
+    if (k > 0)
+      pos[n_pos++] = k;
+    else
+      neg[n_neg++] = k;
   }
   double sign = rng.uniform() < 0.5 ? -1.0 : 1.0;
   if (n_pos == 0) sign = -1.0;

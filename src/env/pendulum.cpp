@@ -42,7 +42,8 @@ float pendulum_step(double g, float action, double* th, double* thdot) {
   const double u = static_cast<double>(std::min(std::max(action, -umax), umax));
   const double an = angle_normalize(*th);
   const double costs = an * an + 0.1 * (*thdot * *thdot) + 0.001 * (u * u);
-  double newthdot = *thdot + (3.0 * g / (2.0 * kL) * std::sin(*th) + 3.0 / (kM * kL * kL) * u) * kDt;
+  double newthdot =
+      *thdot + (3.0 * g / (2.0 * kL) * std::sin(*th) + 3.0 / (kM * kL * kL) * u) * kDt;
   newthdot = std::min(std::max(newthdot, -kMaxSpeed), kMaxSpeed);
   *th = *th + newthdot * kDt;
   *thdot = newthdot;
@@ -86,7 +87,8 @@ void PendulumVecEnv::reset(const StepOutputs& out) {
 
 void PendulumVecEnv::step(const float* actions, const StepOutputs& out) {
   for (int i = 0; i < n_; ++i) {
-    // Advance one step; the time limit truncates (never terminates: Pendulum has no terminal state).
+    // Advance one step; the time limit truncates (never terminates: Pendulum has no terminal
+    // state).
     const float r = pendulum_step(cfg_.g, actions[i], &th_[i], &thdot_[i]);
     ep_return_[i] += r;
     ++t_[i];
@@ -157,8 +159,8 @@ void PendulumVecEnv::load_state(const std::string& blob) {
   if (magic != kStateMagic) throw CheckpointError("pendulum: env state blob has the wrong format");
   get(blob, pos, &n, 1);
   if (n != n_)
-    throw CheckpointError("pendulum: env state holds " + std::to_string(n) + " envs, this env has " +
-                          std::to_string(n_));
+    throw CheckpointError("pendulum: env state holds " + std::to_string(n) +
+                          " envs, this env has " + std::to_string(n_));
   get(blob, pos, &next_episode_, 1);
   get(blob, pos, th_.data(), n_);
   get(blob, pos, thdot_.data(), n_);

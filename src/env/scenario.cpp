@@ -11,28 +11,39 @@ namespace hyperrl::env {
 
 std::string to_string(Scenario s) {
   switch (s) {
-    case Scenario::kNominal: return "nominal";
-    case Scenario::kStuckStart: return "stuck_start";
-    case Scenario::kStuckOnset: return "stuck_onset";
-    case Scenario::kFlutter: return "flutter";
+    case Scenario::kNominal:
+      return "nominal";
+    case Scenario::kStuckStart:
+      return "stuck_start";
+    case Scenario::kStuckOnset:
+      return "stuck_onset";
+    case Scenario::kFlutter:
+      return "flutter";
   }
   return "?";
 }
 
 std::string actuator_name(int a) {
   switch (a) {
-    case kFailRightAileron: return "right_aileron";
-    case kFailLeftAileron: return "left_aileron";
-    case kFailRudder: return "rudder";
-    default: return "none";
+    case kFailRightAileron:
+      return "right_aileron";
+    case kFailLeftAileron:
+      return "left_aileron";
+    case kFailRudder:
+      return "rudder";
+    default:
+      return "none";
   }
 }
 
 sim::ActuatorIndex actuator_index(int a) {
   switch (a) {
-    case kFailRightAileron: return sim::kActAr;
-    case kFailLeftAileron: return sim::kActAl;
-    default: return sim::kActR;
+    case kFailRightAileron:
+      return sim::kActAr;
+    case kFailLeftAileron:
+      return sim::kActAl;
+    default:
+      return sim::kActR;
   }
 }
 
@@ -52,7 +63,8 @@ ScenarioSpec draw_scenario(const ScenarioConfig& cfg, Protocol protocol, int64_t
     return set[std::min(k, set.size() - 1)];
   };
   switch (protocol) {
-    case Protocol::kNominal: return s;
+    case Protocol::kNominal:
+      return s;
     case Protocol::kTrain:
       if (u_kind < cfg.p_nominal) return s;
       s.scenario = u_kind < cfg.p_nominal + cfg.p_stuck_start ? Scenario::kStuckStart
@@ -73,16 +85,16 @@ ScenarioSpec draw_scenario(const ScenarioConfig& cfg, Protocol protocol, int64_t
       s.actuator = static_cast<int32_t>(actuator);
       s.lam_bar = pick(cfg.lambda_eval);
       s.onset_step = onset;
-      const int64_t duration = std::max<int64_t>(
-          1, std::llround(rng.uniform(f.duration_min_s, f.duration_max_s) / dt));
+      const int64_t duration =
+          std::max<int64_t>(1, std::llround(rng.uniform(f.duration_min_s, f.duration_max_s) / dt));
       s.end_step = onset + duration;
       // piecewise-constant holds from the onset; the last is cut at the flutter end
       int64_t t = onset;
       while (t < s.end_step && s.holds < kMaxFlutterHolds) {
         const int64_t hold =
             std::max<int64_t>(1, std::llround(rng.uniform(f.hold_min_s, f.hold_max_s) / dt));
-        const double val = std::clamp(
-            rng.uniform(s.lam_bar - f.half_width, s.lam_bar + f.half_width), -1.0, 1.0);
+        const double val =
+            std::clamp(rng.uniform(s.lam_bar - f.half_width, s.lam_bar + f.half_width), -1.0, 1.0);
         s.hold_start[s.holds] = t;
         s.hold_value[s.holds] = val;
         ++s.holds;

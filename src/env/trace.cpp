@@ -28,8 +28,8 @@ std::string trace_row(const RowSnapshot& s) {
   for (double v : s.cmd) put(v);
   for (double v : s.cmd_ref) put(v);
   for (double v : s.p_ref) put(v);
-  for (double v : {s.chi, s.chi_ref, s.psi_ref, s.phi_ref, s.theta_ref, s.kappa, s.gamma, s.airspeed,
-                   s.alpha, s.beta, s.path_error})
+  for (double v : {s.chi, s.chi_ref, s.psi_ref, s.phi_ref, s.theta_ref, s.kappa, s.gamma,
+                   s.airspeed, s.alpha, s.beta, s.path_error})
     put(v);
   for (double v : s.lam) put(v);
   for (double v : s.gust_body) put(v);

@@ -38,7 +38,8 @@ std::map<SummaryKey, Summary> summarise(const std::vector<EpisodeRecord>& record
 }
 
 std::vector<DeflectionPoint> maxpe_by_deflection(const std::vector<EpisodeRecord>& records) {
-  std::map<std::tuple<std::string, std::string, std::string, double>, std::pair<int64_t, double>> acc;
+  std::map<std::tuple<std::string, std::string, std::string, double>, std::pair<int64_t, double>>
+      acc;
   for (const auto& r : records) {
     auto& a = acc[{r.policy, r.protocol, r.actuator, r.lam_bar}];
     a.first += 1;
@@ -164,7 +165,8 @@ std::string table1_markdown(const std::map<SummaryKey, Summary>& s) {
   bool nominal = false;
   for (const auto& [k, v] : s) nominal = nominal || std::get<1>(k) == "nominal";
   if (nominal) {
-    o << (failures ? "\n" : "") << "| policy | nominal MPE | nominal MaxPE | nominal WC | nominal SD | nominal div. |\n"
+    o << (failures ? "\n" : "")
+      << "| policy | nominal MPE | nominal MaxPE | nominal WC | nominal SD | nominal div. |\n"
       << "|---|---:|---:|---:|---:|---:|\n";
     for (const auto& p : policies_of(s))
       if (const Summary* x = find(s, p, "nominal", "none"))
@@ -200,8 +202,8 @@ std::string variant_of(const std::string& label) {
 }
 
 void sort_paper_order(std::vector<std::string>& labels) {
-  static const std::vector<std::string> paper = {"mlp",       "film",   "film_hc", "lora8", "lora16",
-                                                 "lora16_hc", "lora32", "lora48",  "lora64"};
+  static const std::vector<std::string> paper = {
+      "mlp", "film", "film_hc", "lora8", "lora16", "lora16_hc", "lora32", "lora48", "lora64"};
   auto rank = [](const std::string& label) {
     return std::find(paper.begin(), paper.end(), variant_of(label)) - paper.begin();
   };
@@ -232,13 +234,13 @@ std::vector<EpisodeRecord> pool_seeds(const std::vector<EpisodeRecord>& records)
 }
 
 namespace {
-// Per variant: the runs (seeds) in first-seen order, each run's all-actuator MaxPE mean per protocol
-// (NaN where the run has no such episodes), and all runs' divergences.
+// Per variant: the runs (seeds) in first-seen order, each run's all-actuator MaxPE mean per
+// protocol (NaN where the run has no such episodes), and all runs' divergences.
 struct SeedRows {
   std::vector<std::string> variants;
   std::map<std::string, std::vector<std::string>> runs;
   std::map<std::pair<std::string, std::string>, double> maxpe;  // (run, protocol) -> mean MaxPE
-  std::map<std::string, int64_t> divergences;                    // variant -> count
+  std::map<std::string, int64_t> divergences;                   // variant -> count
 };
 SeedRows seed_rows(const std::vector<EpisodeRecord>& records) {
   SeedRows s;
@@ -271,7 +273,8 @@ Spread protocol_stat(const SeedRows& s, const std::string& variant, const std::s
 std::string seed_spread_markdown(const std::vector<EpisodeRecord>& records) {
   const SeedRows s = seed_rows(records);
   std::ostringstream o;
-  o << "| variant | seeds | static MaxPE (all actuators) | flutter MaxPE (all actuators) | static MaxPE per seed "
+  o << "| variant | seeds | static MaxPE (all actuators) | flutter MaxPE (all actuators) | static "
+       "MaxPE per seed "
        "| flutter MaxPE per seed | divergences (all protocols) |\n"
        "|---|---:|---:|---:|---|---|---:|\n";
   for (const auto& v : s.variants) {
@@ -281,8 +284,9 @@ std::string seed_spread_markdown(const std::vector<EpisodeRecord>& records) {
       for (double y : x.v) t += (t.empty() ? "" : ", ") + fmt(y);
       return t.empty() ? std::string("–") : t;
     };
-    o << "| " << v << " | " << s.runs.at(v).size() << " | " << fmt(st.mean()) << " | " << fmt(fl.mean()) << " | "
-      << list(st) << " | " << list(fl) << " | " << s.divergences.at(v) << " |\n";
+    o << "| " << v << " | " << s.runs.at(v).size() << " | " << fmt(st.mean()) << " | "
+      << fmt(fl.mean()) << " | " << list(st) << " | " << list(fl) << " | " << s.divergences.at(v)
+      << " |\n";
   }
   return o.str();
 }

@@ -42,7 +42,8 @@ class TorchScriptPolicy final : public Policy {
     auto o = torch::from_blob(const_cast<float*>(obs), {n, env::kObsDim}, torch::kFloat32);
     auto l = torch::from_blob(const_cast<float*>(lam), {n, env::kLamDim}, torch::kFloat32);
     auto out = module_.forward({o, l}).toTensor().contiguous();
-    std::memcpy(actions, out.data_ptr<float>(), sizeof(float) * static_cast<std::size_t>(n) * env::kActDim);
+    std::memcpy(actions, out.data_ptr<float>(),
+                sizeof(float) * static_cast<std::size_t>(n) * env::kActDim);
   }
 
  private:
@@ -81,7 +82,8 @@ std::unique_ptr<Policy> load_policy(const std::string& path) {
     try {
       policy = std::make_unique<TorchScriptPolicy>(torch::jit::load(path));
     } catch (const c10::Error& e) {
-      throw CheckpointError("cannot load TorchScript policy '" + path + "': " + e.what_without_backtrace());
+      throw CheckpointError("cannot load TorchScript policy '" + path +
+                            "': " + e.what_without_backtrace());
     }
   } else {
     const std::string weights = exporter::find_policy_weights(path);
@@ -107,11 +109,17 @@ namespace {
 // Buffers of one batched env run.
 struct Buffers {
   explicit Buffers(int n)
-      : obs(static_cast<std::size_t>(n) * env::kObsDim), lam(static_cast<std::size_t>(n) * env::kLamDim),
-        act(static_cast<std::size_t>(n) * env::kActDim), rew(n), term(n), trunc(n),
-        final_obs(obs.size()), final_lam(lam.size()) {}
+      : obs(static_cast<std::size_t>(n) * env::kObsDim),
+        lam(static_cast<std::size_t>(n) * env::kLamDim),
+        act(static_cast<std::size_t>(n) * env::kActDim),
+        rew(n),
+        term(n),
+        trunc(n),
+        final_obs(obs.size()),
+        final_lam(lam.size()) {}
   env::StepOutputs outputs() {
-    return {obs.data(), lam.data(), rew.data(), term.data(), trunc.data(), final_obs.data(), final_lam.data()};
+    return {obs.data(),   lam.data(),       rew.data(),      term.data(),
+            trunc.data(), final_obs.data(), final_lam.data()};
   }
   std::vector<float> obs, lam, act, rew;
   std::vector<uint8_t> term, trunc;
@@ -129,7 +137,8 @@ env::EnvConfig eval_config(const env::EnvConfig& cfg) {
 std::vector<EpisodeRecord> run_protocol(Policy& policy, const env::EnvConfig& cfg,
                                         const ProtocolOptions& opt, const Progress& progress) {
   const env::EpisodeSet& set = opt.episodes;
-  if (set.protocol == env::Protocol::kTrain) throw Error("eval: the training stream is not an evaluation set");
+  if (set.protocol == env::Protocol::kTrain)
+    throw Error("eval: the training stream is not an evaluation set");
   if (set.count < 1) throw Error("eval: --episodes must be >= 1");
   const int rows = static_cast<int>(std::min<int64_t>(std::max(opt.rows, 1), set.count));
   env::FlightEnvOptions eo;
@@ -171,7 +180,8 @@ std::vector<EpisodeRecord> run_protocol(Policy& policy, const env::EnvConfig& cf
 
 int64_t write_trace(Policy& policy, const env::EnvConfig& cfg, const env::EpisodeSet& episode,
                     const std::string& path) {
-  if (episode.count != 1) throw Error("write_trace: expected one episode, got " + episode.describe());
+  if (episode.count != 1)
+    throw Error("write_trace: expected one episode, got " + episode.describe());
   env::FlightEnvOptions eo;
   eo.num_envs = 1;
   eo.episodes = episode;

@@ -45,7 +45,8 @@ void read_progress(const fs::path& csv, RunFacts* f) {
       if (keys[i] == k) return std::strtod(vals[i].c_str(), nullptr);
     return std::numeric_limits<double>::quiet_NaN();
   };
-  const double it = get("time/iterations"), t = get("time/time_elapsed"), n = get("time/total_timesteps");
+  const double it = get("time/iterations"), t = get("time/time_elapsed"),
+               n = get("time/total_timesteps");
   if (std::isfinite(it) && it > 0) {
     f->iterations = static_cast<int64_t>(it);
     if (std::isfinite(t)) f->seconds_per_iteration = t / it;
@@ -102,9 +103,9 @@ const RunFacts* first_of(const std::vector<RunFacts>& runs, const std::string& v
   return nullptr;
 }
 
-void rudder_table(const std::vector<std::string>& variants, const std::map<std::string, RudderCells>& cells,
-                  bool with_lipschitz, const std::vector<RunFacts>& runs, std::string* md,
-                  std::string* csv) {
+void rudder_table(const std::vector<std::string>& variants,
+                  const std::map<std::string, RudderCells>& cells, bool with_lipschitz,
+                  const std::vector<RunFacts>& runs, std::string* md, std::string* csv) {
   std::ostringstream m, c;
   m << "| policy | static MPE | static MaxPE | flutter MPE | flutter MaxPE |"
     << (with_lipschitz ? " Lipschitz (λ=0) | Lipschitz (worst λ) |" : "") << "\n";
@@ -125,8 +126,8 @@ void rudder_table(const std::vector<std::string>& variants, const std::map<std::
       << " | " << x.maxpe[1].md() << " |";
     if (with_lipschitz) m << " " << ln.md() << " | " << lw.md() << " |";
     m << "\n";
-    c << v << ',' << ln.v.size() << ',' << num(x.mpe[0].mean()) << ',' << num(x.maxpe[0].mean()) << ','
-      << num(x.mpe[1].mean()) << ',' << num(x.maxpe[1].mean());
+    c << v << ',' << ln.v.size() << ',' << num(x.mpe[0].mean()) << ',' << num(x.maxpe[0].mean())
+      << ',' << num(x.mpe[1].mean()) << ',' << num(x.maxpe[1].mean());
     if (with_lipschitz) c << ',' << num(ln.mean()) << ',' << num(lw.mean());
     c << "\n";
   }
@@ -154,18 +155,23 @@ RunFacts run_facts(const std::string& run_dir) {
   f.params_sb3 = pc.sb3_equivalent;
   f.actor_flops = nn::actor_flops(cfg, lp.dims);
   const nn::ActorSnapshot snap = lp.model->actor_snapshot();
-  f.lipschitz_nominal = nn::lipschitz_bound(snap, std::vector<float>(static_cast<std::size_t>(lp.dims.lam), 0.f)).bound;
+  f.lipschitz_nominal =
+      nn::lipschitz_bound(snap, std::vector<float>(static_cast<std::size_t>(lp.dims.lam), 0.f))
+          .bound;
   f.lipschitz_worst =
       nn::worst_lipschitz_bound(snap, nn::failure_grid(nn::training_lambda_values())).bound.bound;
-  if (fs::is_directory(p)) read_progress(p / "progress.csv", &f);
-  else f.seconds_per_iteration = std::numeric_limits<double>::quiet_NaN();
+  if (fs::is_directory(p))
+    read_progress(p / "progress.csv", &f);
+  else
+    f.seconds_per_iteration = std::numeric_limits<double>::quiet_NaN();
   return f;
 }
 
 Report make_report(const std::vector<RunFacts>& runs, const std::vector<EpisodeRecord>& records) {
   Report rep;
   // The given runs' episodes (an eval directory may hold more). Pooling needs every seed of a
-  // variant on the same set: a run listed twice, or seeds with different episode counts, is an error.
+  // variant on the same set: a run listed twice, or seeds with different episode counts, is an
+  // error.
   std::set<std::string> labels;
   for (const auto& f : runs) labels.insert(f.label);
   std::vector<EpisodeRecord> mine;
@@ -174,7 +180,8 @@ Report make_report(const std::vector<RunFacts>& runs, const std::vector<EpisodeR
   for (const auto& r : records) {
     if (!labels.count(r.policy)) continue;
     if (seen[{r.policy, r.protocol, r.episode}]++)
-      throw Error("report: " + r.policy + " " + r.protocol + " episode " + std::to_string(r.episode) +
+      throw Error("report: " + r.policy + " " + r.protocol + " episode " +
+                  std::to_string(r.episode) +
                   " appears twice (the same run in two --eval directories?)");
     ++count[{r.policy, r.protocol}];
     mine.push_back(r);
@@ -183,10 +190,12 @@ Report make_report(const std::vector<RunFacts>& runs, const std::vector<EpisodeR
     for (const auto& [b, nb] : count)
       if (a.second == b.second && variant_of(a.first) == variant_of(b.first) && na != nb)
         throw Error("report: seeds of '" + variant_of(a.first) + "' were evaluated on different " +
-                    a.second + " sets (" + a.first + ": " + std::to_string(na) + " episodes, " + b.first +
-                    ": " + std::to_string(nb) + "); evaluate them together with one --episodes/--seed");
+                    a.second + " sets (" + a.first + ": " + std::to_string(na) + " episodes, " +
+                    b.first + ": " + std::to_string(nb) +
+                    "); evaluate them together with one --episodes/--seed");
   for (const auto& f : runs)
-    if (!records.empty() && std::none_of(count.begin(), count.end(), [&](const auto& c) { return c.first.first == f.label; }))
+    if (!records.empty() && std::none_of(count.begin(), count.end(),
+                                         [&](const auto& c) { return c.first.first == f.label; }))
       rep.warnings.push_back("run '" + f.label + "' has no episodes in the --eval directories");
   const auto pooled = summarise(pool_seeds(mine));
   rep.table1_md = table1_markdown(pooled);
@@ -222,10 +231,12 @@ Report make_report(const std::vector<RunFacts>& runs, const std::vector<EpisodeR
 
   // Table IV and the Lipschitz table: one row per variant (seeds averaged where they differ).
   std::ostringstream m4, c4, ml, cl;
-  m4 << "| policy | parameters (ours) | parameters (SB3-equivalent) | train time / iter (s) | actor FLOPs |\n"
+  m4 << "| policy | parameters (ours) | parameters (SB3-equivalent) | train time / iter (s) | "
+        "actor FLOPs |\n"
      << "|---|---:|---:|---:|---:|\n";
   c4 << "policy,params_real,params_sb3,seconds_per_iteration,actor_flops,iterations,timesteps\n";
-  ml << "| policy | Lipschitz bound (λ = 0) | Lipschitz bound (worst training λ) |\n|---|---:|---:|\n";
+  ml << "| policy | Lipschitz bound (λ = 0) | Lipschitz bound (worst training λ) "
+        "|\n|---|---:|---:|\n";
   cl << "policy,seed_run,lipschitz_nominal,lipschitz_worst\n";
   for (const auto& v : variants) {
     Spread spi, ln, lw;
@@ -235,10 +246,11 @@ Report make_report(const std::vector<RunFacts>& runs, const std::vector<EpisodeR
       if (std::isfinite(r.seconds_per_iteration)) spi.v.push_back(r.seconds_per_iteration);
       ln.v.push_back(r.lipschitz_nominal);
       lw.v.push_back(r.lipschitz_worst);
-      cl << v << ',' << r.label << ',' << num(r.lipschitz_nominal) << ',' << num(r.lipschitz_worst) << "\n";
+      cl << v << ',' << r.label << ',' << num(r.lipschitz_nominal) << ',' << num(r.lipschitz_worst)
+         << "\n";
     }
-    m4 << "| " << v << " | " << thousands(r0->params_real) << " | " << thousands(r0->params_sb3) << " | "
-       << spi.md(3) << " | " << thousands(r0->actor_flops) << " |\n";
+    m4 << "| " << v << " | " << thousands(r0->params_real) << " | " << thousands(r0->params_sb3)
+       << " | " << spi.md(3) << " | " << thousands(r0->actor_flops) << " |\n";
     c4 << v << ',' << r0->params_real << ',' << r0->params_sb3 << ',' << num(spi.mean()) << ','
        << r0->actor_flops << ',' << r0->iterations << ',' << r0->timesteps << "\n";
     ml << "| " << v << " | " << ln.md() << " | " << lw.md() << " |\n";

@@ -19,7 +19,8 @@ ExportMetadata flight_metadata(const env::EnvConfig& ec, const sim::Aircraft& ac
 ExportMetadata flight_metadata(const std::string& env_file, const std::string& aircraft_file) {
   env::EnvConfig ec;
   if (!env_file.empty()) ec = env::load_env_config(env_file);
-  return flight_metadata(ec, sim::load_aircraft(aircraft_file.empty() ? ec.aircraft : aircraft_file));
+  return flight_metadata(ec,
+                         sim::load_aircraft(aircraft_file.empty() ? ec.aircraft : aircraft_file));
 }
 
 }  // namespace hyperrl::exporter

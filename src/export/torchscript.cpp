@@ -1,6 +1,6 @@
-// TorchScript, plain-weights and JSON export of an actor snapshot (SPEC §7). The module is assembled
-// in C++ with register_parameter + define(); its script uses only aten builtins (toolchain.md §4)
-// and the same ops, in the same order, as nn::MainNetImpl::forward.
+// TorchScript, plain-weights and JSON export of an actor snapshot (SPEC §7). The module is
+// assembled in C++ with register_parameter + define(); its script uses only aten builtins
+// (toolchain.md §4) and the same ops, in the same order, as nn::MainNetImpl::forward.
 #include "hyperrl/export/torchscript.h"
 
 #include <torch/script.h>
@@ -70,13 +70,22 @@ std::string json_string(const std::string& s) {
   o << '"';
   for (char c : s) {
     switch (c) {
-      case '"': o << "\\\""; break;
-      case '\\': o << "\\\\"; break;
-      case '\n': o << "\\n"; break;
-      case '\t': o << "\\t"; break;
+      case '"':
+        o << "\\\"";
+        break;
+      case '\\':
+        o << "\\\\";
+        break;
+      case '\n':
+        o << "\\n";
+        break;
+      case '\t':
+        o << "\\t";
+        break;
       default:
         if (static_cast<unsigned char>(c) < 0x20)
-          o << "\\u" << std::hex << std::setw(4) << std::setfill('0') << static_cast<int>(c) << std::dec;
+          o << "\\u" << std::hex << std::setw(4) << std::setfill('0') << static_cast<int>(c)
+            << std::dec;
         else
           o << c;
     }
@@ -101,8 +110,8 @@ std::string num(double x) {
 void check_metadata(const nn::ActorSnapshot& a, const ExportMetadata& m) {
   auto need = [](size_t got, int want, const char* what) {
     if (got != static_cast<size_t>(want))
-      throw Error(std::string("export: ") + what + " has " + std::to_string(got) + " entries, the actor has " +
-                  std::to_string(want));
+      throw Error(std::string("export: ") + what + " has " + std::to_string(got) +
+                  " entries, the actor has " + std::to_string(want));
   };
   need(m.obs_names.size(), a.dims.obs, "obs_names");
   need(m.obs_scales.size(), a.dims.obs, "obs_scales");
@@ -116,15 +125,16 @@ void check_metadata(const nn::ActorSnapshot& a, const ExportMetadata& m) {
 ExportMetadata default_metadata(const nn::Dims& dims) {
   ExportMetadata m;
   if (dims.obs == 34 && dims.lam == 6 && dims.act == 4) {
-    m.obs_names = {"err_p", "err_q", "err_r", "err_airspeed", "err_phi", "err_theta", "err_psi",
-                   "err_x_body", "err_y_body", "err_z_body", "err_fx", "err_fy", "err_fz",
-                   "ref_elevator", "ref_aileron", "ref_rudder", "ref_throttle",
-                   "prev_elevator", "prev_aileron", "prev_rudder", "prev_throttle",
-                   "margin_elevator", "margin_aileron", "margin_rudder", "margin_throttle",
-                   "kappa", "gamma", "err_x_ned", "err_y_ned", "err_z_ned",
-                   "sin_chi", "cos_chi", "sin_chi_err", "cos_chi_err"};
+    m.obs_names = {
+        "err_p",         "err_q",           "err_r",          "err_airspeed",  "err_phi",
+        "err_theta",     "err_psi",         "err_x_body",     "err_y_body",    "err_z_body",
+        "err_fx",        "err_fy",          "err_fz",         "ref_elevator",  "ref_aileron",
+        "ref_rudder",    "ref_throttle",    "prev_elevator",  "prev_aileron",  "prev_rudder",
+        "prev_throttle", "margin_elevator", "margin_aileron", "margin_rudder", "margin_throttle",
+        "kappa",         "gamma",           "err_x_ned",      "err_y_ned",     "err_z_ned",
+        "sin_chi",       "cos_chi",         "sin_chi_err",    "cos_chi_err"};
     m.lam_names = {"fail_right_aileron", "val_right_aileron", "fail_left_aileron",
-                   "val_left_aileron", "fail_rudder", "val_rudder"};
+                   "val_left_aileron",   "fail_rudder",       "val_rudder"};
     m.action_names = {"elevator", "aileron", "rudder", "throttle"};
   } else {
     for (int i = 0; i < dims.obs; ++i) m.obs_names.push_back("obs" + std::to_string(i));
@@ -152,12 +162,12 @@ std::string torchscript_source(const nn::ActorSnapshot& a) {
     const int w = a.main[l].out();
     s << "    y = torch.linear(h, " << n << "_w, " << n << "_b)\n";
     if (a.kind == "film") {
-      s << "    y = torch.addcmul(m.narrow(1, " << offset + w << ", " << w << "), m.narrow(1, " << offset
-        << ", " << w << "), y)\n";
+      s << "    y = torch.addcmul(m.narrow(1, " << offset + w << ", " << w << "), m.narrow(1, "
+        << offset << ", " << w << "), y)\n";
       offset += 2 * w;
     } else if (a.kind == "lora") {
-      s << "    y = torch.addmm(y, torch.mm(h, " << n << "_v) * m.narrow(1, " << offset << ", " << a.rank
-        << "), " << n << "_u.t())\n";
+      s << "    y = torch.addmm(y, torch.mm(h, " << n << "_v) * m.narrow(1, " << offset << ", "
+        << a.rank << "), " << n << "_u.t())\n";
       offset += a.rank;
     }
     s << "    h = torch.tanh(y)\n";
@@ -192,7 +202,8 @@ torch::jit::Module build_torchscript(const nn::ActorSnapshot& a, const ExportMet
   auto tensor = [](const std::vector<float>& data, const std::vector<int64_t>& shape) {
     return torch::from_blob(const_cast<float*>(data.data()), shape, torch::kFloat32).clone();
   };
-  for (const NamedMatrix& t : actor_tensors(a)) m.register_parameter(t.name, tensor(*t.data, t.shape), false);
+  for (const NamedMatrix& t : actor_tensors(a))
+    m.register_parameter(t.name, tensor(*t.data, t.shape), false);
   if (a.kind == "film") {
     const std::vector<float> off = film_offset(a);
     m.register_buffer("film_offset", tensor(off, {static_cast<int64_t>(off.size())}));
@@ -221,7 +232,8 @@ torch::jit::Module build_torchscript(const nn::ActorSnapshot& a, const ExportMet
   return m;
 }
 
-ExportPaths export_snapshot(const nn::ActorSnapshot& a, const ExportMetadata& meta, const std::string& out_path) {
+ExportPaths export_snapshot(const nn::ActorSnapshot& a, const ExportMetadata& meta,
+                            const std::string& out_path) {
   ExportPaths p;
   const fs::path out(out_path);
   p.module = out.string();
@@ -237,13 +249,15 @@ ExportPaths export_snapshot(const nn::ActorSnapshot& a, const ExportMetadata& me
   try {
     m.save(p.module);
   } catch (const c10::Error& e) {
-    throw Error("export: cannot write '" + p.module + "': " + std::string(e.what_without_backtrace()));
+    throw Error("export: cannot write '" + p.module +
+                "': " + std::string(e.what_without_backtrace()));
   }
 
   // Plain weights: float32 little-endian, tensors concatenated in table order.
   std::vector<NamedMatrix> tensors = actor_tensors(a);
   const std::vector<float> off = film_offset(a);
-  if (a.kind == "film") tensors.push_back({"film_offset", {static_cast<int64_t>(off.size())}, &off});
+  if (a.kind == "film")
+    tensors.push_back({"film_offset", {static_cast<int64_t>(off.size())}, &off});
   tensors.push_back({"log_std", {static_cast<int64_t>(a.log_std.size())}, &a.log_std});
   std::ofstream bin(p.weights, std::ios::binary | std::ios::trunc);
   if (!bin) throw Error("export: cannot write '" + p.weights + "'");
@@ -258,8 +272,8 @@ ExportPaths export_snapshot(const nn::ActorSnapshot& a, const ExportMetadata& me
                          static_cast<char>((u >> 16) & 0xff), static_cast<char>((u >> 24) & 0xff)};
       bin.write(b, 4);
     }
-    table += std::string(i ? ",\n" : "") + "    {\"name\": " + json_string(t.name) + ", \"shape\": " +
-             json_list(t.shape, [](int64_t v) { return std::to_string(v); }) +
+    table += std::string(i ? ",\n" : "") + "    {\"name\": " + json_string(t.name) +
+             ", \"shape\": " + json_list(t.shape, [](int64_t v) { return std::to_string(v); }) +
              ", \"offset_bytes\": " + std::to_string(offset) + "}";
     offset += t.data->size() * 4;
   }
@@ -277,24 +291,31 @@ ExportPaths export_snapshot(const nn::ActorSnapshot& a, const ExportMetadata& me
      << "  \"format\": " << json_string(kFormat) << ",\n"
      << "  \"architecture\": " << json_string(a.architecture) << ",\n"
      << "  \"kind\": " << json_string(a.kind) << ",\n"
-     << "  \"dims\": {\"obs\": " << a.dims.obs << ", \"lam\": " << a.dims.lam << ", \"act\": " << a.dims.act << "},\n"
+     << "  \"dims\": {\"obs\": " << a.dims.obs << ", \"lam\": " << a.dims.lam
+     << ", \"act\": " << a.dims.act << "},\n"
      << "  \"hidden\": " << json_list(hidden, [](int v) { return std::to_string(v); }) << ",\n"
      << "  \"lora_rank\": " << a.rank << ",\n"
      << "  \"activation\": \"tanh\",\n"
-     << "  \"equations\": " << json_string(
-            a.kind == "mlp" ? "h0 = [obs, lam]; h_{l+1} = tanh(W_l h_l + b_l); mean = W_out h_L + b_out"
-            : a.kind == "film"
-                ? "z = tanh(t1_w tanh(t0_w lam + t0_b) + t1_b); m = 0.1 (head_w z + head_b) + film_offset = "
-                  "[s_0, t_0, s_1, t_1, ...]; h0 = obs; h_{l+1} = tanh(s_l * (W_l h_l + b_l) + t_l); "
-                  "mean = W_out h_L + b_out"
-                : "z = tanh(t1_w tanh(t0_w lam + t0_b) + t1_b); r = (head_w z + head_b) / lora_rank = "
-                  "[r_0, r_1, ...]; h0 = obs; h_{l+1} = tanh(W_l h_l + b_l + U_l ((V_l^T h_l) * r_l)); "
-                  "mean = W_out h_L + b_out") << ",\n"
+     << "  \"equations\": "
+     << json_string(a.kind == "mlp"
+                        ? "h0 = [obs, lam]; h_{l+1} = tanh(W_l h_l + b_l); mean = W_out h_L + b_out"
+                    : a.kind == "film" ? "z = tanh(t1_w tanh(t0_w lam + t0_b) + t1_b); m = 0.1 "
+                                         "(head_w z + head_b) + film_offset = "
+                                         "[s_0, t_0, s_1, t_1, ...]; h0 = obs; h_{l+1} = tanh(s_l "
+                                         "* (W_l h_l + b_l) + t_l); "
+                                         "mean = W_out h_L + b_out"
+                                       : "z = tanh(t1_w tanh(t0_w lam + t0_b) + t1_b); r = (head_w "
+                                         "z + head_b) / lora_rank = "
+                                         "[r_0, r_1, ...]; h0 = obs; h_{l+1} = tanh(W_l h_l + b_l "
+                                         "+ U_l ((V_l^T h_l) * r_l)); "
+                                         "mean = W_out h_L + b_out")
+     << ",\n"
      << "  \"torchscript\": " << json_string(torchscript_source(a)) << ",\n"
      << "  \"module_file\": " << json_string(fs::path(p.module).filename().string()) << ",\n"
      << "  \"weights_file\": " << json_string(fs::path(p.weights).filename().string()) << ",\n"
      << "  \"dtype\": \"float32\",\n  \"byte_order\": \"little\",\n"
-     << "  \"tensors\": [\n" << table << "\n  ],\n"
+     << "  \"tensors\": [\n"
+     << table << "\n  ],\n"
      << "  \"observation\": {\"names\": " << json_list(meta.obs_names, str) << ",\n"
      << "                  \"scales\": " << json_list(meta.obs_scales, dbl) << "},\n"
      << "  \"failure_vector\": {\"names\": " << json_list(meta.lam_names, str) << "},\n"
@@ -307,7 +328,8 @@ ExportPaths export_snapshot(const nn::ActorSnapshot& a, const ExportMetadata& me
   return p;
 }
 
-ExportPaths export_policy(nn::ActorCriticImpl& model, const ExportMetadata& meta, const std::string& out_path) {
+ExportPaths export_policy(nn::ActorCriticImpl& model, const ExportMetadata& meta,
+                          const std::string& out_path) {
   return export_snapshot(model.actor_snapshot(), meta, out_path);
 }
 
@@ -316,7 +338,8 @@ std::string find_policy_weights(const std::string& run_or_checkpoint) {
   std::error_code ec;
   if (fs::is_regular_file(p, ec)) return p.string();
   if (!fs::is_directory(p, ec))
-    throw CheckpointError("'" + run_or_checkpoint + "' is neither a run directory nor a weights file");
+    throw CheckpointError("'" + run_or_checkpoint +
+                          "' is neither a run directory nor a weights file");
   if (fs::is_regular_file(p / "policy.weights", ec)) return (p / "policy.weights").string();
   std::vector<fs::path> found;
   if (fs::is_directory(p / "checkpoints", ec))

@@ -1,15 +1,16 @@
 // MLP and hypernetwork (FiLM / LoRA, ±HC) actor-critics, the diagonal Gaussian, SB3 init and weight
-// files. Paper §III-A, §IV-A; SPEC §4; SB3 ActorCriticPolicy (ortho_init, DiagGaussianDistribution).
+// files. Paper §III-A, §IV-A; SPEC §4; SB3 ActorCriticPolicy (ortho_init,
+// DiagGaussianDistribution).
 #include "hyperrl/nn/actor_critic.h"
 
 #include <torch/csrc/jit/serialization/pickle.h>
 #include <torch/torch.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
-#include <algorithm>
-#include <cstring>
 #include <iterator>
 #include <numeric>
 #include <set>
@@ -26,18 +27,22 @@ constexpr const char* kWeightsFormat = "hyperrl-policy-weights-v1";
 const double kLog2Pi = std::log(2.0 * M_PI);
 
 void check_inputs(const Dims& d, const torch::Tensor& obs, const torch::Tensor& lam) {
-  TORCH_CHECK(obs.dim() == 2 && obs.size(1) == d.obs, "obs must be [B, ", d.obs, "], got ", obs.sizes());
+  TORCH_CHECK(obs.dim() == 2 && obs.size(1) == d.obs, "obs must be [B, ", d.obs, "], got ",
+              obs.sizes());
   if (d.lam > 0)
-    TORCH_CHECK(lam.defined() && lam.dim() == 2 && lam.size(0) == obs.size(0) && lam.size(1) == d.lam,
-                "lam must be [B, ", d.lam, "] with B = ", obs.size(0));
+    TORCH_CHECK(
+        lam.defined() && lam.dim() == 2 && lam.size(0) == obs.size(0) && lam.size(1) == d.lam,
+        "lam must be [B, ", d.lam, "] with B = ", obs.size(0));
 }
 
 // Distinct rows of lam [B, k] (float, CPU) in ascending lexicographic order (the order of
-// torch::unique_dim, which the exported TorchScript uses) and each row's index among them. O(B) with
-// a small open-addressing hash table; returns false (no dedup) above kMaxDistinct distinct rows.
+// torch::unique_dim, which the exported TorchScript uses) and each row's index among them. O(B)
+// with a small open-addressing hash table; returns false (no dedup) above kMaxDistinct distinct
+// rows.
 constexpr int kMaxDistinct = kMaxDistinctLambda;
 bool distinct_rows(const torch::Tensor& lam, torch::Tensor& first, torch::Tensor& inverse) {
-  if (lam.scalar_type() != torch::kFloat32 || !lam.device().is_cpu() || lam.size(1) > 16) return false;
+  if (lam.scalar_type() != torch::kFloat32 || !lam.device().is_cpu() || lam.size(1) > 16)
+    return false;
   const torch::Tensor l = lam.contiguous();
   const float* p = l.data_ptr<float>();
   const int64_t b = l.size(0), k = l.size(1);
@@ -76,7 +81,8 @@ bool distinct_rows(const torch::Tensor& lam, torch::Tensor& first, torch::Tensor
   std::vector<int> order(reps.size());
   std::iota(order.begin(), order.end(), 0);
   std::sort(order.begin(), order.end(), [&](int x, int y) {
-    return std::lexicographical_compare(p + reps[x] * k, p + reps[x] * k + k, p + reps[y] * k, p + reps[y] * k + k);
+    return std::lexicographical_compare(p + reps[x] * k, p + reps[x] * k + k, p + reps[y] * k,
+                                        p + reps[y] * k + k);
   });
   std::vector<int64_t> rank(reps.size()), first_sorted(reps.size());
   for (size_t i = 0; i < order.size(); ++i) {
@@ -96,8 +102,11 @@ class MlpActorCriticImpl : public ActorCriticImpl {
  public:
   MlpActorCriticImpl(const ModelConfig& cfg, const Dims& dims) : ActorCriticImpl(cfg, dims) {
     const int in = dims.obs + dims.lam;
-    actor_ = register_module("actor", MainNet(MainNetOptions(in, cfg.hidden, dims.act).spectral_norm(cfg.spectral_norm)));
-    critic_ = register_module("critic", MainNet(MainNetOptions(in, cfg.hidden, 1).spectral_norm(cfg.spectral_norm)));
+    actor_ = register_module(
+        "actor",
+        MainNet(MainNetOptions(in, cfg.hidden, dims.act).spectral_norm(cfg.spectral_norm)));
+    critic_ = register_module(
+        "critic", MainNet(MainNetOptions(in, cfg.hidden, 1).spectral_norm(cfg.spectral_norm)));
     actor_->reset(0.01, true);
     critic_->reset(1.0, true);
   }
@@ -148,16 +157,24 @@ class HyperActorCriticImpl : public ActorCriticImpl {
   HyperActorCriticImpl(const ModelConfig& cfg, const Dims& dims) : ActorCriticImpl(cfg, dims) {
     const int rank = cfg.kind == "lora" ? cfg.lora_rank : 0;
     auto conditioned = [&](int out) {
-      return MainNetOptions(dims.obs, cfg.hidden, out).mode(cfg.kind).rank(rank).spectral_norm(cfg.spectral_norm);
+      return MainNetOptions(dims.obs, cfg.hidden, out)
+          .mode(cfg.kind)
+          .rank(rank)
+          .spectral_norm(cfg.spectral_norm);
     };
     trunk_ = register_module("trunk", HyperTrunk(HyperTrunkOptions(dims.lam, cfg.hyper_hidden)));
     actor_ = register_module("actor", MainNet(conditioned(dims.act)));
-    actor_head_ = register_module("actor_head", SnLinear(SnLinearOptions(cfg.hyper_hidden, actor_->modulation_dim())));
+    actor_head_ = register_module(
+        "actor_head", SnLinear(SnLinearOptions(cfg.hyper_hidden, actor_->modulation_dim())));
     if (cfg.hyper_critic) {
       critic_ = register_module("critic", MainNet(conditioned(1)));
-      critic_head_ = register_module("critic_head", SnLinear(SnLinearOptions(cfg.hyper_hidden, critic_->modulation_dim())));
+      critic_head_ = register_module(
+          "critic_head", SnLinear(SnLinearOptions(cfg.hyper_hidden, critic_->modulation_dim())));
     } else {
-      critic_ = register_module("critic", MainNet(MainNetOptions(dims.obs + dims.lam, cfg.hidden, 1).spectral_norm(cfg.spectral_norm)));
+      critic_ = register_module(
+          "critic",
+          MainNet(
+              MainNetOptions(dims.obs + dims.lam, cfg.hidden, 1).spectral_norm(cfg.spectral_norm)));
     }
     // SB3 init: orthogonal √2 on the trunk (and the heads: hyper_head_gain), 0.01 / 1 output gains.
     trunk_->l0->reset_orthogonal(std::sqrt(2.0));
@@ -216,7 +233,8 @@ class HyperActorCriticImpl : public ActorCriticImpl {
  private:
   // Modulations of the actor and/or critic for each row of lam. With dedup, the trunk and heads run
   // once per distinct λ row and the results are gathered back (gradients flow through the gather).
-  std::pair<torch::Tensor, torch::Tensor> modulations(const torch::Tensor& lam, bool actor, bool critic) {
+  std::pair<torch::Tensor, torch::Tensor> modulations(const torch::Tensor& lam, bool actor,
+                                                      bool critic) {
     torch::Tensor rows = lam, first, inverse;
     const bool dedup = cfg_.dedup_lambda && lam.size(0) >= cfg_.dedup_min_batch &&
                        distinct_rows(lam, first, inverse);
@@ -285,12 +303,14 @@ Decoded decode(const std::vector<char>& bytes, const std::string& what) {
     const auto dict = top.toGenericDict();
     if (!dict.contains("format") || !dict.at("format").isString() ||
         dict.at("format").toStringRef() != kWeightsFormat)
-      throw CheckpointError(what + ": not a hyperrl weights file (format tag missing or different)");
+      throw CheckpointError(what +
+                            ": not a hyperrl weights file (format tag missing or different)");
     d.architecture = dict.at("architecture").toStringRef();
     d.model_yaml = dict.at("model_yaml").toStringRef();
     const auto dims = dict.at("dims").toIntList();
     if (dims.size() != 3) throw CheckpointError(what + ": dims entry must have 3 values");
-    d.dims = Dims{static_cast<int>(dims.get(0)), static_cast<int>(dims.get(1)), static_cast<int>(dims.get(2))};
+    d.dims = Dims{static_cast<int>(dims.get(0)), static_cast<int>(dims.get(1)),
+                  static_cast<int>(dims.get(2))};
     d.tensors = dict.at("tensors");
     if (!d.tensors.isGenericDict()) throw CheckpointError(what + ": 'tensors' entry is not a dict");
   } catch (const CheckpointError&) {
@@ -355,7 +375,8 @@ std::pair<torch::Tensor, torch::Tensor> ActorCriticImpl::mean_and_value(const to
 Evaluation ActorCriticImpl::evaluate(const torch::Tensor& obs, const torch::Tensor& lam,
                                      const torch::Tensor& actions) {
   auto [mean, value] = mean_and_value(obs, lam);
-  TORCH_CHECK(actions.sizes() == mean.sizes(), "actions must be [B, ", dims_.act, "], got ", actions.sizes());
+  TORCH_CHECK(actions.sizes() == mean.sizes(), "actions must be [B, ", dims_.act, "], got ",
+              actions.sizes());
   Evaluation e;
   e.log_prob = gaussian_log_prob(mean, log_std, actions);
   e.entropy = gaussian_entropy(log_std).expand({obs.size(0)});
@@ -399,7 +420,8 @@ void save_weights(ActorCriticImpl& model, const std::string& path) {
   write_file_atomic(path, serialize_weights(model));
 }
 
-void deserialize_weights(ActorCriticImpl& model, const std::vector<char>& bytes, const std::string& what) {
+void deserialize_weights(ActorCriticImpl& model, const std::vector<char>& bytes,
+                         const std::string& what) {
   copy_tensors(model, decode(bytes, what), what);
 }
 

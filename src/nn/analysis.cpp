@@ -14,7 +14,8 @@ namespace hyperrl::nn {
 namespace {
 
 at::Tensor to_tensor(const Matrix& m) {
-  return at::from_blob(const_cast<float*>(m.data.data()), {m.rows, m.cols}, at::kFloat).to(at::kDouble);
+  return at::from_blob(const_cast<float*>(m.data.data()), {m.rows, m.cols}, at::kFloat)
+      .to(at::kDouble);
 }
 
 Matrix to_matrix(const at::Tensor& t) {
@@ -34,8 +35,8 @@ double spectral_norm(const at::Tensor& m) {
 // Effective matrices in double (kept in double so the bound is not rounded to float).
 std::vector<at::Tensor> effective(const ActorSnapshot& a, const std::vector<float>& lam) {
   if (a.kind != "mlp" && static_cast<int>(lam.size()) != a.dims.lam)
-    throw Error("lipschitz_bound: λ has " + std::to_string(lam.size()) + " entries, the actor expects " +
-                std::to_string(a.dims.lam));
+    throw Error("lipschitz_bound: λ has " + std::to_string(lam.size()) +
+                " entries, the actor expects " + std::to_string(a.dims.lam));
   const std::vector<double> c = a.conditioning(lam.data());
   std::vector<at::Tensor> out;
   size_t offset = 0;

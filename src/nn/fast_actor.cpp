@@ -1,6 +1,6 @@
 // Hand-written actor forward (plain C++, auto-vectorised; this TU gets ${HYPERRL_SIMD_FLAGS}).
-// Weights are stored input-major (Wᵀ, [in, out]) so every layer is a sequence of axpy updates over a
-// register-resident block of outputs; up to kGroup rows share each weight load. tanh is Eigen's
+// Weights are stored input-major (Wᵀ, [in, out]) so every layer is a sequence of axpy updates over
+// a register-resident block of outputs; up to kGroup rows share each weight load. tanh is Eigen's
 // rational approximation (generic_fast_tanh_float), written out so it vectorises here.
 // Equations: snapshot.h (paper §III-A).
 #include "hyperrl/nn/fast_actor.h"
@@ -15,8 +15,9 @@ namespace hyperrl::nn {
 
 namespace {
 
-constexpr int kGroup = 4;            // rows evaluated together (share weight loads)
-constexpr int kCacheCapacity = 256;  // distinct λ rows remembered between calls (flutter λ is continuous)
+constexpr int kGroup = 4;  // rows evaluated together (share weight loads)
+constexpr int kCacheCapacity =
+    256;  // distinct λ rows remembered between calls (flutter λ is continuous)
 
 enum class Kind { kMlp, kFilm, kLora };
 
@@ -226,7 +227,8 @@ struct FastActor::Impl {
       if (l == 0 && W.kind == Kind::kMlp && W.dims.lam > 0) {
         // First MLP layer acts on [obs, lam]: two input segments.
         acc_dense<NS>(x, W.dims.obs, L.wt.data(), L.out, zp);
-        acc_dense<NS>(lam, W.dims.lam, L.wt.data() + static_cast<size_t>(W.dims.obs) * L.out, L.out, zp);
+        acc_dense<NS>(lam, W.dims.lam, L.wt.data() + static_cast<size_t>(W.dims.obs) * L.out, L.out,
+                      zp);
       } else {
         acc_dense<NS>(x, L.in, L.wt.data(), L.out, zp);
       }
@@ -278,17 +280,21 @@ FastActor::~FastActor() = default;
 void FastActor::set_weights(const ActorSnapshot& s) {
   auto w = std::make_shared<Weights>();
   w->dims = s.dims;
-  if (s.kind == "mlp") w->kind = Kind::kMlp;
-  else if (s.kind == "film") w->kind = Kind::kFilm;
-  else if (s.kind == "lora") w->kind = Kind::kLora;
-  else throw Error("FastActor: unknown actor kind '" + s.kind + "'");
+  if (s.kind == "mlp")
+    w->kind = Kind::kMlp;
+  else if (s.kind == "film")
+    w->kind = Kind::kFilm;
+  else if (s.kind == "lora")
+    w->kind = Kind::kLora;
+  else
+    throw Error("FastActor: unknown actor kind '" + s.kind + "'");
   if (s.main.size() < 2) throw Error("FastActor: the snapshot has no hidden layer");
   w->rank = w->kind == Kind::kLora ? s.rank : 0;
   for (size_t l = 0; l < s.main.size(); ++l) {
     Layer layer = make_layer(s.main[l]);
     if (w->kind == Kind::kLora && l + 1 < s.main.size()) {
-      layer.vt = s.lora_v[l].data;         // V [in, r] is already input-major
-      layer.ut = transpose(s.lora_u[l]);   // U [out, r] -> Uᵀ [r, out]
+      layer.vt = s.lora_v[l].data;        // V [in, r] is already input-major
+      layer.ut = transpose(s.lora_u[l]);  // U [out, r] -> Uᵀ [r, out]
     }
     w->max_width = std::max(w->max_width, layer.out);
     if (w->kind == Kind::kFilm && l + 1 < s.main.size()) {

@@ -1,5 +1,6 @@
-// Policy building blocks: spectral-normalised Linear (Miyato et al. 2018, as torch.nn.utils.spectral_norm),
-// hypernetwork trunk, and the plain / FiLM / LoRA main network. Paper §III-A; SPEC §4.
+// Policy building blocks: spectral-normalised Linear (Miyato et al. 2018, as
+// torch.nn.utils.spectral_norm), hypernetwork trunk, and the plain / FiLM / LoRA main network.
+// Paper §III-A; SPEC §4.
 #include "hyperrl/nn/layers.h"
 
 #include <torch/torch.h>
@@ -27,7 +28,8 @@ Matrix to_matrix(const torch::Tensor& t) {
 
 // ---------------------------------------------------------------------------------------------
 SnLinearImpl::SnLinearImpl(const SnLinearOptions& o) : options(o) {
-  TORCH_CHECK(o.in() >= 1 && o.out() >= 1, "SnLinear: sizes must be >= 1, got ", o.in(), "x", o.out());
+  TORCH_CHECK(o.in() >= 1 && o.out() >= 1, "SnLinear: sizes must be >= 1, got ", o.in(), "x",
+              o.out());
   weight = register_parameter("weight", torch::empty({o.out(), o.in()}));
   bias = register_parameter("bias", torch::zeros({o.out()}));
   if (o.spectral_norm()) {
@@ -96,7 +98,8 @@ MainNetImpl::MainNetImpl(const MainNetOptions& o) : options(o) {
   for (size_t l = 0; l < o.hidden().size(); ++l) {
     const int h = o.hidden()[l];
     const std::string n = std::to_string(l);
-    layers.push_back(register_module("l" + n, SnLinear(SnLinearOptions(prev, h).spectral_norm(o.spectral_norm()))));
+    layers.push_back(register_module(
+        "l" + n, SnLinear(SnLinearOptions(prev, h).spectral_norm(o.spectral_norm()))));
     if (o.mode() == "lora") {
       lora_u.push_back(register_parameter("lora_u" + n, torch::zeros({h, o.rank()})));
       lora_v.push_back(register_parameter("lora_v" + n, torch::zeros({prev, o.rank()})));

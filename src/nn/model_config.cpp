@@ -136,8 +136,8 @@ std::vector<std::vector<float>> failure_grid(const std::vector<double>& values) 
   for (int actuator = 0; actuator < 3; ++actuator) {
     for (double v : values) {
       std::vector<float> lam(6, 0.0f);
-      lam[2 * actuator] = 1.0f;                         // λ_fail
-      lam[2 * actuator + 1] = static_cast<float>(v);    // λ_val
+      lam[2 * actuator] = 1.0f;                       // λ_fail
+      lam[2 * actuator + 1] = static_cast<float>(v);  // λ_val
       grid.push_back(lam);
     }
   }

@@ -28,8 +28,8 @@ void compute_gae(int64_t T, int64_t N, const float* rewards, const float* values
   for (int64_t k = 0; k < T * N; ++k) returns[k] = advantages[k] + values[k];
 }
 
-void add_time_limit_bootstrap(float* rewards, const int64_t* idx, const float* final_values, int64_t n,
-                              double gamma) {
+void add_time_limit_bootstrap(float* rewards, const int64_t* idx, const float* final_values,
+                              int64_t n, double gamma) {
   const float g = static_cast<float>(gamma);
   for (int64_t j = 0; j < n; ++j) rewards[idx[j]] += g * final_values[j];
 }

@@ -37,8 +37,8 @@ LossTerms ppo_loss(const nn::Evaluation& ev, const RolloutTensors& mb, const Los
   // Value loss: plain MSE to the GAE returns, optionally clipped around the rollout's values.
   torch::Tensor values_pred = values;
   if (opt.clip_range_vf > 0.0)
-    values_pred = mb.old_values +
-                  torch::clamp(values - mb.old_values, -opt.clip_range_vf, opt.clip_range_vf);
+    values_pred =
+        mb.old_values + torch::clamp(values - mb.old_values, -opt.clip_range_vf, opt.clip_range_vf);
   t.value_loss = torch::mse_loss(mb.returns, values_pred);
   // Entropy bonus.
   t.entropy_loss = -torch::mean(ev.entropy);
@@ -142,9 +142,10 @@ UpdateStats PpoLearner::update(const RolloutTensors& data, double progress_remai
   for (int epoch = 0; epoch < c.n_epochs && keep_going; ++epoch) {
     const std::vector<int64_t> perm = permute(n);
     if (static_cast<int64_t>(perm.size()) != n)
-      throw Error("ppo: the permutation has " + std::to_string(perm.size()) + " entries, expected " +
-                  std::to_string(n));
-    const torch::Tensor idx_all = torch::from_blob(const_cast<int64_t*>(perm.data()), {n}, torch::kInt64);
+      throw Error("ppo: the permutation has " + std::to_string(perm.size()) +
+                  " entries, expected " + std::to_string(n));
+    const torch::Tensor idx_all =
+        torch::from_blob(const_cast<int64_t*>(perm.data()), {n}, torch::kInt64);
     double kl_sum = 0;
     int64_t kl_count = 0;
     for (int64_t start = 0; start < n; start += c.batch_size) {
@@ -200,7 +201,8 @@ void PpoLearner::load_optimizer(const std::string& bytes) {
     ar.load_from(bytes.data(), bytes.size());
     impl_->adam->load(ar);
   } catch (const c10::Error& e) {
-    throw CheckpointError(std::string("optimizer state is unreadable: ") + e.what_without_backtrace());
+    throw CheckpointError(std::string("optimizer state is unreadable: ") +
+                          e.what_without_backtrace());
   }
 }
 

@@ -39,8 +39,8 @@ double seconds_since(Clock::time_point t0) {
 }
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 constexpr const char* kCheckpointFormat = "hyperrl-checkpoint-1";
-constexpr size_t kStatsWindow = 100;   // SB3's stats_window_size
-constexpr int64_t kEvalChunk = 8192;   // rows per batched evaluation pass
+constexpr size_t kStatsWindow = 100;  // SB3's stats_window_size
+constexpr int64_t kEvalChunk = 8192;  // rows per batched evaluation pass
 
 // Random-stream keys (hyperrl::Rng(seed, stream)); env episodes use streams [0, 2^40).
 constexpr uint64_t kSamplingStream = 1ULL << 40;  // + row
@@ -78,14 +78,32 @@ std::string tensor_bytes(const torch::Tensor& t) {
 
 // The CSV columns of progress.csv, in order (SB3 keys first, then ours).
 const std::vector<std::string>& csv_columns() {
-  static const std::vector<std::string> cols = {
-      "time/iterations", "time/total_timesteps", "time/fps", "time/time_elapsed",
-      "rollout/ep_rew_mean", "rollout/ep_len_mean", "rollout/mpe_mean", "rollout/maxpe_mean",
-      "rollout/termination_rate", "train/policy_gradient_loss", "train/value_loss",
-      "train/entropy_loss", "train/approx_kl", "train/clip_fraction", "train/loss",
-      "train/explained_variance", "train/std", "train/learning_rate", "train/n_updates",
-      "timing/rollout_s", "timing/inference_s", "timing/gae_s", "timing/update_s",
-      "eval/return_mean", "eval/mpe_mean", "eval/maxpe_mean"};
+  static const std::vector<std::string> cols = {"time/iterations",
+                                                "time/total_timesteps",
+                                                "time/fps",
+                                                "time/time_elapsed",
+                                                "rollout/ep_rew_mean",
+                                                "rollout/ep_len_mean",
+                                                "rollout/mpe_mean",
+                                                "rollout/maxpe_mean",
+                                                "rollout/termination_rate",
+                                                "train/policy_gradient_loss",
+                                                "train/value_loss",
+                                                "train/entropy_loss",
+                                                "train/approx_kl",
+                                                "train/clip_fraction",
+                                                "train/loss",
+                                                "train/explained_variance",
+                                                "train/std",
+                                                "train/learning_rate",
+                                                "train/n_updates",
+                                                "timing/rollout_s",
+                                                "timing/inference_s",
+                                                "timing/gae_s",
+                                                "timing/update_s",
+                                                "eval/return_mean",
+                                                "eval/mpe_mean",
+                                                "eval/maxpe_mean"};
   return cols;
 }
 
@@ -97,12 +115,31 @@ std::string fmt_num(double v) {
 }
 
 std::string csv_row(const IterationLog& l) {
-  const double vals[] = {static_cast<double>(l.iteration), static_cast<double>(l.total_timesteps),
-                         l.fps, l.time_elapsed, l.ep_rew_mean, l.ep_len_mean, l.mpe_mean,
-                         l.maxpe_mean, l.termination_rate, l.policy_gradient_loss, l.value_loss,
-                         l.entropy_loss, l.approx_kl, l.clip_fraction, l.loss, l.explained_variance,
-                         l.std, l.learning_rate, static_cast<double>(l.n_updates), l.rollout_s,
-                         l.inference_s, l.gae_s, l.update_s, l.eval_return_mean, l.eval_mpe_mean,
+  const double vals[] = {static_cast<double>(l.iteration),
+                         static_cast<double>(l.total_timesteps),
+                         l.fps,
+                         l.time_elapsed,
+                         l.ep_rew_mean,
+                         l.ep_len_mean,
+                         l.mpe_mean,
+                         l.maxpe_mean,
+                         l.termination_rate,
+                         l.policy_gradient_loss,
+                         l.value_loss,
+                         l.entropy_loss,
+                         l.approx_kl,
+                         l.clip_fraction,
+                         l.loss,
+                         l.explained_variance,
+                         l.std,
+                         l.learning_rate,
+                         static_cast<double>(l.n_updates),
+                         l.rollout_s,
+                         l.inference_s,
+                         l.gae_s,
+                         l.update_s,
+                         l.eval_return_mean,
+                         l.eval_mpe_mean,
                          l.eval_maxpe_mean};
   std::string s;
   for (size_t i = 0; i < sizeof vals / sizeof vals[0]; ++i) {
@@ -127,8 +164,8 @@ std::string hms(double s) {
 
 std::unique_ptr<env::VecEnv> make_env(const ExperimentConfig& cfg) {
   if (cfg.run.task == "pendulum")
-    return std::make_unique<env::PendulumVecEnv>(cfg.ppo.n_envs, static_cast<uint64_t>(cfg.run.seed),
-                                                 cfg.pendulum);
+    return std::make_unique<env::PendulumVecEnv>(cfg.ppo.n_envs,
+                                                 static_cast<uint64_t>(cfg.run.seed), cfg.pendulum);
   env::FlightEnvOptions o;
   o.num_envs = cfg.ppo.n_envs;
   o.episodes = cfg.run.train_set();
@@ -139,7 +176,8 @@ std::unique_ptr<env::VecEnv> make_env(const ExperimentConfig& cfg) {
 }
 
 // The fixed validation set: a separate env, one episode per row, keyed by eval.seed.
-static std::unique_ptr<env::VecEnv> make_eval_env(const ExperimentConfig& cfg, const env::VecEnv& train) {
+static std::unique_ptr<env::VecEnv> make_eval_env(const ExperimentConfig& cfg,
+                                                  const env::VecEnv& train) {
   if (cfg.run.task == "pendulum")
     return std::make_unique<env::PendulumVecEnv>(
         cfg.eval.episodes, static_cast<uint64_t>(cfg.eval.seed), cfg.pendulum);
@@ -166,11 +204,14 @@ void configure_threads(const RunConfig& run) {
   });
   at::set_num_threads(run.torch_threads);
   const unsigned hw = std::thread::hardware_concurrency();
-  spdlog::info("threads: {} env/inference workers, {} torch intra-op thread(s), {} inter-op; {} cores",
-               run.threads, at::get_num_threads(), at::get_num_interop_threads(), hw);
-  if (hw > 0 && (static_cast<unsigned>(run.threads) > hw || static_cast<unsigned>(run.torch_threads) > hw))
-    spdlog::warn("run.threads = {} / run.torch_threads = {} exceed the {} cores: expect oversubscription",
-                 run.threads, run.torch_threads, hw);
+  spdlog::info(
+      "threads: {} env/inference workers, {} torch intra-op thread(s), {} inter-op; {} cores",
+      run.threads, at::get_num_threads(), at::get_num_interop_threads(), hw);
+  if (hw > 0 &&
+      (static_cast<unsigned>(run.threads) > hw || static_cast<unsigned>(run.torch_threads) > hw))
+    spdlog::warn(
+        "run.threads = {} / run.torch_threads = {} exceed the {} cores: expect oversubscription",
+        run.threads, run.torch_threads, hw);
 }
 
 // Loads a checkpoint archive and checks its format tag; c10::Error passes to the caller.
@@ -262,13 +303,15 @@ struct Trainer::Impl {
     if (use_fast) {
       pool->parallel_for(static_cast<size_t>(rows), [&](int w, size_t b, size_t e) {
         if (e > b)
-          fast[w].forward(o + b * od, l ? l + b * ld : nullptr, static_cast<int>(e - b), mean + b * ad);
+          fast[w].forward(o + b * od, l ? l + b * ld : nullptr, static_cast<int>(e - b),
+                          mean + b * ad);
       });
       return;
     }
     c10::InferenceMode guard;
     const torch::Tensor to = torch::from_blob(const_cast<float*>(o), {rows, od});
-    const torch::Tensor tl = l ? torch::from_blob(const_cast<float*>(l), {rows, ld}) : torch::Tensor();
+    const torch::Tensor tl =
+        l ? torch::from_blob(const_cast<float*>(l), {rows, ld}) : torch::Tensor();
     const torch::Tensor m = model->action_mean(to, tl).contiguous();
     std::memcpy(mean, m.data_ptr<float>(), sizeof(float) * rows * ad);
   }
@@ -320,9 +363,11 @@ struct Trainer::Impl {
         // Truncated (and not terminated): bootstrap from the final observation later.
         if (truncated[k] && !terminated[k]) {
           boot_idx.push_back(k);
-          boot_obs.insert(boot_obs.end(), final_obs.begin() + i * od, final_obs.begin() + (i + 1) * od);
+          boot_obs.insert(boot_obs.end(), final_obs.begin() + i * od,
+                          final_obs.begin() + (i + 1) * od);
           if (ld > 0)
-            boot_lam.insert(boot_lam.end(), final_lam.begin() + i * ld, final_lam.begin() + (i + 1) * ld);
+            boot_lam.insert(boot_lam.end(), final_lam.begin() + i * ld,
+                            final_lam.begin() + (i + 1) * ld);
         }
       }
       for (auto& info : env->take_finished()) {
@@ -346,9 +391,9 @@ struct Trainer::Impl {
     const torch::Tensor a = actions.reshape({S, ad});
     for (int64_t c0 = 0; c0 < S; c0 += kEvalChunk) {
       const int64_t len = std::min(kEvalChunk, S - c0);
-      const nn::Evaluation ev = model->evaluate(o.narrow(0, c0, len),
-                                                ld > 0 ? l.narrow(0, c0, len) : torch::Tensor(),
-                                                a.narrow(0, c0, len));
+      const nn::Evaluation ev =
+          model->evaluate(o.narrow(0, c0, len), ld > 0 ? l.narrow(0, c0, len) : torch::Tensor(),
+                          a.narrow(0, c0, len));
       log_prob.narrow(0, c0, len).copy_(ev.log_prob.reshape({len}));
       values.narrow(0, c0, len).copy_(ev.value.reshape({len}));
     }
@@ -357,7 +402,8 @@ struct Trainer::Impl {
     if (!boot_idx.empty()) {
       const int64_t B = static_cast<int64_t>(boot_idx.size());
       const torch::Tensor bo = torch::from_blob(boot_obs.data(), {B, od});
-      const torch::Tensor bl = ld > 0 ? torch::from_blob(boot_lam.data(), {B, ld}) : torch::Tensor();
+      const torch::Tensor bl =
+          ld > 0 ? torch::from_blob(boot_lam.data(), {B, ld}) : torch::Tensor();
       const torch::Tensor bv = model->value(bo, bl).reshape({B}).contiguous();
       add_time_limit_bootstrap(rewards.data_ptr<float>(), boot_idx.data(), bv.data_ptr<float>(), B,
                                cfg.ppo.gamma);
@@ -469,13 +515,12 @@ struct Trainer::Impl {
     const double remaining = static_cast<double>(cfg.ppo.total_timesteps - num_timesteps);
     const double eta = l.fps > 0 ? remaining / l.fps : kNaN;
     char buf[256];
-    std::snprintf(buf, sizeof buf,
-                  "iter %lld  %lld/%lld steps  %.0f steps/s  ETA %s  reward %.3g  MPE %s",
-                  static_cast<long long>(l.iteration), static_cast<long long>(l.total_timesteps),
-                  static_cast<long long>(cfg.ppo.total_timesteps), l.fps, hms(eta).c_str(),
-                  l.ep_rew_mean,
-                  std::isnan(l.mpe_mean) || cfg.run.task != "flight" ? "-"
-                                                                     : (fmt_num(l.mpe_mean) + " m").c_str());
+    std::snprintf(
+        buf, sizeof buf, "iter %lld  %lld/%lld steps  %.0f steps/s  ETA %s  reward %.3g  MPE %s",
+        static_cast<long long>(l.iteration), static_cast<long long>(l.total_timesteps),
+        static_cast<long long>(cfg.ppo.total_timesteps), l.fps, hms(eta).c_str(), l.ep_rew_mean,
+        std::isnan(l.mpe_mean) || cfg.run.task != "flight" ? "-"
+                                                           : (fmt_num(l.mpe_mean) + " m").c_str());
     if (opts.progress_line) {
       std::printf("\r\033[K%s", buf);
       std::fflush(stdout);
@@ -523,7 +568,8 @@ Trainer::~Trainer() = default;
 std::unique_ptr<Trainer> Trainer::resume(const std::string& run_dir, TrainerOptions opts,
                                          const std::vector<std::string>& overrides) {
   const std::string ck = run_dir + "/checkpoint.pt";
-  if (!file_exists(ck)) throw CheckpointError("no checkpoint to resume from: " + ck + " does not exist");
+  if (!file_exists(ck))
+    throw CheckpointError("no checkpoint to resume from: " + ck + " does not exist");
   ExperimentConfig cfg = checkpoint_config(ck, overrides);
   opts.run_dir = run_dir;
   auto t = std::make_unique<Trainer>(cfg, nullptr, opts);
@@ -561,9 +607,8 @@ IterationLog Trainer::iterate() {
   // 3. Update.
   const double progress_remaining =
       1.0 - static_cast<double>(m.num_timesteps) / static_cast<double>(m.cfg.ppo.total_timesteps);
-  const UpdateStats u = m.learner->update(data, progress_remaining, [&](int64_t n) {
-    return random_permutation(n, m.shuffle_rng);
-  });
+  const UpdateStats u = m.learner->update(
+      data, progress_remaining, [&](int64_t n) { return random_permutation(n, m.shuffle_rng); });
   log.update_s = u.seconds;
   // The last observation starts the next rollout.
   m.obs[0].copy_(m.obs[m.T]);
@@ -573,7 +618,8 @@ IterationLog Trainer::iterate() {
   log.iteration = m.iteration;
   log.total_timesteps = m.num_timesteps;
   log.time_elapsed = seconds_since(m.t_start);
-  log.fps = static_cast<double>(m.num_timesteps - m.start_timesteps) / std::max(log.time_elapsed, 1e-9);
+  log.fps =
+      static_cast<double>(m.num_timesteps - m.start_timesteps) / std::max(log.time_elapsed, 1e-9);
   m.fill_episode_stats(&log);
   log.policy_gradient_loss = u.policy_gradient_loss;
   log.value_loss = u.value_loss;
@@ -608,10 +654,10 @@ void Trainer::train(int64_t max_iterations, const std::function<bool()>& should_
   Impl& m = *impl_;
   m.t_start = Clock::now();
   m.start_timesteps = m.num_timesteps;
-  spdlog::info("training {} ({}, {} parameters) on {} for {} steps: {} envs x {} steps, batch {}, {} epochs",
-               m.cfg.run.name, m.model->architecture(), m.model->parameter_count().real,
-               m.cfg.run.task, m.cfg.ppo.total_timesteps, m.N, m.T, m.cfg.ppo.batch_size,
-               m.cfg.ppo.n_epochs);
+  spdlog::info(
+      "training {} ({}, {} parameters) on {} for {} steps: {} envs x {} steps, batch {}, {} epochs",
+      m.cfg.run.name, m.model->architecture(), m.model->parameter_count().real, m.cfg.run.task,
+      m.cfg.ppo.total_timesteps, m.N, m.T, m.cfg.ppo.batch_size, m.cfg.ppo.n_epochs);
   int64_t done = 0;
   while (!finished() && (max_iterations < 0 || done < max_iterations) &&
          !(should_stop && should_stop())) {
@@ -738,7 +784,9 @@ void Trainer::load_checkpoint_bytes(const std::string& bytes, const std::string&
   m.resumed = true;
 }
 
-void Trainer::save_checkpoint(const std::string& path) const { write_file_atomic(path, checkpoint_bytes()); }
+void Trainer::save_checkpoint(const std::string& path) const {
+  write_file_atomic(path, checkpoint_bytes());
+}
 
 std::shared_ptr<nn::ActorCriticImpl> Trainer::model() const { return impl_->model; }
 const ExperimentConfig& Trainer::config() const { return impl_->cfg; }

@@ -164,11 +164,15 @@ Aircraft::Aircraft(const AircraftParams& params) : p(params) {
 
 double Aircraft::actuator_max(int a) const {
   switch (a) {
-    case 0: return p.dE_max;
+    case 0:
+      return p.dE_max;
     case 1:
-    case 2: return p.dA_max;
-    case 3: return p.dR_max;
-    default: return p.n_max;
+    case 2:
+      return p.dA_max;
+    case 3:
+      return p.dR_max;
+    default:
+      return p.n_max;
   }
 }
 
@@ -185,7 +189,8 @@ std::string find_aircraft_file(const std::string& path) {
 }
 
 Aircraft load_aircraft(const std::string& path, const std::vector<std::string>& overrides) {
-  return Aircraft(config::load_file<AircraftParams>(find_aircraft_file(path), overrides, /*strict=*/true));
+  return Aircraft(
+      config::load_file<AircraftParams>(find_aircraft_file(path), overrides, /*strict=*/true));
 }
 
 }  // namespace hyperrl::sim

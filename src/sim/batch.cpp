@@ -100,7 +100,7 @@ HYPERRL_SIM_INLINE void row_step(const Aircraft& ac, Block& b, std::size_t j, do
   for (int k = 0; k < 3; ++k) wind[k] = b.wind[k][j];
 #pragma GCC unroll 6
   for (int k = 0; k < 6; ++k) dC[k] = b.dC[k][j];
-  // stuck actuators: state := value (m = 1) or unchanged (m = 0), derivative scaled by 1 - m
+    // stuck actuators: state := value (m = 1) or unchanged (m = 0), derivative scaled by 1 - m
 #pragma GCC unroll 5
   for (int a = 0; a < kNumActuators; ++a) {
     const double m = b.mask[a][j];
@@ -280,11 +280,15 @@ void BatchSim::step_slice(std::size_t begin, std::size_t end) {
     }
     // integrate
     if (opt_.control_delay) {
-      if (opt_.outputs) step_block<true, true>(ac_, b, dt);
-      else step_block<true, false>(ac_, b, dt);
+      if (opt_.outputs)
+        step_block<true, true>(ac_, b, dt);
+      else
+        step_block<true, false>(ac_, b, dt);
     } else {
-      if (opt_.outputs) step_block<false, true>(ac_, b, dt);
-      else step_block<false, false>(ac_, b, dt);
+      if (opt_.outputs)
+        step_block<false, true>(ac_, b, dt);
+      else
+        step_block<false, false>(ac_, b, dt);
     }
     // scatter
     for (int k = 0; k < kStateSize; ++k) std::memcpy(x[k] + base, b.X[k], sizeof(b.X[k]));

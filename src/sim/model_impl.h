@@ -95,8 +95,7 @@ HYPERRL_SIM_INLINE void forces_moments(const Aircraft& ac, const double* X, cons
   const double Dp = P.D_prop;
   const double nD = n * Dp;
   const double T = P.rho * Dp * Dp * (P.C_T0 * nD * nD + P.C_T1 * nD * Va + P.C_T2 * Va * Va);
-  const double Q =
-      P.rho * Dp * Dp * Dp * (P.C_Q0 * nD * nD + P.C_Q1 * nD * Va + P.C_Q2 * Va * Va);
+  const double Q = P.rho * Dp * Dp * Dp * (P.C_Q0 * nD * nD + P.C_Q1 * nD * Va + P.C_Q2 * Va * Va);
   const double ce = ac.cos_eps_T, se = ac.sin_eps_T;
   // total force and moment; thrust acts at [x_p, 0, 0] along [cos eps, sin eps, 0]
   const double qS = qbar * S;
@@ -126,8 +125,8 @@ HYPERRL_SIM_INLINE void forces_moments(const Aircraft& ac, const double* X, cons
 /// keep[a] = 0 for a stuck actuator a (its derivative becomes 0), 1 otherwise.
 template <class M>
 HYPERRL_SIM_INLINE void derivs(const Aircraft& ac, const double* X, const double* cmdc,
-                               const double* wind, const double* dC, const double* keep,
-                               double* Xd, Aux& aux) {
+                               const double* wind, const double* dC, const double* keep, double* Xd,
+                               Aux& aux) {
   const AircraftParams& P = ac.p;
   const double u = X[3], v = X[4], w = X[5];
   const double phi = X[6], th = X[7], psi = X[8];

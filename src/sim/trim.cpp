@@ -25,9 +25,12 @@ constexpr double kRadToDeg = 57.29577951308232;
 double stuck_value(const Aircraft& ac, const TrimRequest& r) {
   switch (r.mode) {
     case TrimMode::kStuckRightAileron:
-    case TrimMode::kStuckLeftAileron: return r.stuck_lambda * ac.p.dA_max;
-    case TrimMode::kStuckRudder: return r.stuck_lambda * ac.p.dR_max;
-    default: return 0.0;
+    case TrimMode::kStuckLeftAileron:
+      return r.stuck_lambda * ac.p.dA_max;
+    case TrimMode::kStuckRudder:
+      return r.stuck_lambda * ac.p.dR_max;
+    default:
+      return 0.0;
   }
 }
 
@@ -223,8 +226,8 @@ TrimResult finish(const Aircraft& ac, const TrimRequest& r, const NewtonOut& n,
                       {"propeller speed n", act[4], p.n_min, p.n_max}};
   for (const Lim& l : lims) {
     if (l.v < l.lo || l.v > l.hi)
-      throw SolverError(where + l.name + " = " + fmt(l.v) + " is outside its limits [" +
-                        fmt(l.lo) + ", " + fmt(l.hi) + "]");
+      throw SolverError(where + l.name + " = " + fmt(l.v) + " is outside its limits [" + fmt(l.lo) +
+                        ", " + fmt(l.hi) + "]");
   }
   if (opt.check_validity) {
     if (std::abs(t.beta) > opt.max_beta)
@@ -243,10 +246,14 @@ TrimResult finish(const Aircraft& ac, const TrimRequest& r, const NewtonOut& n,
 
 std::string to_string(TrimMode mode) {
   switch (mode) {
-    case TrimMode::kNominal: return "nominal";
-    case TrimMode::kStuckRightAileron: return "right_aileron";
-    case TrimMode::kStuckLeftAileron: return "left_aileron";
-    case TrimMode::kStuckRudder: return "rudder";
+    case TrimMode::kNominal:
+      return "nominal";
+    case TrimMode::kStuckRightAileron:
+      return "right_aileron";
+    case TrimMode::kStuckLeftAileron:
+      return "left_aileron";
+    case TrimMode::kStuckRudder:
+      return "rudder";
   }
   return "?";
 }
@@ -269,8 +276,8 @@ TrimResult solve_trim(const Aircraft& ac, const TrimRequest& req, const TrimOpti
     level.airspeed = req.airspeed;
     NewtonOut lv = newton(ac, level, default_guess(ac, level), opt);
     if (lv.res < opt.accept) {
-      TrimResult prev = finish(ac, level, lv, TrimOptions{opt.tolerance, opt.accept,
-                                                           opt.max_iterations, 0, false});
+      TrimResult prev = finish(
+          ac, level, lv, TrimOptions{opt.tolerance, opt.accept, opt.max_iterations, 0, false});
       NewtonOut cur = lv;
       bool ok = true;
       for (int k = 1; k <= opt.continuation_steps && ok; ++k) {
@@ -297,8 +304,7 @@ TrimResult solve_trim(const Aircraft& ac, const TrimRequest& req, const TrimOpti
 
 std::vector<TrimResult> solve_trim_grid(const Aircraft& ac, double airspeed,
                                         const std::vector<double>& kappas,
-                                        const std::vector<double>& gammas,
-                                        const TrimOptions& opt) {
+                                        const std::vector<double>& gammas, const TrimOptions& opt) {
   std::vector<TrimResult> out;
   out.reserve(kappas.size() * gammas.size());
   for (std::size_t i = 0; i < kappas.size(); ++i) {
@@ -309,8 +315,10 @@ std::vector<TrimResult> solve_trim_grid(const Aircraft& ac, double airspeed,
       r.gamma = gammas[j];
       // continue from the neighbour along gamma, else along kappa
       const TrimResult* seed = nullptr;
-      if (j > 0) seed = &out.back();
-      else if (i > 0) seed = &out[out.size() - gammas.size()];
+      if (j > 0)
+        seed = &out.back();
+      else if (i > 0)
+        seed = &out[out.size() - gammas.size()];
       out.push_back(solve_trim(ac, r, opt, seed));
     }
   }

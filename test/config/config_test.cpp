@@ -1,7 +1,7 @@
 // Config layer: typed reading, validation with file/line/key/rule/value, overrides, round trip.
-#include <catch2/catch.hpp>
-
 #include "hyperrl/config/config.h"
+
+#include <catch2/catch.hpp>
 
 using namespace hyperrl::config;
 
@@ -47,7 +47,8 @@ TEST_CASE("config: defaults come from C++ initialisers", "[unit][config]") {
 }
 
 TEST_CASE("config: values are read with their types", "[unit][config]") {
-  const Outer o = load<Outer>(Document::parse("n_envs: 3\nflag: true\nppo:\n  gamma: 0.5\n  grid: [-1, 1]\n  kind: film\n"));
+  const Outer o = load<Outer>(Document::parse(
+      "n_envs: 3\nflag: true\nppo:\n  gamma: 0.5\n  grid: [-1, 1]\n  kind: film\n"));
   CHECK(o.n_envs == 3);
   CHECK(o.flag);
   CHECK(o.ppo.gamma == 0.5);
@@ -55,8 +56,10 @@ TEST_CASE("config: values are read with their types", "[unit][config]") {
   CHECK(o.ppo.kind == "film");
 }
 
-TEST_CASE("config: every problem is reported together with file, line, key and value", "[unit][config]") {
-  const std::string msg = problems_of("n_envs: -2\nppo:\n  gamma: 1.2\n  kidn: lora\n  grid: [0, 3]\n");
+TEST_CASE("config: every problem is reported together with file, line, key and value",
+          "[unit][config]") {
+  const std::string msg =
+      problems_of("n_envs: -2\nppo:\n  gamma: 1.2\n  kidn: lora\n  grid: [0, 3]\n");
   CHECK(msg ==
         "x.yaml: 4 problems\n"
         "  n_envs (line 1): must be > 0, got -2\n"
@@ -88,7 +91,8 @@ TEST_CASE("config: --set overrides go through the same checks", "[unit][config]"
   CHECK(o.n_envs == 16);
 }
 
-TEST_CASE("config: an int field that overflows is an error, not a silent default", "[unit][config]") {
+TEST_CASE("config: an int field that overflows is an error, not a silent default",
+          "[unit][config]") {
   CHECK(problems_of("n_envs: 3000000000\n") ==
         "x.yaml: 1 problem\n  n_envs (line 1): must fit in a 32-bit integer, got 3000000000");
 }

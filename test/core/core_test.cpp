@@ -1,7 +1,6 @@
 // core: the random generator (reference vectors, fixed draw counts) and the thread pool's slicing.
-#include <catch2/catch.hpp>
-
 #include <atomic>
+#include <catch2/catch.hpp>
 #include <cmath>
 #include <numeric>
 #include <vector>
@@ -52,9 +51,9 @@ TEST_CASE("rng: uniform and normal moments", "[unit][core]") {
   }
   CHECK(umin >= 0.0);
   CHECK(umax < 1.0);
-  CHECK(su / n == Approx(0.5).margin(0.005));                // 4 sigma of 1/sqrt(12 n)
-  CHECK(sn / n == Approx(0.0).margin(0.01));                 // 4.5 sigma
-  CHECK(sn2 / n == Approx(1.0).margin(0.015));               // 4.7 sigma of sqrt(2/n)
+  CHECK(su / n == Approx(0.5).margin(0.005));   // 4 sigma of 1/sqrt(12 n)
+  CHECK(sn / n == Approx(0.0).margin(0.01));    // 4.5 sigma
+  CHECK(sn2 / n == Approx(1.0).margin(0.015));  // 4.7 sigma of sqrt(2/n)
 }
 
 TEST_CASE("rng: each draw consumes a fixed number of words", "[unit][core]") {
@@ -92,16 +91,22 @@ TEST_CASE("thread pool: every row is visited once, exceptions propagate", "[unit
   CHECK(pool.size() == 3);
   std::vector<int> hits(1000, 0);
   for (int rep = 0; rep < 50; ++rep) {
-    pool.parallel_for(hits.size(), [&](int, std::size_t b, std::size_t e) {
-      for (std::size_t i = b; i < e; ++i) hits[i] += 1;
-    }, 8);
+    pool.parallel_for(
+        hits.size(),
+        [&](int, std::size_t b, std::size_t e) {
+          for (std::size_t i = b; i < e; ++i) hits[i] += 1;
+        },
+        8);
   }
   CHECK(std::all_of(hits.begin(), hits.end(), [](int h) { return h == 50; }));
-  CHECK_THROWS_AS(pool.parallel_for(100, [](int w, std::size_t, std::size_t) {
-    if (w == 2) throw std::runtime_error("boom");
-  }), std::runtime_error);
+  CHECK_THROWS_AS(pool.parallel_for(100,
+                                    [](int w, std::size_t, std::size_t) {
+                                      if (w == 2) throw std::runtime_error("boom");
+                                    }),
+                  std::runtime_error);
   // The pool still works after an exception.
   std::atomic<int> rows{0};
-  pool.parallel_for(10, [&](int, std::size_t b, std::size_t e) { rows += static_cast<int>(e - b); });
+  pool.parallel_for(10,
+                    [&](int, std::size_t b, std::size_t e) { rows += static_cast<int>(e - b); });
   CHECK(rows == 10);
 }

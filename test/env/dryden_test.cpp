@@ -1,13 +1,14 @@
 // Dryden turbulence against MIL-F-8785C: published scales (SPEC §1), the closed-form transition
-// matrix, variance, autocorrelation R_u(τ) = σ_u² e^{−Vτ/L_u} and Welch PSDs vs the analytic spectra.
-#include <catch2/catch.hpp>
+// matrix, variance, autocorrelation R_u(τ) = σ_u² e^{−Vτ/L_u} and Welch PSDs vs the analytic
+// spectra.
+#include "hyperrl/env/dryden.h"
 
+#include <catch2/catch.hpp>
 #include <cmath>
 #include <complex>
 #include <vector>
 
 #include "hyperrl/env/batch_rng.h"
-#include "hyperrl/env/dryden.h"
 
 using namespace hyperrl;
 using namespace hyperrl::env;
@@ -77,7 +78,8 @@ TEST_CASE("Dryden scales match MIL-F-8785C low altitude at W20 = 30 kt, h = 50 m
   CHECK(s.L_w == Approx(50.0));
 }
 
-TEST_CASE("Van Loan transition matches the closed-form exponential of the Dryden filter", "[unit]") {
+TEST_CASE("Van Loan transition matches the closed-form exponential of the Dryden filter",
+          "[unit]") {
   const double V = 21.0, L = 50.0, dt = 0.04, a = V / L;
   const SecondOrderFilter f = discretise_second_order(1.5, L, V, dt);
   // e^{At} for A = [[0,1],[-a²,-2a]] (double eigenvalue -a): e^{-at}[[1+at, t],[-a²t, 1-at]]
@@ -90,12 +92,12 @@ TEST_CASE("Van Loan transition matches the closed-form exponential of the Dryden
   const double P[2] = {1 / (4 * a * a * a), 1 / (4 * a)};
   double Q[2][2];
   for (int i = 0; i < 2; ++i)
-    for (int j = 0; j < 2; ++j)
-      Q[i][j] = f.Lq[i][0] * f.Lq[j][0] + f.Lq[i][1] * f.Lq[j][1];
+    for (int j = 0; j < 2; ++j) Q[i][j] = f.Lq[i][0] * f.Lq[j][0] + f.Lq[i][1] * f.Lq[j][1];
   for (int i = 0; i < 2; ++i)
     for (int j = 0; j < 2; ++j) {
       const double lhs = (i == j ? P[i] : 0.0);
-      const double rhs = f.Phi[i][0] * P[0] * f.Phi[j][0] + f.Phi[i][1] * P[1] * f.Phi[j][1] + Q[i][j];
+      const double rhs =
+          f.Phi[i][0] * P[0] * f.Phi[j][0] + f.Phi[i][1] * P[1] * f.Phi[j][1] + Q[i][j];
       CHECK(rhs == Approx(lhs).margin(1e-9 * P[0]));
     }
 }
@@ -193,7 +195,8 @@ TEST_CASE("Dryden Welch PSDs match the analytic MIL-F-8785C spectra", "[golden]"
                       : (c == 1 ? dryden_psd_v(d.scales, V, fr) : dryden_psd_w(d.scales, V, fr));
         ++nb;
       }
-      INFO("channel " << c << " band " << f_lo << " Hz: welch " << est / nb << " analytic " << ref / nb);
+      INFO("channel " << c << " band " << f_lo << " Hz: welch " << est / nb << " analytic "
+                      << ref / nb);
       CHECK(std::fabs(est / ref - 1.0) < 0.1);
     }
   }

@@ -1,14 +1,14 @@
 // The path-following environment (SPEC §2–3): observation layout and bounds, reward at trim, the
 // control margin, scenarios and flutter statistics, the virtual vehicle, determinism across thread
 // counts and actions, and divergence handling.
-#include <catch2/catch.hpp>
+#include "hyperrl/env/flight_env.h"
 
+#include <catch2/catch.hpp>
 #include <cmath>
 #include <map>
 #include <vector>
 
 #include "hyperrl/core/error.h"
-#include "hyperrl/env/flight_env.h"
 #include "hyperrl/sim/aircraft.h"
 
 using namespace hyperrl;
@@ -17,8 +17,8 @@ using namespace hyperrl::env;
 namespace {
 
 const sim::Aircraft& aircraft() {
-  static const sim::Aircraft ac =
-      sim::load_aircraft(std::string(HYPERRL_SOURCE_DIR) + "/configs/aircraft/cz150_surrogate.yaml");
+  static const sim::Aircraft ac = sim::load_aircraft(std::string(HYPERRL_SOURCE_DIR) +
+                                                     "/configs/aircraft/cz150_surrogate.yaml");
   return ac;
 }
 const std::shared_ptr<const PrimitiveTable>& table() {
@@ -31,10 +31,16 @@ struct Buffers {
   std::vector<float> obs, lam, rew, fobs, flam;
   std::vector<uint8_t> term, trunc;
   explicit Buffers(int n)
-      : obs(n * kObsDim), lam(n * kLamDim), rew(n), fobs(n * kObsDim), flam(n * kLamDim),
-        term(n), trunc(n) {}
+      : obs(n * kObsDim),
+        lam(n * kLamDim),
+        rew(n),
+        fobs(n * kObsDim),
+        flam(n * kLamDim),
+        term(n),
+        trunc(n) {}
   StepOutputs out() {
-    return {obs.data(), lam.data(), rew.data(), term.data(), trunc.data(), fobs.data(), flam.data()};
+    return {obs.data(),   lam.data(),  rew.data(), term.data(),
+            trunc.data(), fobs.data(), flam.data()};
   }
 };
 
@@ -153,8 +159,10 @@ TEST_CASE("Training mixture frequencies and actuator / lambda draws", "[property
     if (s.scenario != Scenario::kNominal) {
       ++acts[s.actuator];
       ++lams[s.lam_bar];
-      if (s.scenario == Scenario::kStuckStart) CHECK(s.onset_step == 0);
-      else CHECK((s.onset_step >= 1 && s.onset_step <= 1050));
+      if (s.scenario == Scenario::kStuckStart)
+        CHECK(s.onset_step == 0);
+      else
+        CHECK((s.onset_step >= 1 && s.onset_step <= 1050));
     }
   }
   CHECK(kinds[Scenario::kNominal] / double(n) == Approx(0.2).margin(0.01));
@@ -182,8 +190,10 @@ TEST_CASE("Flutter generator: duration, hold times and bounds", "[property]") {
     for (int h = 0; h < s.holds; ++h) {
       const int64_t end = h + 1 < s.holds ? s.hold_start[h + 1] : s.end_step;
       const double hold = (end - s.hold_start[h]) * dt;
-      if (h + 1 < s.holds) CHECK((hold >= 0.2 - 1e-9 && hold <= 1.0 + 1e-9));
-      else CHECK(hold <= 1.0 + 1e-9);  // the last hold is cut at the flutter end
+      if (h + 1 < s.holds)
+        CHECK((hold >= 0.2 - 1e-9 && hold <= 1.0 + 1e-9));
+      else
+        CHECK(hold <= 1.0 + 1e-9);  // the last hold is cut at the flutter end
       CHECK(std::fabs(s.hold_value[h] - s.lam_bar) <= 0.2 + 1e-12);
     }
     // λ follows the holds and is nominal outside the window
@@ -353,9 +363,11 @@ TEST_CASE("The episode seed keys the episodes of an evaluation set", "[episodes]
     const EpisodeSet a = c.eval_set(p, 16);
     EpisodeSet b = a;
     b.seed = a.seed + 1;
-    const auto oa = first_observations(c, a), oa2 = first_observations(c, a), ob = first_observations(c, b);
+    const auto oa = first_observations(c, a), oa2 = first_observations(c, a),
+               ob = first_observations(c, b);
     CHECK(oa == oa2);  // the same set is the same episodes
-    for (std::size_t i = 0; i < oa.size(); ++i) CHECK(oa[i] != ob[i]);  // another seed: other episodes
+    for (std::size_t i = 0; i < oa.size(); ++i)
+      CHECK(oa[i] != ob[i]);  // another seed: other episodes
   }
   // the set's first index: episode k of [k, k+1) is episode k of [0, n)
   const auto all = first_observations(c, c.eval_set(Protocol::kStatic, 8));

@@ -1,11 +1,11 @@
 // eval metrics: Table I aggregation and formatting on a hand-computed fixture.
-#include <catch2/catch.hpp>
+#include "hyperrl/eval/metrics.h"
 
+#include <catch2/catch.hpp>
 #include <fstream>
 #include <sstream>
 
 #include "hyperrl/core/error.h"
-#include "hyperrl/eval/metrics.h"
 #include "hyperrl/eval/report.h"
 
 using namespace hyperrl::eval;
@@ -50,8 +50,11 @@ TEST_CASE("eval: Table I Markdown layout", "[eval]") {
   std::vector<std::string> lines;
   for (std::string l; std::getline(in, l);) lines.push_back(l);
   REQUIRE(lines.size() == 6);  // header, rule, 2 policies × 2 actuators, in the paper's order
-  CHECK(lines[4] == "| film_hc | right_aileron | 0.50 | 4.00 | 4.00 | 0.00 | 0 | 1.25 | 5.50 | 5.50 | 0.00 | 0 |");
-  CHECK(lines[3] == "| mlp | rudder | 2.50 | 12.00 | 14.00 | 2.83 | 0 | 6.50 | 40.00 | 60.00 | 28.28 | 1 |");
+  CHECK(lines[4] ==
+        "| film_hc | right_aileron | 0.50 | 4.00 | 4.00 | 0.00 | 0 | 1.25 | 5.50 | 5.50 | 0.00 | 0 "
+        "|");
+  CHECK(lines[3] ==
+        "| mlp | rudder | 2.50 | 12.00 | 14.00 | 2.83 | 0 | 6.50 | 40.00 | 60.00 | 28.28 | 1 |");
 }
 
 TEST_CASE("eval: nominal episodes get a table of their own", "[eval]") {
@@ -66,15 +69,18 @@ TEST_CASE("eval: nominal episodes get a table of their own", "[eval]") {
     recs.push_back(n);
   }
   const std::string md = table1_markdown(summarise(recs));
-  CHECK(md.find("| policy | nominal MPE | nominal MaxPE | nominal WC | nominal SD | nominal div. |") !=
+  CHECK(md.find(
+            "| policy | nominal MPE | nominal MaxPE | nominal WC | nominal SD | nominal div. |") !=
         std::string::npos);
   CHECK(md.find("| mlp | 2.00 | 4.00 | 5.00 | 1.41 | 0 |") != std::string::npos);
   CHECK(table1_markdown(summarise(fixture())).find("nominal") == std::string::npos);
   std::vector<EpisodeRecord> only(recs.end() - 2, recs.end());
-  CHECK(table1_markdown(summarise(only)).rfind("| policy | nominal MPE", 0) == 0);  // no empty Table I
+  CHECK(table1_markdown(summarise(only)).rfind("| policy | nominal MPE", 0) ==
+        0);  // no empty Table I
 }
 
-TEST_CASE("eval: the report pools only sets that match, and says when a run has no episodes", "[eval]") {
+TEST_CASE("eval: the report pools only sets that match, and says when a run has no episodes",
+          "[eval]") {
   auto facts = [](const std::string& label) {
     RunFacts f;
     f.label = label;
@@ -100,13 +106,15 @@ TEST_CASE("eval: the report pools only sets that match, and says when a run has 
 
   auto twice = recs;
   twice.push_back(recs.front());
-  CHECK_THROWS_WITH(make_report(runs, twice),
-                    "report: mlp_s1 static episode 0 appears twice (the same run in two --eval directories?)");
+  CHECK_THROWS_WITH(
+      make_report(runs, twice),
+      "report: mlp_s1 static episode 0 appears twice (the same run in two --eval directories?)");
   auto fewer = recs;
   fewer.erase(fewer.begin() + 1);  // mlp_s2's static episode 0
-  CHECK_THROWS_WITH(make_report(runs, fewer),
-                    "report: seeds of 'mlp' were evaluated on different static sets (mlp_s1: 3 episodes, "
-                    "mlp_s2: 2); evaluate them together with one --episodes/--seed");
+  CHECK_THROWS_WITH(
+      make_report(runs, fewer),
+      "report: seeds of 'mlp' were evaluated on different static sets (mlp_s1: 3 episodes, "
+      "mlp_s2: 2); evaluate them together with one --episodes/--seed");
 }
 
 TEST_CASE("eval: per-episode CSV round trip and malformed input", "[eval]") {
@@ -127,7 +135,8 @@ TEST_CASE("eval: worst-case episode and Fig. 2 points", "[eval]") {
   const auto pts = maxpe_by_deflection(recs);
   bool found = false;
   for (const auto& p : pts)
-    if (p.policy == "mlp" && p.protocol == "flutter" && p.actuator == "rudder" && p.lam_bar == 0.5) {
+    if (p.policy == "mlp" && p.protocol == "flutter" && p.actuator == "rudder" &&
+        p.lam_bar == 0.5) {
       CHECK(p.episodes == 2);
       CHECK(p.maxpe_mean == Approx(40.0));
       found = true;
@@ -158,9 +167,11 @@ TEST_CASE("eval: seeds pool into one Table I row per variant, with the seed spre
   CHECK(f.maxpe_mean == Approx(60.0));  // mean of seed means 40 and 80
   CHECK(f.maxpe_worst == 120.0);        // worst over both seeds
   CHECK(f.divergences == 1);
-  // Seed spread: all-actuator mean MaxPE per seed. Seed 1 static (10+14+5)/3, flutter (60+20+6.5)/3.
+  // Seed spread: all-actuator mean MaxPE per seed. Seed 1 static (10+14+5)/3, flutter
+  // (60+20+6.5)/3.
   const std::string md = seed_spread_markdown(recs);
-  CHECK(md.find("| mlp | 2 | 14.50 | 43.25 | 9.67, 19.33 | 28.83, 57.67 | 1 |") != std::string::npos);
+  CHECK(md.find("| mlp | 2 | 14.50 | 43.25 | 9.67, 19.33 | 28.83, 57.67 | 1 |") !=
+        std::string::npos);
   CHECK(seed_spread_csv(recs) ==
         "variant,run,static_maxpe,flutter_maxpe\n"
         "mlp,mlp_s1,9.6666666666666661,28.833333333333332\n"

@@ -1,6 +1,7 @@
 // eval protocols: identical episode sets across policies and runs; the worst-case trace.
-#include <catch2/catch.hpp>
+#include "hyperrl/eval/protocol.h"
 
+#include <catch2/catch.hpp>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -10,7 +11,6 @@
 #include "hyperrl/config/config.h"
 #include "hyperrl/env/env_config.h"
 #include "hyperrl/env/flight_env.h"
-#include "hyperrl/eval/protocol.h"
 #include "hyperrl/rl/experiment.h"
 
 using namespace hyperrl;
@@ -72,8 +72,10 @@ TEST_CASE("eval: the worst-case trace is the episode with the largest MaxPE", "[
   const int64_t w = eval::worst_case(recs, "trim", "static");
   REQUIRE(w >= 0);
   for (const auto& r : recs) CHECK(r.maxpe <= recs[static_cast<std::size_t>(w)].maxpe);
-  const std::string path = (std::filesystem::temp_directory_path() / "hyperrl_worst_trace.csv").string();
-  const int64_t steps = eval::write_trace(*trim, cfg, o.episodes.single(recs[static_cast<std::size_t>(w)].episode), path);
+  const std::string path =
+      (std::filesystem::temp_directory_path() / "hyperrl_worst_trace.csv").string();
+  const int64_t steps = eval::write_trace(
+      *trim, cfg, o.episodes.single(recs[static_cast<std::size_t>(w)].episode), path);
   CHECK(steps > 0);
   // The trace's largest path error is the record's MaxPE (same episode, same stream).
   std::ifstream in(path);
@@ -121,19 +123,22 @@ std::set<std::vector<float>> fingerprints(const env::EnvConfig& cfg, const env::
 
 TEST_CASE("eval: the validation set shares no episode with any reported set", "[eval]") {
   // Every shipped experiment: the config itself refuses eval.seed == env.eval_seed ...
-  for (const auto& f : std::filesystem::directory_iterator(std::string(HYPERRL_SOURCE_DIR) + "/experiments")) {
+  for (const auto& f :
+       std::filesystem::directory_iterator(std::string(HYPERRL_SOURCE_DIR) + "/experiments")) {
     const auto cfg = config::load_file<rl::ExperimentConfig>(f.path().string());
     CHECK(cfg.eval.validation_set().seed != cfg.env.eval_set(env::Protocol::kStatic, 1).seed);
   }
-  CHECK_THROWS_AS(config::load<rl::ExperimentConfig>(config::Document::parse("eval:\n  seed: 20240601\n")),
-                  config::ConfigError);
+  CHECK_THROWS_AS(
+      config::load<rl::ExperimentConfig>(config::Document::parse("eval:\n  seed: 20240601\n")),
+      config::ConfigError);
   // ... and the defaults' validation episodes are none of the 1000 episodes of each reported set.
   rl::ExperimentConfig cfg;
   cfg.env.aircraft = std::string(HYPERRL_SOURCE_DIR) + "/configs/aircraft/cz150_surrogate.yaml";
   cfg.env.mode = "eval";
   const auto val = fingerprints(cfg.env, cfg.eval.validation_set());
   REQUIRE(val.size() == static_cast<std::size_t>(cfg.eval.episodes));
-  for (env::Protocol p : {env::Protocol::kStatic, env::Protocol::kFlutter, env::Protocol::kNominal}) {
+  for (env::Protocol p :
+       {env::Protocol::kStatic, env::Protocol::kFlutter, env::Protocol::kNominal}) {
     const auto rep = fingerprints(cfg.env, cfg.env.eval_set(p, 1000));
     CHECK(rep.size() == 1000);
     int shared = 0;

@@ -1,10 +1,11 @@
-// TorchScript export: the module built in C++ gives the C++ policy's actions for every architecture,
-// survives save + torch::jit::load, carries its attributes, and Python's torch.jit.load (Debian's
-// /usr/bin/python3) plus an independent numpy forward of the plain weights file agree ([export]).
-#include <catch2/catch.hpp>
+// TorchScript export: the module built in C++ gives the C++ policy's actions for every
+// architecture, survives save + torch::jit::load, carries its attributes, and Python's
+// torch.jit.load (Debian's /usr/bin/python3) plus an independent numpy forward of the plain weights
+// file agree ([export]).
 #include <torch/script.h>
 #include <torch/torch.h>
 
+#include <catch2/catch.hpp>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -30,7 +31,8 @@ nn::ModelConfig make_cfg(const std::string& kind, int rank = 16, bool hc = false
   return c;
 }
 
-std::shared_ptr<nn::ActorCriticImpl> trained_like(const nn::ModelConfig& c, const nn::Dims& d = {}) {
+std::shared_ptr<nn::ActorCriticImpl> trained_like(const nn::ModelConfig& c,
+                                                  const nn::Dims& d = {}) {
   auto m = nn::make_actor_critic(c, d);
   torch::NoGradGuard g;
   for (auto& p : m->parameters()) p.add_(torch::randn_like(p) * 0.3);
@@ -57,7 +59,8 @@ void write_rows(std::ostream& o, const torch::Tensor& t) {
   o << "[";
   for (int64_t i = 0; i < t.size(0); ++i) {
     o << (i ? ", [" : "[");
-    for (int64_t k = 0; k < t.size(1); ++k) o << (k ? ", " : "") << std::setprecision(9) << t[i][k].item<float>();
+    for (int64_t k = 0; k < t.size(1); ++k)
+      o << (k ? ", " : "") << std::setprecision(9) << t[i][k].item<float>();
     o << "]";
   }
   o << "]";
@@ -69,15 +72,17 @@ TEST_CASE("exported TorchScript equals the C++ policy for every architecture", "
   torch::manual_seed(11);
   torch::NoGradGuard g;
   const fs::path dir = temp_dir();
-  for (const auto& cfg : {make_cfg("mlp"), make_cfg("film"), make_cfg("film", 16, true), make_cfg("lora", 8),
-                          make_cfg("lora", 16), make_cfg("lora", 16, true), make_cfg("lora", 32),
-                          make_cfg("lora", 48), make_cfg("lora", 64), make_cfg("lora", 16, true, true)}) {
+  for (const auto& cfg :
+       {make_cfg("mlp"), make_cfg("film"), make_cfg("film", 16, true), make_cfg("lora", 8),
+        make_cfg("lora", 16), make_cfg("lora", 16, true), make_cfg("lora", 32),
+        make_cfg("lora", 48), make_cfg("lora", 64), make_cfg("lora", 16, true, true)}) {
     const std::string arch = nn::architecture_name(cfg);
     INFO(arch);
     auto model = trained_like(cfg);
     exporter::ExportMetadata meta = exporter::default_metadata(model->dims());
     meta.source = "export_test";
-    const exporter::ExportPaths paths = exporter::export_policy(*model, meta, (dir / (arch + ".pt")).string());
+    const exporter::ExportPaths paths =
+        exporter::export_policy(*model, meta, (dir / (arch + ".pt")).string());
     CHECK(fs::exists(paths.weights));
     CHECK(fs::exists(paths.json));
     torch::jit::Module loaded = torch::jit::load(paths.module);
@@ -94,14 +99,19 @@ TEST_CASE("exported TorchScript equals the C++ policy for every architecture", "
   }
   // Pendulum-sized MLP (no λ): same signature, lam ignored.
   auto pend = trained_like(make_cfg("mlp"), nn::Dims{3, 0, 1});
-  torch::jit::Module m = exporter::build_torchscript(pend->actor_snapshot(), exporter::default_metadata(pend->dims()));
+  torch::jit::Module m =
+      exporter::build_torchscript(pend->actor_snapshot(), exporter::default_metadata(pend->dims()));
   const torch::Tensor obs = torch::rand({4, 3});
   const torch::Tensor none = torch::zeros({4, 0});
-  CHECK((m.forward({obs, none}).toTensor() - pend->action_mean(obs, none)).abs().max().item<double>() <= 1e-6);
+  CHECK((m.forward({obs, none}).toTensor() - pend->action_mean(obs, none))
+            .abs()
+            .max()
+            .item<double>() <= 1e-6);
   // Metadata of the wrong size is refused.
   exporter::ExportMetadata bad = exporter::default_metadata(nn::Dims{});
   bad.obs_scales.pop_back();
-  CHECK_THROWS_AS(exporter::build_torchscript(trained_like(make_cfg("film"))->actor_snapshot(), bad), Error);
+  CHECK_THROWS_AS(
+      exporter::build_torchscript(trained_like(make_cfg("film"))->actor_snapshot(), bad), Error);
   // A run directory without weights.
   CHECK_THROWS_AS(exporter::find_policy_weights(dir.string()), CheckpointError);
 }
@@ -132,7 +142,8 @@ TEST_CASE("Python torch.jit.load and a numpy forward of the plain weights agree"
       o << "}\n";
     }
     // The expected values are written with 9 significant digits (float32 round-trips exactly).
-    const std::string cmd = "/usr/bin/python3 " + script + " " + paths.module + " --io " + io.string() + " 2>&1";
+    const std::string cmd =
+        "/usr/bin/python3 " + script + " " + paths.module + " --io " + io.string() + " 2>&1";
     FILE* p = popen(cmd.c_str(), "r");
     REQUIRE(p != nullptr);
     std::string out;
@@ -148,7 +159,8 @@ TEST_CASE("Python torch.jit.load and a numpy forward of the plain weights agree"
 namespace {
 // Runs the hyperrl binary; returns (exit status, stdout+stderr).
 std::pair<int, std::string> run_cli(const std::string& args) {
-  const std::string cmd = std::string("cd ") + HYPERRL_SOURCE_DIR + " && " + HYPERRL_BINARY + " " + args + " 2>&1";
+  const std::string cmd =
+      std::string("cd ") + HYPERRL_SOURCE_DIR + " && " + HYPERRL_BINARY + " " + args + " 2>&1";
   FILE* p = popen(cmd.c_str(), "r");
   std::string out;
   char buf[512];
@@ -159,12 +171,16 @@ std::pair<int, std::string> run_cli(const std::string& args) {
 }  // namespace
 
 TEST_CASE("hyperrl info prints Table IV; export and fly a run's policy", "[e2e]") {
-  for (const auto& [file, count] : std::vector<std::pair<std::string, std::string>>{
-           {"mlp", "13,897"}, {"film_hc", "31,510"}, {"lora16_hc", "23,958"}, {"lora64", "33,645"}}) {
+  for (const auto& [file, count] :
+       std::vector<std::pair<std::string, std::string>>{{"mlp", "13,897"},
+                                                        {"film_hc", "31,510"},
+                                                        {"lora16_hc", "23,958"},
+                                                        {"lora64", "33,645"}}) {
     const auto [status, out] = run_cli("info experiments/" + file + ".yaml");
     INFO(out);
     CHECK(status == 0);
-    CHECK(out.find(count + " SB3-equivalent; paper Table IV " + count + " (equal)") != std::string::npos);
+    CHECK(out.find(count + " SB3-equivalent; paper Table IV " + count + " (equal)") !=
+          std::string::npos);
     CHECK(out.find("Lipschitz bound") != std::string::npos);
   }
   CHECK(run_cli("info experiments/does_not_exist.yaml").first == 2);
@@ -176,18 +192,21 @@ TEST_CASE("hyperrl info prints Table IV; export and fly a run's policy", "[e2e]"
   auto model = trained_like(make_cfg("lora", 16));
   {
     torch::NoGradGuard g;
-    for (auto& p : model->parameters()) p.mul_(0.0);  // the trim policy: zero actions, flies the path
+    for (auto& p : model->parameters())
+      p.mul_(0.0);  // the trim policy: zero actions, flies the path
   }
   nn::save_weights(*model, (run / "policy.weights").string());
-  const auto [st, out] = run_cli("export " + run.string() + " --out " + (run / "deploy.pt").string());
+  const auto [st, out] =
+      run_cli("export " + run.string() + " --out " + (run / "deploy.pt").string());
   INFO(out);
   REQUIRE(st == 0);
   CHECK(fs::exists(run / "deploy.weights.bin"));
   CHECK(fs::exists(run / "deploy.json"));
   torch::jit::Module m = torch::jit::load((run / "deploy.pt").string());
   CHECK(m.attr("obs_scales").toDoubleList().get(0) != 1.0);  // real scales from the env config
-  const auto [fst, fout] = run_cli("fly " + (run / "deploy.pt").string() + " --scenario flutter --episode 2 --trace " +
-                                   (run / "trace.csv").string());
+  const auto [fst, fout] =
+      run_cli("fly " + (run / "deploy.pt").string() + " --scenario flutter --episode 2 --trace " +
+              (run / "trace.csv").string());
   INFO(fout);
   CHECK(fst == 0);
   CHECK(fout.find("MaxPE") != std::string::npos);

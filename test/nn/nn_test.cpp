@@ -1,9 +1,9 @@
 // Policies: the paper's Table IV parameter counts, FiLM/LoRA identities, gradient flow, λ dedup,
-// weight files, the Lipschitz bound (closed form at init, power iteration, empirical ratios) and the
-// fast forward against torch. Few test cases: they share one process ([nn] group).
-#include <catch2/catch.hpp>
+// weight files, the Lipschitz bound (closed form at init, power iteration, empirical ratios) and
+// the fast forward against torch. Few test cases: they share one process ([nn] group).
 #include <torch/torch.h>
 
+#include <catch2/catch.hpp>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -33,13 +33,22 @@ ModelConfig make_cfg(const std::string& kind, int rank = 16, bool hc = false, bo
 
 // Every architecture of the paper, plus spectral norm variants.
 std::vector<ModelConfig> all_configs() {
-  return {make_cfg("mlp"),           make_cfg("film"),          make_cfg("film", 16, true),
-          make_cfg("lora", 8),       make_cfg("lora", 16),      make_cfg("lora", 16, true),
-          make_cfg("lora", 32),      make_cfg("lora", 48),      make_cfg("lora", 64),
-          make_cfg("mlp", 16, false, true), make_cfg("film", 16, true, true), make_cfg("lora", 16, true, true)};
+  return {make_cfg("mlp"),
+          make_cfg("film"),
+          make_cfg("film", 16, true),
+          make_cfg("lora", 8),
+          make_cfg("lora", 16),
+          make_cfg("lora", 16, true),
+          make_cfg("lora", 32),
+          make_cfg("lora", 48),
+          make_cfg("lora", 64),
+          make_cfg("mlp", 16, false, true),
+          make_cfg("film", 16, true, true),
+          make_cfg("lora", 16, true, true)};
 }
 
-// Perturbs every parameter so outputs are O(1) and every path matters (init has a 0.01 head, U = 0).
+// Perturbs every parameter so outputs are O(1) and every path matters (init has a 0.01 head, U =
+// 0).
 void perturb(nn::ActorCriticImpl& m, double scale = 0.3) {
   torch::NoGradGuard g;
   for (auto& p : m.parameters()) p.add_(torch::randn_like(p) * scale);
@@ -78,17 +87,20 @@ TEST_CASE("parameter counts equal the paper's Table IV; FLOPs", "[nn]") {
     int64_t sb3;  // Table IV
     int64_t flops_paper;
   };
-  const std::vector<Row> table = {
-      {make_cfg("mlp"), 13897, 14000},          {make_cfg("film"), 23405, 32000},
-      {make_cfg("film", 16, true), 31510, 32000}, {make_cfg("lora", 16), 19629, 26000},
-      {make_cfg("lora", 16, true), 23958, 26000}, {make_cfg("lora", 32), 24301, 37000},
-      {make_cfg("lora", 64), 33645, 57000}};
+  const std::vector<Row> table = {{make_cfg("mlp"), 13897, 14000},
+                                  {make_cfg("film"), 23405, 32000},
+                                  {make_cfg("film", 16, true), 31510, 32000},
+                                  {make_cfg("lora", 16), 19629, 26000},
+                                  {make_cfg("lora", 16, true), 23958, 26000},
+                                  {make_cfg("lora", 32), 24301, 37000},
+                                  {make_cfg("lora", 64), 33645, 57000}};
   for (const auto& row : table) {
     INFO(nn::architecture_name(row.cfg));
     const nn::ParamCount c = nn::count_parameters(row.cfg, d);
     CHECK(c.sb3_equivalent == row.sb3);
     // SB3's unused heads: Linear(40, 4) = 164, and Linear(40, 1) = 41 with +HC.
-    CHECK(c.sb3_equivalent - c.real == (row.cfg.kind == "mlp" ? 0 : 164 + (row.cfg.hyper_critic ? 41 : 0)));
+    CHECK(c.sb3_equivalent - c.real ==
+          (row.cfg.kind == "mlp" ? 0 : 164 + (row.cfg.hyper_critic ? 41 : 0)));
     auto model = nn::make_actor_critic(row.cfg, d);
     const nn::ParamCount m = model->parameter_count();
     CHECK(m.real == c.real);
@@ -104,7 +116,9 @@ TEST_CASE("parameter counts equal the paper's Table IV; FLOPs", "[nn]") {
   // Pendulum dims and spectral norm (buffers are not parameters).
   CHECK(nn::make_actor_critic(make_cfg("mlp"), Dims{3, 0, 1})->parameter_count().real ==
         nn::count_parameters(make_cfg("mlp"), Dims{3, 0, 1}).real);
-  CHECK(nn::make_actor_critic(make_cfg("lora", 16, true, true), d)->parameter_count().sb3_equivalent == 23958);
+  CHECK(nn::make_actor_critic(make_cfg("lora", 16, true, true), d)
+            ->parameter_count()
+            .sb3_equivalent == 23958);
   CHECK_THROWS_AS(nn::make_actor_critic(make_cfg("film"), Dims{3, 0, 1}), Error);
   CHECK(nn::failure_grid(nn::training_lambda_values()).size() == 16);
   // The model: section is validated by the config layer.
@@ -120,7 +134,8 @@ TEST_CASE("parameter counts equal the paper's Table IV; FLOPs", "[nn]") {
   CHECK_THROWS_AS(read("model:\n  kind: lora\n  lora_rank: 0\n"), config::ConfigError);
 }
 
-TEST_CASE("FiLM zero head is the plain net; LoRA is W + U diag(r) V^T; U = 0 is the base layer", "[nn]") {
+TEST_CASE("FiLM zero head is the plain net; LoRA is W + U diag(r) V^T; U = 0 is the base layer",
+          "[nn]") {
   torch::manual_seed(1);
   torch::NoGradGuard g;
   const auto [obs, lam] = batch(9);
@@ -151,17 +166,19 @@ TEST_CASE("FiLM zero head is the plain net; LoRA is W + U diag(r) V^T; U = 0 is 
     p["actor.lora_u0"].normal_(0.0, 0.5);
     p["actor.lora_u1"].normal_(0.0, 0.5);
     // r = head(trunk(λ)) / n_r, then each row's W_l + U_l diag(r_l) V_lᵀ formed explicitly.
-    const torch::Tensor z = torch::tanh(torch::linear(
-        torch::tanh(torch::linear(lam, p["trunk.l0.weight"], p["trunk.l0.bias"])), p["trunk.l1.weight"],
-        p["trunk.l1.bias"]));
+    const torch::Tensor z = torch::tanh(
+        torch::linear(torch::tanh(torch::linear(lam, p["trunk.l0.weight"], p["trunk.l0.bias"])),
+                      p["trunk.l1.weight"], p["trunk.l1.bias"]));
     const torch::Tensor r = torch::linear(z, p["actor_head.weight"], p["actor_head.bias"]) / 8.0;
     const torch::Tensor mean = m->action_mean(obs, lam);
     for (int64_t i = 0; i < obs.size(0); ++i) {
       torch::Tensor h = obs[i];
       for (int l = 0; l < 2; ++l) {
         const std::string n = std::to_string(l);
-        const torch::Tensor w = p["actor.l" + n + ".weight"] +
-                                p["actor.lora_u" + n].mm(torch::diag(r[i].narrow(0, 8 * l, 8))).mm(p["actor.lora_v" + n].t());
+        const torch::Tensor w =
+            p["actor.l" + n + ".weight"] + p["actor.lora_u" + n]
+                                               .mm(torch::diag(r[i].narrow(0, 8 * l, 8)))
+                                               .mm(p["actor.lora_v" + n].t());
         h = torch::tanh(torch::mv(w, h) + p["actor.l" + n + ".bias"]);
       }
       const torch::Tensor a = torch::mv(p["actor.out.weight"], h) + p["actor.out.bias"];
@@ -172,7 +189,8 @@ TEST_CASE("FiLM zero head is the plain net; LoRA is W + U diag(r) V^T; U = 0 is 
 
 TEST_CASE("gradients reach trunk, heads, U and V; λ dedup changes nothing", "[nn]") {
   torch::manual_seed(2);
-  for (const auto& base : {make_cfg("lora", 16, true), make_cfg("film", 16, true), make_cfg("lora", 16)}) {
+  for (const auto& base :
+       {make_cfg("lora", 16, true), make_cfg("film", 16, true), make_cfg("lora", 16)}) {
     INFO(nn::architecture_name(base));
     ModelConfig c = base;
     c.lora_zero_u = false;  // with U = 0 exactly, V's gradient is zero at the first step
@@ -227,7 +245,8 @@ TEST_CASE("Gaussian log-prob and entropy against closed forms", "[nn]") {
   // N(1; 0, 1) and N(-1; 1, 2): -0.5 - 0.5 log 2π and -0.5 (2/2)² - log 2 - 0.5 log 2π.
   const double want = (-0.5 - 0.5 * log2pi) + (-0.5 - std::log(2.0) - 0.5 * log2pi);
   CHECK(nn::gaussian_log_prob(mean, log_std, a).item<double>() == Approx(want).epsilon(1e-6));
-  CHECK(nn::gaussian_entropy(log_std).item<double>() == Approx(1.0 + log2pi + std::log(2.0)).epsilon(1e-6));
+  CHECK(nn::gaussian_entropy(log_std).item<double>() ==
+        Approx(1.0 + log2pi + std::log(2.0)).epsilon(1e-6));
 }
 
 TEST_CASE("weight files: round trip, rebuild from file, corrupt and missing files", "[nn]") {
@@ -262,7 +281,8 @@ TEST_CASE("weight files: round trip, rebuild from file, corrupt and missing file
   }
   const std::string bad = temp_path("bad.pt");
   for (size_t keep : {bytes.size() / 2, size_t{10}, size_t{0}}) {
-    std::ofstream(bad, std::ios::binary | std::ios::trunc).write(bytes.data(), static_cast<std::streamsize>(keep));
+    std::ofstream(bad, std::ios::binary | std::ios::trunc)
+        .write(bytes.data(), static_cast<std::streamsize>(keep));
     CHECK_THROWS_AS(nn::load_policy(bad), CheckpointError);
   }
   std::ofstream(bad, std::ios::trunc) << "this is not a weights file\n";
@@ -275,7 +295,8 @@ TEST_CASE("Lipschitz bound: closed form at init, power iteration, empirical rati
   torch::manual_seed(4);
   // At init every hidden layer is √2 times an orthogonal matrix and the head 0.01 times one.
   auto mlp = nn::make_actor_critic(make_cfg("mlp"), Dims{});
-  const nn::LipschitzBound b0 = nn::lipschitz_bound(mlp->actor_snapshot(), std::vector<float>(6, 0.0f));
+  const nn::LipschitzBound b0 =
+      nn::lipschitz_bound(mlp->actor_snapshot(), std::vector<float>(6, 0.0f));
   REQUIRE(b0.layer_norms.size() == 3);
   CHECK(b0.layer_norms[0] == Approx(std::sqrt(2.0)).epsilon(1e-5));
   CHECK(b0.layer_norms[1] == Approx(std::sqrt(2.0)).epsilon(1e-5));
@@ -288,7 +309,8 @@ TEST_CASE("Lipschitz bound: closed form at init, power iteration, empirical rati
   sn->train();
   const auto [obs, lam] = batch(4);
   for (int i = 0; i < 100; ++i) sn->action_mean(obs, lam);
-  const nn::LipschitzBound bsn = nn::lipschitz_bound(sn->actor_snapshot(), std::vector<float>(6, 0.0f));
+  const nn::LipschitzBound bsn =
+      nn::lipschitz_bound(sn->actor_snapshot(), std::vector<float>(6, 0.0f));
   const auto eff0 = sn->actor_snapshot().main;
   CHECK(nn::power_iteration_norm(eff0[0].w, 2000) == Approx(1.0).epsilon(1e-4));
   CHECK(nn::power_iteration_norm(eff0[1].w, 2000) == Approx(1.0).epsilon(1e-4));
@@ -306,14 +328,15 @@ TEST_CASE("Lipschitz bound: closed form at init, power iteration, empirical rati
     for (const auto& lam : {grid[0], grid[7], worst.lam}) {
       const nn::LipschitzBound b = nn::lipschitz_bound(s, lam);
       CHECK(b.bound <= worst.bound.bound);
-      // An independent algorithm (power iteration) on the same effective matrices; svdvals only checks
-      // the float round trip of effective_weights.
+      // An independent algorithm (power iteration) on the same effective matrices; svdvals only
+      // checks the float round trip of effective_weights.
       double prod_pi = 1.0;
       const auto eff = nn::effective_weights(s, lam);
       for (size_t l = 0; l < eff.size(); ++l) {
         const double pi = nn::power_iteration_norm(eff[l], 2000);
         const torch::Tensor t = torch::from_blob(const_cast<float*>(eff[l].data.data()),
-                                                 {eff[l].rows, eff[l].cols}, torch::kFloat32).to(torch::kFloat64);
+                                                 {eff[l].rows, eff[l].cols}, torch::kFloat32)
+                                    .to(torch::kFloat64);
         CHECK(pi == Approx(b.layer_norms[l]).epsilon(1e-4));
         const double svd = torch::linalg::svdvals(t, c10::nullopt)[0].item<double>();
         CHECK(svd == Approx(b.layer_norms[l]).epsilon(1e-5));
@@ -325,7 +348,8 @@ TEST_CASE("Lipschitz bound: closed form at init, power iteration, empirical rati
       const torch::Tensor x = torch::rand({256, 34}) * 2 - 1;
       const torch::Tensor y = x + torch::randn({256, 34}) * 1e-2;
       const torch::Tensor l6 = torch::tensor(lam).unsqueeze(0).expand({256, 6});
-      const torch::Tensor ratio = (m->action_mean(x, l6) - m->action_mean(y, l6)).norm(2, 1) / (x - y).norm(2, 1);
+      const torch::Tensor ratio =
+          (m->action_mean(x, l6) - m->action_mean(y, l6)).norm(2, 1) / (x - y).norm(2, 1);
       CHECK(ratio.max().item<double>() <= b.bound);
       CHECK(ratio.max().item<double>() > 1e-3 * b.bound);  // and not a vacuous one
     }
@@ -347,7 +371,8 @@ TEST_CASE("FastActor and the double-precision reference equal the torch module",
       const auto [obs, lam] = batch(b);
       const torch::Tensor want = m->action_mean(obs, lam);
       torch::Tensor got = torch::empty({b, 4});
-      fast.forward(obs.data_ptr<float>(), lam.data_ptr<float>(), static_cast<int>(b), got.data_ptr<float>());
+      fast.forward(obs.data_ptr<float>(), lam.data_ptr<float>(), static_cast<int>(b),
+                   got.data_ptr<float>());
       CHECK(max_diff(got, want) <= 1e-5);
       // Rows do not depend on the batch: each row alone gives bitwise the same result.
       nn::FastActor solo = fast;
@@ -361,7 +386,8 @@ TEST_CASE("FastActor and the double-precision reference equal the torch module",
       for (int k = 0; k < 4; ++k) CHECK(std::abs(ref[k] - want[0][k].item<double>()) <= 1e-5);
     }
   }
-  // Continuous λ (flutter-like): more distinct rows than the FastActor cache and the torch dedup hold.
+  // Continuous λ (flutter-like): more distinct rows than the FastActor cache and the torch dedup
+  // hold.
   for (ModelConfig c : {make_cfg("film", 16, true), make_cfg("lora", 32)}) {
     INFO(nn::architecture_name(c));
     auto m = nn::make_actor_critic(c, Dims{});
@@ -380,6 +406,7 @@ TEST_CASE("FastActor and the double-precision reference equal the torch module",
   perturb(*p);
   const torch::Tensor obs = torch::rand({5, 3});
   torch::Tensor got = torch::empty({5, 1});
-  nn::FastActor(p->actor_snapshot()).forward(obs.data_ptr<float>(), nullptr, 5, got.data_ptr<float>());
+  nn::FastActor(p->actor_snapshot())
+      .forward(obs.data_ptr<float>(), nullptr, 5, got.data_ptr<float>());
   CHECK(max_diff(got, p->action_mean(obs, torch::Tensor())) <= 1e-5);
 }

@@ -18,7 +18,9 @@ namespace nn = hyperrl::nn;
 
 namespace {
 using Clock = std::chrono::steady_clock;
-double since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+double since(Clock::time_point t0) {
+  return std::chrono::duration<double>(Clock::now() - t0).count();
+}
 
 nn::ModelConfig model_of(const std::string& name) {
   nn::ModelConfig m;
@@ -92,7 +94,8 @@ TEST_CASE("rollout inference: snapshot forward vs torch", "[.ppo_bench]") {
       nn::FastActor fast(model->actor_snapshot());
       const int reps = static_cast<int>(200000 / N) + 10;
       auto t0 = Clock::now();
-      for (int r = 0; r < reps; ++r) fast.forward(obs.data_ptr<float>(), lam.data_ptr<float>(), N, out.data());
+      for (int r = 0; r < reps; ++r)
+        fast.forward(obs.data_ptr<float>(), lam.data_ptr<float>(), N, out.data());
       const double tf = since(t0) / reps;
       t0 = Clock::now();
       {
@@ -135,8 +138,9 @@ TEST_CASE("Pendulum PPO with RLtools' configuration", "[.ppo_bench]") {
     update += l.update_s;
   }
   const double wall = since(t0);
-  std::printf("pendulum rltools-config: %lld steps in %.2f s (rollout %.2f, inference %.2f, gae %.3f, "
-              "update %.2f); final ep_rew_mean %.1f\n",
-              static_cast<long long>(t.num_timesteps()), wall, rollout, inference, gae, update,
-              l.ep_rew_mean);
+  std::printf(
+      "pendulum rltools-config: %lld steps in %.2f s (rollout %.2f, inference %.2f, gae %.3f, "
+      "update %.2f); final ep_rew_mean %.1f\n",
+      static_cast<long long>(t.num_timesteps()), wall, rollout, inference, gae, update,
+      l.ep_rew_mean);
 }

@@ -47,8 +47,8 @@ TEST_CASE("GAE with the time-limit bootstrap matches SB3 bitwise", "[rl][golden]
     }
   }
   REQUIRE(!idx.empty());
-  rl::add_time_limit_bootstrap(rewards.data(), idx.data(), fv.data(), static_cast<int64_t>(idx.size()),
-                               g.scalar("gamma"));
+  rl::add_time_limit_bootstrap(rewards.data(), idx.data(), fv.data(),
+                               static_cast<int64_t>(idx.size()), g.scalar("gamma"));
   CHECK(max_abs_diff(rewards.data(), g.f("rewards")) == 0.0f);
 
   const auto values = g.f("values"), last_values = g.f("last_values");
@@ -110,7 +110,8 @@ TEST_CASE("PPO loss terms and their gradients match SB3", "[rl][golden]") {
   }
 }
 
-TEST_CASE("full PPO updates (epochs, minibatches, Adam, clipping, target KL) match SB3", "[rl][golden]") {
+TEST_CASE("full PPO updates (epochs, minibatches, Adam, clipping, target KL) match SB3",
+          "[rl][golden]") {
   const Golden g("update.txt");
   hyperrl::nn::ModelConfig mc;
   mc.kind = "mlp";
@@ -174,7 +175,8 @@ TEST_CASE("full PPO updates (epochs, minibatches, Adam, clipping, target KL) mat
     CHECK(s.early_stopped == (c == "b"));
     float worst = 0;
     for (auto& kv : model->named_parameters()) {
-      const float d = max_abs_diff(kv.value().contiguous().data_ptr<float>(), g.f(c + ".final." + kv.key()));
+      const float d =
+          max_abs_diff(kv.value().contiguous().data_ptr<float>(), g.f(c + ".final." + kv.key()));
       INFO(kv.key() << " max |Δ| " << d);
       CHECK(d < 1e-5f);
       worst = std::max(worst, d);

@@ -1,5 +1,8 @@
-// The training loop on Pendulum: seeding, exact resume, checkpoint robustness (in-process and through
-// the real binary with SIGKILL mid-write), and the [slow] learning regression (return > −250).
+// The training loop on Pendulum: seeding, exact resume, checkpoint robustness (in-process and
+// through the real binary with SIGKILL mid-write), and the [slow] learning regression (return >
+// −250).
+#include "hyperrl/rl/trainer.h"
+
 #include <signal.h>
 #include <sys/stat.h>
 #include <sys/wait.h>
@@ -16,7 +19,6 @@
 #include "hyperrl/nn/actor_critic.h"
 #include "hyperrl/rl/checkpoint.h"
 #include "hyperrl/rl/embedded.h"
-#include "hyperrl/rl/trainer.h"
 
 namespace rl = hyperrl::rl;
 
@@ -67,7 +69,8 @@ bool exists(const std::string& p) {
 
 }  // namespace
 
-TEST_CASE("same seed gives the same parameters after two iterations; another seed does not", "[rl]") {
+TEST_CASE("same seed gives the same parameters after two iterations; another seed does not",
+          "[rl]") {
   rl::Trainer a(tiny_pendulum(1)), b(tiny_pendulum(1)), c(tiny_pendulum(2));
   for (int i = 0; i < 2; ++i) {
     a.iterate();
@@ -140,7 +143,8 @@ TEST_CASE("a truncated or foreign checkpoint is refused with a clear error", "[r
   CHECK_THROWS_AS(u.load_checkpoint_bytes(bytes, "four_envs.pt"), hyperrl::CheckpointError);
 }
 
-TEST_CASE("the run directory holds config, progress.csv with SB3 keys, checkpoint and weights", "[rl]") {
+TEST_CASE("the run directory holds config, progress.csv with SB3 keys, checkpoint and weights",
+          "[rl]") {
   const std::string dir = temp_dir("rundir");
   auto c = tiny_pendulum(7);
   c.ppo.total_timesteps = 3 * 4 * 64;
@@ -152,16 +156,17 @@ TEST_CASE("the run directory holds config, progress.csv with SB3 keys, checkpoin
     rl::Trainer t(c, nullptr, o);
     t.train();
   }
-  for (const char* f : {"config.yaml", "progress.csv", "checkpoint.pt", "policy.weights", "best.weights"})
+  for (const char* f :
+       {"config.yaml", "progress.csv", "checkpoint.pt", "policy.weights", "best.weights"})
     CHECK(exists(dir + "/" + f));
   std::ifstream csv(dir + "/progress.csv");
   std::string header, line;
   std::getline(csv, header);
-  for (const char* key : {"rollout/ep_rew_mean", "rollout/ep_len_mean", "train/policy_gradient_loss",
-                          "train/value_loss", "train/entropy_loss", "train/approx_kl",
-                          "train/clip_fraction", "train/explained_variance", "train/std", "time/fps",
-                          "time/total_timesteps", "rollout/mpe_mean", "rollout/maxpe_mean",
-                          "rollout/termination_rate"})
+  for (const char* key :
+       {"rollout/ep_rew_mean", "rollout/ep_len_mean", "train/policy_gradient_loss",
+        "train/value_loss", "train/entropy_loss", "train/approx_kl", "train/clip_fraction",
+        "train/explained_variance", "train/std", "time/fps", "time/total_timesteps",
+        "rollout/mpe_mean", "rollout/maxpe_mean", "rollout/termination_rate"})
     CHECK(header.find(key) != std::string::npos);
   int rows = 0;
   while (std::getline(csv, line)) ++rows;
@@ -187,15 +192,17 @@ TEST_CASE("the run directory holds config, progress.csv with SB3 keys, checkpoin
   std::system(("rm -rf " + dir).c_str());
 }
 
-TEST_CASE("SIGKILL in the middle of a checkpoint write leaves the previous checkpoint loadable", "[e2e]") {
+TEST_CASE("SIGKILL in the middle of a checkpoint write leaves the previous checkpoint loadable",
+          "[e2e]") {
   const std::string dir = temp_dir("sigkill");
   const std::string exe = HYPERRL_BINARY;
   // Iteration 1 writes checkpoint.pt normally; the run is resumed with the stall hook, so its next
   // checkpoint write stops half-way through checkpoint.pt.tmp, where the test kills it.
-  const std::string common = " --set run.task=pendulum --set ppo.n_envs=4 --set ppo.n_steps=64"
-                             " --set ppo.batch_size=64 --set ppo.n_epochs=1 --set ppo.checkpoint_every=1"
-                             " --set ppo.eval_every=0 --set model.kind=mlp --set model.hyper_critic=false"
-                             " --set model.hidden=[16,16]";
+  const std::string common =
+      " --set run.task=pendulum --set ppo.n_envs=4 --set ppo.n_steps=64"
+      " --set ppo.batch_size=64 --set ppo.n_epochs=1 --set ppo.checkpoint_every=1"
+      " --set ppo.eval_every=0 --set model.kind=mlp --set model.hyper_critic=false"
+      " --set model.hidden=[16,16]";
   const std::string first = exe + " train --iterations 1 --set run.out_dir=" + dir +
                             " --set run.name=r" + common + " > " + dir + ".log1 2>&1";
   REQUIRE(std::system(first.c_str()) == 0);
@@ -256,28 +263,31 @@ TEST_CASE("PPO learns Pendulum-v1: mean return above -250", "[slow]") {
     if (std::isfinite(log.ep_rew_mean)) best = std::max(best, log.ep_rew_mean);
   }
   WARN("Pendulum: final rollout/ep_rew_mean " << log.ep_rew_mean << " (best " << best << ") after "
-                                               << t.num_timesteps() << " steps");
+                                              << t.num_timesteps() << " steps");
   CHECK(log.ep_rew_mean > -250.0);
 }
 
-TEST_CASE("the quick experiment trains two iterations through the binary, exports and flies", "[e2e]") {
+TEST_CASE("the quick experiment trains two iterations through the binary, exports and flies",
+          "[e2e]") {
   const std::string dir = temp_dir("quick_e2e");
   const std::string exe = HYPERRL_BINARY;
   const std::string src = HYPERRL_SOURCE_DIR;
   // Train (the built-in quick experiment, i.e. no file) for two iterations; it writes policy.pt.
-  const std::string train = "cd " + src + " && " + exe + " train --iterations 2 --set run.out_dir=" +
-                            dir + " --set ppo.eval_every=2 --set eval.episodes=4 > " + dir +
-                            ".train.log 2>&1";
+  const std::string train =
+      "cd " + src + " && " + exe + " train --iterations 2 --set run.out_dir=" + dir +
+      " --set ppo.eval_every=2 --set eval.episodes=4 > " + dir + ".train.log 2>&1";
   REQUIRE(std::system(train.c_str()) == 0);
-  for (const char* f : {"config.yaml", "progress.csv", "checkpoint.pt", "policy.weights", "policy.pt"})
+  for (const char* f :
+       {"config.yaml", "progress.csv", "checkpoint.pt", "policy.weights", "policy.pt"})
     CHECK(exists(dir + "/quick/" + f));
   // Export again from the run directory, then fly both TorchScript files on a few static episodes.
   const std::string exp = "cd " + src + " && " + exe + " export " + dir + "/quick --out " + dir +
                           "/exported.pt > " + dir + ".export.log 2>&1";
   REQUIRE(std::system(exp.c_str()) == 0);
-  const std::string fly = "cd " + src + " && " + exe + " eval " + dir + "/quick/policy.pt " + dir +
-                          "/exported.pt --protocol static --episodes 4 --rows 4 --no-traces --out " +
-                          dir + "/eval > " + dir + ".eval.log 2>&1";
+  const std::string fly =
+      "cd " + src + " && " + exe + " eval " + dir + "/quick/policy.pt " + dir +
+      "/exported.pt --protocol static --episodes 4 --rows 4 --no-traces --out " + dir + "/eval > " +
+      dir + ".eval.log 2>&1";
   CHECK(std::system(fly.c_str()) == 0);
   CHECK(exists(dir + "/eval"));
   std::system(("rm -rf " + dir + " " + dir + ".*.log").c_str());

@@ -1,5 +1,7 @@
 // Aircraft files through the config layer: strict loading, errors with file and line, derived
 // constants.
+#include "hyperrl/sim/aircraft.h"
+
 #include <catch2/catch.hpp>
 #include <cstdio>
 #include <filesystem>
@@ -7,7 +9,6 @@
 #include <sstream>
 
 #include "hyperrl/config/config.h"
-#include "hyperrl/sim/aircraft.h"
 #include "sim_test_util.h"
 
 using namespace hyperrl::sim;
@@ -57,7 +58,8 @@ TEST_CASE("a relative aircraft path resolves from any working directory", "[unit
   const std::string missing = find_aircraft_file("configs/aircraft/no_such_airframe.yaml");
   const std::string name = load_aircraft("configs/aircraft/cz150_surrogate.yaml").p.name;
   fs::current_path(cwd);
-  CHECK(fs::equivalent(found, fs::path(HYPERRL_SOURCE_DIR) / "configs/aircraft/cz150_surrogate.yaml"));
+  CHECK(fs::equivalent(found,
+                       fs::path(HYPERRL_SOURCE_DIR) / "configs/aircraft/cz150_surrogate.yaml"));
   CHECK(missing == "configs/aircraft/no_such_airframe.yaml");  // reported under the name given
   CHECK(name == "cz150_surrogate");
   CHECK(find_aircraft_file("/abs/olute.yaml") == "/abs/olute.yaml");
@@ -76,8 +78,7 @@ TEST_CASE("a missing aircraft parameter is an error with file and line", "[unit]
   }
 }
 
-TEST_CASE("a wrong or misspelt aircraft parameter is an error with file and line",
-          "[unit][sim]") {
+TEST_CASE("a wrong or misspelt aircraft parameter is an error with file and line", "[unit][sim]") {
   const std::string bad = edited_copy("  mass: 5.5", "  mass: -5.5");
   CHECK_THROWS_WITH(load_aircraft(bad), Contains("mass") && Contains("line"));
   const std::string typo = edited_copy("  CL_alpha: 4.5", "  CL_alpah: 4.5");

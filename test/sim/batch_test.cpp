@@ -1,5 +1,7 @@
 // The batched SoA kernel: agrees with the scalar model and the report's trajectories, is
 // bit-identical across batch sizes and thread counts, and flags non-finite rows individually.
+#include "hyperrl/sim/batch.h"
+
 #include <catch2/catch.hpp>
 #include <cmath>
 #include <cstring>
@@ -7,7 +9,6 @@
 
 #include "hyperrl/core/rng.h"
 #include "hyperrl/core/thread_pool.h"
-#include "hyperrl/sim/batch.h"
 #include "sim_test_util.h"
 
 using namespace hyperrl::sim;
@@ -65,8 +66,7 @@ TEST_CASE("batch layout: padding, alignment, initial state", "[unit][sim]") {
   BatchSim sim(simtest::cz150(), 13);
   CHECK(sim.rows() == 13);
   CHECK(sim.padded_rows() == 16);
-  for (int k = 0; k < kStateSize; ++k)
-    CHECK(reinterpret_cast<std::uintptr_t>(sim.x[k]) % 64 == 0);
+  for (int k = 0; k < kStateSize; ++k) CHECK(reinterpret_cast<std::uintptr_t>(sim.x[k]) % 64 == 0);
   CHECK(sim.x[kU][15] == simtest::cz150().p.V_nom);
 }
 
@@ -77,9 +77,8 @@ TEST_CASE("a batch row equals the scalar model (plain and delayed step)", "[unit
     sim.step();
     for (std::size_t i = 0; i < 11; ++i) {
       const RowSetup s = row_setup(i);
-      const StateVector want = delay
-          ? rk4_step_delayed(ac, s.X, s.prev, s.cmd, s.in, 0.04, s.delay)
-          : rk4_step(ac, s.X, s.cmd, s.in, 0.04);
+      const StateVector want = delay ? rk4_step_delayed(ac, s.X, s.prev, s.cmd, s.in, 0.04, s.delay)
+                                     : rk4_step(ac, s.X, s.cmd, s.in, 0.04);
       const StateVector got = sim.state(i);
       for (int k = 0; k < kStateSize; ++k) {
         INFO("delay " << delay << " row " << i << " k " << k);

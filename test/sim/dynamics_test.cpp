@@ -1,10 +1,11 @@
 // Scalar dynamics against the surrogate report's regression data (§5.2, §5.3, tolerances §5.4)
 // and against closed forms and invariants (RK4 order, energy, mirror symmetry, stuck actuators).
+#include "hyperrl/sim/dynamics.h"
+
 #include <Eigen/Dense>
 #include <catch2/catch.hpp>
 #include <cmath>
 
-#include "hyperrl/sim/dynamics.h"
 #include "sim_test_util.h"
 
 using namespace hyperrl::sim;
@@ -253,7 +254,7 @@ TEST_CASE("commands are clipped before the lag; the delayed step has the right l
   const Aircraft& ac = simtest::cz150();
   const Case c = load_case("C_high_alpha_low_n");
   const StateVector xd = derivatives(ac, c.X, c.cmd, c.in);
-  CHECK(xd[kN] == Approx(-c.X[kN] / ac.p.tau_n).epsilon(1e-15));               // n_cmd < 0 -> 0
+  CHECK(xd[kN] == Approx(-c.X[kN] / ac.p.tau_n).epsilon(1e-15));  // n_cmd < 0 -> 0
   CHECK(xd[kDE] == Approx((ac.p.dE_max - c.X[kDE]) / ac.p.tau_surface).epsilon(1e-15));
   // delay d = 0 is the plain step; d = dt is the plain step with the previous command
   const Case b = load_case("B_wind_split_ail_dC");

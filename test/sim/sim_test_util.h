@@ -52,8 +52,10 @@ inline Csv read_csv(const std::string& rel) {
     std::stringstream ss(line);
     std::string c;
     while (std::getline(ss, c, ',')) cells.push_back(c);
-    if (first) csv.header = cells, first = false;
-    else csv.rows.push_back(cells);
+    if (first)
+      csv.header = cells, first = false;
+    else
+      csv.rows.push_back(cells);
   }
   return csv;
 }

@@ -1,12 +1,13 @@
 // Trim solver against the surrogate report's grid (§5.1) and stuck-surface table (§4.5), the
 // steady-turn closed forms, and its error reporting.
+#include "hyperrl/sim/trim.h"
+
 #include <catch2/catch.hpp>
 #include <cmath>
 #include <fstream>
 #include <sstream>
 
 #include "hyperrl/core/error.h"
-#include "hyperrl/sim/trim.h"
 #include "sim_test_util.h"
 
 using namespace hyperrl::sim;
@@ -44,8 +45,7 @@ TEST_CASE("the 25-point trim grid matches the report (§5.1, tolerances §5.4)",
     CHECK(std::abs(t.torque - col("Q")) < 1e-6);
     // the command reproduces the trim: every derivative but position and heading is ~0
     const StateVector xd = derivatives(ac, t.x, t.cmd, {});
-    for (int k : {kU, kV, kW, kP, kQ, kR, kDE, kDAl, kDAr, kDR, kN})
-      CHECK(std::abs(xd[k]) < 1e-9);
+    for (int k : {kU, kV, kW, kP, kQ, kR, kDE, kDAl, kDAr, kDR, kN}) CHECK(std::abs(xd[k]) < 1e-9);
   }
 }
 
@@ -75,8 +75,7 @@ TEST_CASE("stuck-surface level trims match the report's §4.5 table", "[golden][
   }
 }
 
-TEST_CASE("a steady turn has radius 1/kappa and bank near atan(V^2 kappa / g)",
-          "[property][sim]") {
+TEST_CASE("a steady turn has radius 1/kappa and bank near atan(V^2 kappa / g)", "[property][sim]") {
   const Aircraft& ac = simtest::cz150();
   for (double gamma : {0.0, 0.11}) {
     TrimRequest r;

@@ -1,7 +1,7 @@
 // The config layer: YAML files -> --set overrides -> typed structs with defaults in C++ member
-// initialisers. Every struct lists its fields once, in `void visit(config::Visitor&)`; the same list
-// reads, validates and writes the config. All problems of a file are reported together, each with
-// file, line, dotted key, rule and value. Nothing past this layer touches a YAML node.
+// initialisers. Every struct lists its fields once, in `void visit(config::Visitor&)`; the same
+// list reads, validates and writes the config. All problems of a file are reported together, each
+// with file, line, dotted key, rule and value. Nothing past this layer touches a YAML node.
 #pragma once
 
 #include <cstdint>

@@ -26,12 +26,13 @@ class ThreadPool {
   int size() const { return static_cast<int>(threads_.size()) + 1; }
 
   /// Runs body over [0, rows) split into size() contiguous slices whose starts are multiples of
-  /// `align` (a slice may be empty). Returns when every slice is done; rethrows a worker's exception.
+  /// `align` (a slice may be empty). Returns when every slice is done; rethrows a worker's
+  /// exception.
   void parallel_for(std::size_t rows, const Body& body, std::size_t align = 1);
 
   /// [begin, end) of slice `worker` out of `workers` for `rows` rows aligned to `align`.
-  static void slice(std::size_t rows, int workers, int worker, std::size_t align, std::size_t* begin,
-                    std::size_t* end);
+  static void slice(std::size_t rows, int workers, int worker, std::size_t align,
+                    std::size_t* begin, std::size_t* end);
 
  private:
   void worker_loop(int index);

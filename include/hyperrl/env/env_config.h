@@ -24,9 +24,9 @@ struct WindConfig {
 
 /// Dryden turbulence, MIL-F-8785C low altitude, exactly discretised, gusts along body axes.
 struct DrydenConfig {
-  bool enabled = true;          // false: no gusts
-  double w20_kt = 30.0;         // wind speed at 20 ft, kt (30 = "moderate"); σ_w = 0.1 W20
-  double altitude_m = 50.0;     // altitude the scales and lengths are evaluated at, m (10..300)
+  bool enabled = true;       // false: no gusts
+  double w20_kt = 30.0;      // wind speed at 20 ft, kt (30 = "moderate"); σ_w = 0.1 W20
+  double altitude_m = 50.0;  // altitude the scales and lengths are evaluated at, m (10..300)
   std::string v_model = "second_order";  // lateral gust: second_order (MIL-F-8785C) | first_order
 
   void visit(config::Visitor& v);
@@ -34,16 +34,16 @@ struct DrydenConfig {
 
 /// Gaussian measurement noise, one draw per channel per step (SPEC §1; paper §III-A).
 struct NoiseConfig {
-  bool enabled = true;          // false: the policy sees the true state
-  double omega_radps = 0.01;    // σ of p, q, r, rad/s
-  double airspeed_mps = 2.0;    // σ of V_r, m/s
-  double phi_rad = 0.01;        // σ of φ, rad
-  double theta_rad = 0.01;      // σ of θ, rad
-  double psi_rad = 0.1;         // σ of ψ, rad
-  double chi_rad = 0.02;        // σ of the course χ, rad
-  double xy_m = 0.03;           // σ of north and east position, m
-  double z_m = 0.01;            // σ of down position, m
-  double f_mps2 = 0.03;         // σ of each specific-force axis, m/s^2
+  bool enabled = true;        // false: the policy sees the true state
+  double omega_radps = 0.01;  // σ of p, q, r, rad/s
+  double airspeed_mps = 2.0;  // σ of V_r, m/s
+  double phi_rad = 0.01;      // σ of φ, rad
+  double theta_rad = 0.01;    // σ of θ, rad
+  double psi_rad = 0.1;       // σ of ψ, rad
+  double chi_rad = 0.02;      // σ of the course χ, rad
+  double xy_m = 0.03;         // σ of north and east position, m
+  double z_m = 0.01;          // σ of down position, m
+  double f_mps2 = 0.03;       // σ of each specific-force axis, m/s^2
 
   void visit(config::Visitor& v);
 };
@@ -68,8 +68,8 @@ struct DelayConfig {
 
 /// Lemniscate-like reference paths from motion primitives (SPEC §2).
 struct PathConfig {
-  double airspeed_mps = 21.0;                                 // V_nom of every primitive, m/s
-  std::vector<double> kappa_set = {-0.02, -0.012, 0.012, 0.02};  // turn curvatures, 1/m
+  double airspeed_mps = 21.0;                                       // V_nom of every primitive, m/s
+  std::vector<double> kappa_set = {-0.02, -0.012, 0.012, 0.02};     // turn curvatures, 1/m
   std::vector<double> gamma_set = {-0.21, -0.11, 0.0, 0.11, 0.21};  // turn flight-path angles, rad
   double straight_min_s = 4.0;    // straight-and-level segment duration ~ U[min, max], s
   double straight_max_s = 10.0;   // s
@@ -99,9 +99,9 @@ struct VirtualVehicleConfig {
 struct FlutterConfig {
   double duration_min_s = 1.0;  // flutter duration ~ U[min, max], s
   double duration_max_s = 10.0;
-  double hold_min_s = 0.2;      // each value held ~ U[min, max], s
+  double hold_min_s = 0.2;  // each value held ~ U[min, max], s
   double hold_max_s = 1.0;
-  double half_width = 0.2;      // values ~ U[λ̄ − w, λ̄ + w], -
+  double half_width = 0.2;  // values ~ U[λ̄ − w, λ̄ + w], -
 
   void visit(config::Visitor& v);
 };
@@ -112,8 +112,8 @@ struct ScenarioConfig {
   double p_stuck_start = 0.4;  // stuck for the whole episode
   double p_stuck_onset = 0.4;  // stuck from a random onset on
   std::vector<double> lambda_train = {-0.5, -0.25, 0.0, 0.25, 0.5};  // Λ_train, fraction of δ_sat
-  std::vector<double> lambda_eval = {-0.5, -0.375, -0.25, -0.125, 0.0,
-                                     0.125, 0.25, 0.375, 0.5};       // Λ_eval
+  std::vector<double> lambda_eval = {-0.5,  -0.375, -0.25, -0.125, 0.0,
+                                     0.125, 0.25,   0.375, 0.5};  // Λ_eval
   double onset_max_fraction = 0.7;  // onset step ~ U{1, ..., fraction · episode steps}, -
   FlutterConfig flutter;
 
@@ -123,16 +123,16 @@ struct ScenarioConfig {
 /// Fixed observation scales: entry / scale, then clipped to [-1, 1]. Commands are scaled by their
 /// saturation limits (δE_sat, δA_sat, δR_sat, n_max); margins, sin and cos are not scaled.
 struct ObsScaleConfig {
-  double omega_radps = 2.0;     // body-rate error, rad/s
-  double airspeed_mps = 10.0;   // airspeed error, m/s
+  double omega_radps = 2.0;               // body-rate error, rad/s
+  double airspeed_mps = 10.0;             // airspeed error, m/s
   double phi_rad = 1.5707963267948966;    // roll error, rad
   double theta_rad = 1.5707963267948966;  // pitch error, rad
   double psi_rad = 3.141592653589793;     // wrapped heading error, rad
-  double pos_body_m = 25.0;     // body-axis position error, m
-  double f_mps2 = 20.0;         // specific-force error, m/s^2
-  double kappa_inv_m = 0.02;    // curvature, 1/m
-  double gamma_rad = 0.21;      // flight-path angle, rad
-  double pos_ned_m = 25.0;      // inertial position error, m
+  double pos_body_m = 25.0;               // body-axis position error, m
+  double f_mps2 = 20.0;                   // specific-force error, m/s^2
+  double kappa_inv_m = 0.02;              // curvature, 1/m
+  double gamma_rad = 0.21;                // flight-path angle, rad
+  double pos_ned_m = 25.0;                // inertial position error, m
 
   void visit(config::Visitor& v);
 };
@@ -141,15 +141,15 @@ struct ObsScaleConfig {
 struct RewardConfig {
   std::string mode = "dense";  // dense | sparse
   // tracking terms in order (p, q, r, φ, θ, χ, x_b, y_b, z_b)
-  std::vector<double> k1 = {0.1, 0.1, 0.1, 0.2, 0.2, 0.2, 0.5, 0.5, 0.5};   // weights, -
+  std::vector<double> k1 = {0.1, 0.1, 0.1, 0.2, 0.2, 0.2, 0.5, 0.5, 0.5};     // weights, -
   std::vector<double> k2 = {1.0, 1.0, 1.0, 5.0, 5.0, 5.0, 0.37, 0.37, 0.37};  // rates, 1/unit
-  double k3 = 0.02;           // barrier weight on Σ log(m + eps), -
-  double k4 = 0.2;            // rate penalty on ‖Δδ_cmd / s‖², -
-  double margin_eps = 1e-6;   // eps inside the barrier log, -
+  double k3 = 0.02;          // barrier weight on Σ log(m + eps), -
+  double k4 = 0.2;           // rate penalty on ‖Δδ_cmd / s‖², -
+  double margin_eps = 1e-6;  // eps inside the barrier log, -
   // sparse mode: per term 1 inside `tight`, `loose_value` inside `loose`, else 0 (rad/s, rad, m)
   std::vector<double> tight = {0.05, 0.05, 0.05, 0.05, 0.05, 0.05, 1.0, 1.0, 1.0};
   std::vector<double> loose = {0.2, 0.2, 0.2, 0.2, 0.2, 0.2, 5.0, 5.0, 5.0};
-  double loose_value = 0.3;     // reward of a term inside the loose band, -
+  double loose_value = 0.3;        // reward of a term inside the loose band, -
   bool sparse_input_terms = true;  // sparse mode keeps the barrier and rate terms
 
   void visit(config::Visitor& v);
@@ -157,7 +157,7 @@ struct RewardConfig {
 
 /// Episode ends (SPEC §3).
 struct TerminationConfig {
-  double path_error_m = 25.0;   // training terminates above this path error, m (eval never)
+  double path_error_m = 25.0;      // training terminates above this path error, m (eval never)
   double airspeed_min_mps = 5.0;   // terminate below, m/s
   double airspeed_max_mps = 60.0;  // terminate above, m/s
 
@@ -167,10 +167,11 @@ struct TerminationConfig {
 /// The whole `env:` section.
 struct EnvConfig {
   std::string aircraft = "configs/aircraft/cz150_surrogate.yaml";  // airframe file
-  std::string mode = "train";   // train (mixture, 25 m termination) | eval (fixed sets, no 25 m stop)
-  double dt = 0.04;             // control and integration step, s
-  double episode_s = 60.0;      // time limit, s (truncation)
-  int64_t eval_seed = 20240601; // seed of the reported evaluation sets (see eval_set)
+  std::string mode =
+      "train";              // train (mixture, 25 m termination) | eval (fixed sets, no 25 m stop)
+  double dt = 0.04;         // control and integration step, s
+  double episode_s = 60.0;  // time limit, s (truncation)
+  int64_t eval_seed = 20240601;  // seed of the reported evaluation sets (see eval_set)
   WindConfig wind;
   DrydenConfig dryden;
   NoiseConfig noise;

@@ -1,5 +1,5 @@
-// Which episodes a batch runs. An episode is named by exactly one key, an EpisodeSet and an index in
-// it: episode k of {protocol, seed} draws every random stream from Rng(seed, k) (and its failure
+// Which episodes a batch runs. An episode is named by exactly one key, an EpisodeSet and an index
+// in it: episode k of {protocol, seed} draws every random stream from Rng(seed, k) (and its failure
 // history from the protocol), so two runs that fly the same set fly the same episodes, whatever
 // their batch size or thread count. The configs build sets (EnvConfig::eval_set,
 // rl::TrainEvalConfig::validation_set, rl::RunConfig::train_set); nothing else holds a seed of one.

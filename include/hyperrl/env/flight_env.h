@@ -41,31 +41,31 @@ struct FlightEnvOptions {
 
 /// Everything about one row at the current step (for traces; not for the hot loop).
 struct RowSnapshot {
-  bool active = true;           // false: the row's episode set is exhausted
-  int64_t episode = 0;          // episode index
-  int64_t step = 0;             // steps taken in this episode
-  double time_s = 0;            // step · dt, s
-  double tau_s = 0;             // virtual-vehicle path time, s
-  sim::StateVector x{};         // true 17-state
-  sim::Command cmd{};           // last applied (clipped) command [rad, rad, rad, rev/s]
-  sim::Command cmd_ref{};       // trim command of the reference segment
-  double airspeed = 0, alpha = 0, beta = 0;  // m/s, rad, rad
-  sim::Vec3 f_body{};           // specific force, m/s^2
-  sim::Vec3 v_ned{};            // inertial velocity, m/s
-  double chi = 0;               // course, rad
-  sim::Vec3 p_ref{};            // reference position (NED), m
+  bool active = true;      // false: the row's episode set is exhausted
+  int64_t episode = 0;     // episode index
+  int64_t step = 0;        // steps taken in this episode
+  double time_s = 0;       // step · dt, s
+  double tau_s = 0;        // virtual-vehicle path time, s
+  sim::StateVector x{};    // true 17-state
+  sim::Command cmd{};      // last applied (clipped) command [rad, rad, rad, rev/s]
+  sim::Command cmd_ref{};  // trim command of the reference segment
+  double airspeed = 0, alpha = 0, beta = 0;                     // m/s, rad, rad
+  sim::Vec3 f_body{};                                           // specific force, m/s^2
+  sim::Vec3 v_ned{};                                            // inertial velocity, m/s
+  double chi = 0;                                               // course, rad
+  sim::Vec3 p_ref{};                                            // reference position (NED), m
   double chi_ref = 0, psi_ref = 0, phi_ref = 0, theta_ref = 0;  // rad
-  sim::Vec3 omega_ref{};        // rad/s
-  double kappa = 0, gamma = 0;  // reference segment, 1/m, rad
-  int segment = 0;              // segment index in the row's path
-  double path_error = 0;        // ‖p − p_ref(τ)‖, m
-  double e_along = 0;           // t̂ᵀ(p − p_ref), m
-  std::array<double, kLamDim> lam{};  // λ of the next step
-  sim::Vec3 wind_steady{};      // NED, m/s
-  sim::Vec3 gust_body{};        // Dryden gust, body axes, m/s
-  sim::CoeffVector delta_C{};   // Δ_C of the next step, -
-  double delay = 0;             // control delay, s
-  double reward = 0;            // reward of the last step
+  sim::Vec3 omega_ref{};                                        // rad/s
+  double kappa = 0, gamma = 0;                                  // reference segment, 1/m, rad
+  int segment = 0;                                              // segment index in the row's path
+  double path_error = 0;                                        // ‖p − p_ref(τ)‖, m
+  double e_along = 0;                                           // t̂ᵀ(p − p_ref), m
+  std::array<double, kLamDim> lam{};                            // λ of the next step
+  sim::Vec3 wind_steady{};                                      // NED, m/s
+  sim::Vec3 gust_body{};                                        // Dryden gust, body axes, m/s
+  sim::CoeffVector delta_C{};                                   // Δ_C of the next step, -
+  double delay = 0;                                             // control delay, s
+  double reward = 0;                                            // reward of the last step
   std::array<float, kObsDim> obs{};  // current observation (as written to the tensors)
 };
 
@@ -104,7 +104,8 @@ class FlightVecEnv final : public VecEnv {
   bool all_done() const;
   RowSnapshot snapshot(int row) const;
   /// Keeps, for every row, the snapshot of the last step of the episode that ended there (taken
-  /// before the auto-reset), so traces include the final step. Off by default (costs a copy per end).
+  /// before the auto-reset), so traces include the final step. Off by default (costs a copy per
+  /// end).
   void set_capture_final(bool on);
   /// The last step of the episode that most recently ended in `row` (needs set_capture_final).
   const RowSnapshot& final_snapshot(int row) const;

@@ -15,6 +15,7 @@ constexpr int kLamDim = 6;
 constexpr int kActDim = 4;
 
 /// Observation layout (SPEC §3 order). Errors are measured − reference.
+// clang-format off
 enum ObsIndex : int {
   kObsP = 0, kObsQ, kObsR,             // body-rate error, / obs_scale.omega_radps
   kObsVa,                              // airspeed error, / airspeed_mps
@@ -29,6 +30,7 @@ enum ObsIndex : int {
   kObsSinChi, kObsCosChi,              // sin χ, cos χ
   kObsSinChiErr, kObsCosChiErr,        // sin(χ − χ_ref), cos(χ − χ_ref)
 };
+// clang-format on
 
 /// Failure-vector layout (paper §III-B).
 enum LamIndex : int { kLamFailAr = 0, kLamValAr, kLamFailAl, kLamValAl, kLamFailR, kLamValR };

@@ -18,8 +18,8 @@ namespace hyperrl::env {
 
 /// One motion primitive and its trim.
 struct Primitive {
-  double kappa = 0;   // inverse horizontal radius, 1/m (0: straight)
-  double gamma = 0;   // flight-path angle, rad
+  double kappa = 0;  // inverse horizontal radius, 1/m (0: straight)
+  double gamma = 0;  // flight-path angle, rad
   sim::TrimResult trim;
 };
 
@@ -43,13 +43,13 @@ class PrimitiveTable {
 
 /// One helix segment (a straight when κ = 0), parameterised by path time τ.
 struct Segment {
-  double t0_s = 0;        // path time at the start, s
-  double duration_s = 0;  // length in path time, s (the last segment is open-ended)
+  double t0_s = 0;           // path time at the start, s
+  double duration_s = 0;     // length in path time, s (the last segment is open-ended)
   double p0[3] = {0, 0, 0};  // NED start point, m
-  double chi0_rad = 0;    // course at the start, rad
-  double kappa = 0;       // 1/m
-  double gamma = 0;       // rad
-  int32_t prim = 0;       // PrimitiveTable index
+  double chi0_rad = 0;       // course at the start, rad
+  double kappa = 0;          // 1/m
+  double gamma = 0;          // rad
+  int32_t prim = 0;          // PrimitiveTable index
   int32_t unused = 0;
 };
 
@@ -70,7 +70,8 @@ struct PathPoint {
 };
 
 /// Closed form on a segment: with s = τ − t0, V_h = V cos γ, χ = χ0 + κ V_h s;
-/// x = x0 + (sin χ − sin χ0)/κ, y = y0 − (cos χ − cos χ0)/κ (κ ≠ 0), else straight; z = z0 − V sin γ s.
+/// x = x0 + (sin χ − sin χ0)/κ, y = y0 − (cos χ − cos χ0)/κ (κ ≠ 0), else straight; z = z0 − V sin
+/// γ s.
 PathPoint evaluate(const Segment& s, double V, double tau);
 
 /// Samples a path that starts at `p0` with course `chi0` and lasts at least `min_duration_s` of

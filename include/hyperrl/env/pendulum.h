@@ -1,7 +1,7 @@
-// Pendulum-v1 (Gymnasium classic_control/pendulum.py) as a VecEnv: the swing-up sanity task for PPO.
-// Dynamics, reward, observation, initial-state ranges and the 200-step time limit are gym's exactly
-// (state in double, observation and reward in float32 as gym/SB3 store them); only the random
-// generator differs (each episode draws from hyperrl::Rng keyed by (seed, episode index)).
+// Pendulum-v1 (Gymnasium classic_control/pendulum.py) as a VecEnv: the swing-up sanity task for
+// PPO. Dynamics, reward, observation, initial-state ranges and the 200-step time limit are gym's
+// exactly (state in double, observation and reward in float32 as gym/SB3 store them); only the
+// random generator differs (each episode draws from hyperrl::Rng keyed by (seed, episode index)).
 #pragma once
 
 #include <cstdint>

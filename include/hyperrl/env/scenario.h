@@ -18,7 +18,12 @@ enum class Scenario : int32_t { kNominal = 0, kStuckStart = 1, kStuckOnset = 2, 
 std::string to_string(Scenario s);
 
 /// Failed actuator in λ order (-1: none).
-enum FailActuator : int32_t { kFailNone = -1, kFailRightAileron = 0, kFailLeftAileron = 1, kFailRudder = 2 };
+enum FailActuator : int32_t {
+  kFailNone = -1,
+  kFailRightAileron = 0,
+  kFailLeftAileron = 1,
+  kFailRudder = 2
+};
 /// "none", "right_aileron", "left_aileron", "rudder".
 std::string actuator_name(int fail_actuator);
 /// The simulator actuator of a failed actuator (kActAr, kActAl, kActR).

@@ -1,5 +1,6 @@
-// Per-step episode traces as CSV (one format for `hyperrl simulate`, `fly` and `eval`'s worst cases):
-// time, path clock, true state, command, reference, air data, path error, λ, gusts, wind, Δ_C, reward.
+// Per-step episode traces as CSV (one format for `hyperrl simulate`, `fly` and `eval`'s worst
+// cases): time, path clock, true state, command, reference, air data, path error, λ, gusts, wind,
+// Δ_C, reward.
 #pragma once
 
 #include <string>

@@ -1,6 +1,6 @@
-// The batched-environment interface that PPO drives (EnvPool style): the environment writes its rows
-// into buffers it does not own. The rl layer allocates them as float32 torch tensors once and passes
-// their data pointers, so nothing is allocated per step. Plain C++: no torch here.
+// The batched-environment interface that PPO drives (EnvPool style): the environment writes its
+// rows into buffers it does not own. The rl layer allocates them as float32 torch tensors once and
+// passes their data pointers, so nothing is allocated per step. Plain C++: no torch here.
 #pragma once
 
 #include <cstdint>
@@ -23,16 +23,16 @@ struct StepOutputs {
 
 /// Summary of one finished episode.
 struct EpisodeInfo {
-  int64_t row = 0;          // env row it ran in
-  int64_t index = 0;        // episode index (the key of its random stream)
-  double ep_return = 0.0;   // undiscounted sum of rewards
-  int64_t length = 0;       // steps
-  double mpe = 0.0;         // mean path error, m (0 where the task has no path)
-  double maxpe = 0.0;       // max path error, m
-  std::string cause;        // "time_limit", "path_error", "nonfinite", "airspeed", ...
-  std::string scenario;     // "nominal", "stuck_start", "stuck_onset", "flutter", ...
-  std::string actuator;     // "none", "right_aileron", "left_aileron", "rudder"
-  double lam_bar = 0.0;     // stuck value (or flutter centre), fraction of saturation
+  int64_t row = 0;         // env row it ran in
+  int64_t index = 0;       // episode index (the key of its random stream)
+  double ep_return = 0.0;  // undiscounted sum of rewards
+  int64_t length = 0;      // steps
+  double mpe = 0.0;        // mean path error, m (0 where the task has no path)
+  double maxpe = 0.0;      // max path error, m
+  std::string cause;       // "time_limit", "path_error", "nonfinite", "airspeed", ...
+  std::string scenario;    // "nominal", "stuck_start", "stuck_onset", "flutter", ...
+  std::string actuator;    // "none", "right_aileron", "left_aileron", "rudder"
+  double lam_bar = 0.0;    // stuck value (or flutter centre), fraction of saturation
 };
 
 /// N environments stepped together. step() takes actions [N, act_dim] as sampled (unclipped);

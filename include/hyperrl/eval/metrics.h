@@ -12,15 +12,15 @@ namespace hyperrl::eval {
 
 /// One evaluated episode.
 struct EpisodeRecord {
-  std::string policy;    // policy label (run or file name)
-  std::string protocol;  // "static", "flutter", "nominal"
-  int64_t episode = 0;   // episode index within the protocol's fixed set
-  std::string actuator;  // "right_aileron", "left_aileron", "rudder", "none"
-  double lam_bar = 0.0;  // stuck value or flutter centre, fraction of saturation
-  double mpe = 0.0;      // mean path error, m
-  double maxpe = 0.0;    // max path error, m
-  bool diverged = false; // non-finite state or airspeed out of range before the time limit
-  std::string cause;     // termination cause ("time_limit", "nonfinite", "airspeed", ...)
+  std::string policy;     // policy label (run or file name)
+  std::string protocol;   // "static", "flutter", "nominal"
+  int64_t episode = 0;    // episode index within the protocol's fixed set
+  std::string actuator;   // "right_aileron", "left_aileron", "rudder", "none"
+  double lam_bar = 0.0;   // stuck value or flutter centre, fraction of saturation
+  double mpe = 0.0;       // mean path error, m
+  double maxpe = 0.0;     // max path error, m
+  bool diverged = false;  // non-finite state or airspeed out of range before the time limit
+  std::string cause;      // termination cause ("time_limit", "nonfinite", "airspeed", ...)
 };
 
 /// Running mean and maximum of a path-error series (MPE, MaxPE).

@@ -27,8 +27,8 @@ class Policy {
   std::string label_;
 };
 
-/// Loads a policy from a run directory, a weights file (nn::save_weights) or an exported TorchScript
-/// file (.pt). Throws hyperrl::CheckpointError when nothing loadable is found.
+/// Loads a policy from a run directory, a weights file (nn::save_weights) or an exported
+/// TorchScript file (.pt). Throws hyperrl::CheckpointError when nothing loadable is found.
 std::unique_ptr<Policy> load_policy(const std::string& path);
 /// The label a policy file or run directory gets in every table: the directory name, or the file
 /// name without `.pt`, `.weights` or `.weights.bin`.
@@ -54,7 +54,8 @@ std::vector<EpisodeRecord> run_protocol(Policy& policy, const env::EnvConfig& cf
                                         const ProtocolOptions& opt, const Progress& progress = {});
 
 /// Flies `episode` (one episode, e.g. opt.episodes.single(k)) alone and writes its per-step history
-/// (time, state, command, reference, λ, wind, path error) as CSV. Returns the number of steps written.
+/// (time, state, command, reference, λ, wind, path error) as CSV. Returns the number of steps
+/// written.
 int64_t write_trace(Policy& policy, const env::EnvConfig& cfg, const env::EpisodeSet& episode,
                     const std::string& path);
 

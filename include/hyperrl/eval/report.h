@@ -34,14 +34,14 @@ RunFacts run_facts(const std::string& run_dir);
 /// Tables from run facts and evaluated episodes (records may hold several seeds per variant: each
 /// cell is then the mean over seeds, followed by the min–max range in brackets).
 struct Report {
-  std::string table1_md, table1_csv;     // Table I pooled over seeds (pool_seeds), per variant
-  std::string seeds_md, seeds_csv;       // seed spread of the all-actuator MaxPE (seed_spread_*)
-  std::string fig2_csv;                  // Fig. 2 data (MaxPE per actuator and λ̄) pooled over seeds
-  std::string table2_md, table2_csv;     // HC vs non-HC under rudder failures
-  std::string table3_md, table3_csv;     // LoRA ranks under rudder failures, with Lipschitz bounds
-  std::string table4_md, table4_csv;     // parameters, actor FLOPs, training time per iteration
+  std::string table1_md, table1_csv;  // Table I pooled over seeds (pool_seeds), per variant
+  std::string seeds_md, seeds_csv;    // seed spread of the all-actuator MaxPE (seed_spread_*)
+  std::string fig2_csv;               // Fig. 2 data (MaxPE per actuator and λ̄) pooled over seeds
+  std::string table2_md, table2_csv;  // HC vs non-HC under rudder failures
+  std::string table3_md, table3_csv;  // LoRA ranks under rudder failures, with Lipschitz bounds
+  std::string table4_md, table4_csv;  // parameters, actor FLOPs, training time per iteration
   std::string lipschitz_md, lipschitz_csv;
-  std::vector<std::string> warnings;     // e.g. a run without episodes in the eval outputs
+  std::vector<std::string> warnings;  // e.g. a run without episodes in the eval outputs
 };
 Report make_report(const std::vector<RunFacts>& runs, const std::vector<EpisodeRecord>& records);
 

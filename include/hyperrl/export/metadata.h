@@ -1,5 +1,6 @@
 // The deployment metadata of the flight task (SPEC §3): observation names and scales and the action
-// scaling s = (δE_sat, δA_sat, δR_sat, n_max/2), taken from the environment config and the airframe.
+// scaling s = (δE_sat, δA_sat, δR_sat, n_max/2), taken from the environment config and the
+// airframe.
 #pragma once
 
 #include <string>
@@ -14,7 +15,8 @@ namespace hyperrl::exporter {
 ExportMetadata flight_metadata(const env::EnvConfig& env, const sim::Aircraft& aircraft);
 
 /// The same, loading the env: section of `env_file` ("" for the defaults) and its aircraft file
-/// (`aircraft_file` overrides env.aircraft when not empty). Throws config::ConfigError / hyperrl::Error.
+/// (`aircraft_file` overrides env.aircraft when not empty). Throws config::ConfigError /
+/// hyperrl::Error.
 ExportMetadata flight_metadata(const std::string& env_file, const std::string& aircraft_file = "");
 
 }  // namespace hyperrl::exporter

@@ -1,8 +1,8 @@
 // Deployment artefacts of a trained actor (SPEC §7): a TorchScript module built in C++
 // (register_parameter + define(), loadable by torch::jit::load and Python's torch.jit.load) with
-// forward(obs [B, obs], lam [B, lam]) -> action mean [B, act], plus a plain float32 weights file and a
-// JSON description beside it, so the model outlives TorchScript.
-// (Namespace hyperrl::exporter: `export` is a C++ keyword.)
+// forward(obs [B, obs], lam [B, lam]) -> action mean [B, act], plus a plain float32 weights file
+// and a JSON description beside it, so the model outlives TorchScript. (Namespace
+// hyperrl::exporter: `export` is a C++ keyword.)
 #pragma once
 
 #include <torch/csrc/jit/api/module.h>
@@ -25,8 +25,8 @@ struct ExportMetadata {
   std::vector<double> obs_scales;         // [obs] raw entry / scale, then clipped to [-1, 1]
   std::vector<std::string> lam_names;     // [lam] failure-vector entry names
   std::vector<std::string> action_names;  // [act] action entry names
-  std::vector<double> action_scales;      // [act] s: δ_cmd = δ_ref + clip(a, -1, 1) ⊙ s (SI units)
-  std::string source;                     // where the weights came from (run dir, checkpoint)
+  std::vector<double> action_scales;  // [act] s: δ_cmd = δ_ref + clip(a, -1, 1) ⊙ s (SI units)
+  std::string source;                 // where the weights came from (run dir, checkpoint)
 };
 
 /// SPEC §3 names for the CZ-150 task (dims {34, 6, 4}); generic names ("obs0", ...) otherwise.

@@ -1,6 +1,7 @@
-// The actor-critic policies of the paper (§III-A, §IV-A): MLP, FiLM and LoRA(n_r) hypernetwork actors
-// with plain or hyper-conditioned (+HC) critics, a diagonal Gaussian with a state-independent log-std,
-// SB3's initialisation, and weight files. SPEC §4. Layers live in nn/layers.h.
+// The actor-critic policies of the paper (§III-A, §IV-A): MLP, FiLM and LoRA(n_r) hypernetwork
+// actors with plain or hyper-conditioned (+HC) critics, a diagonal Gaussian with a
+// state-independent log-std, SB3's initialisation, and weight files. SPEC §4. Layers live in
+// nn/layers.h.
 #pragma once
 
 #include <torch/nn/module.h>
@@ -30,7 +31,8 @@ torch::Tensor gaussian_log_prob(const torch::Tensor& mean, const torch::Tensor& 
 /// Entropy of the diagonal Gaussian, summed over dims: log_std [act] -> scalar.
 torch::Tensor gaussian_entropy(const torch::Tensor& log_std);
 
-/// Base of every policy. obs [B, dims.obs], lam [B, dims.lam] (lam may be undefined when dims.lam = 0).
+/// Base of every policy. obs [B, dims.obs], lam [B, dims.lam] (lam may be undefined when dims.lam =
+/// 0).
 class ActorCriticImpl : public torch::nn::Module {
  public:
   ActorCriticImpl(ModelConfig cfg, Dims dims);
@@ -69,13 +71,15 @@ std::shared_ptr<ActorCriticImpl> make_actor_critic(const ModelConfig& cfg, const
 
 /// Weight files: a pickled dict {format, architecture, model_yaml, dims, tensors: {name: tensor}}
 /// holding every named parameter and buffer. Python reads it with torch.load(path).
-/// Save writes atomically (temporary file + rename). Throws hyperrl::CheckpointError on I/O failure.
+/// Save writes atomically (temporary file + rename). Throws hyperrl::CheckpointError on I/O
+/// failure.
 void save_weights(ActorCriticImpl& model, const std::string& path);
 /// The same as bytes (for embedding in a checkpoint).
 std::vector<char> serialize_weights(ActorCriticImpl& model);
 
-/// Copies the weights from a file into `model`. A missing, truncated or corrupt file, an architecture
-/// or dims mismatch, a missing tensor or a shape mismatch throws hyperrl::CheckpointError.
+/// Copies the weights from a file into `model`. A missing, truncated or corrupt file, an
+/// architecture or dims mismatch, a missing tensor or a shape mismatch throws
+/// hyperrl::CheckpointError.
 void load_weights(ActorCriticImpl& model, const std::string& path);
 void deserialize_weights(ActorCriticImpl& model, const std::vector<char>& bytes,
                          const std::string& what = "<bytes>");

@@ -14,8 +14,8 @@ namespace hyperrl::nn {
 /// out [B, act]. A row's result does not depend on B or on the other rows.
 ///
 /// The hypernetwork conditioning of each distinct λ row is computed once and cached (λ takes a few
-/// values per batch); the cache is cleared by set_weights. Not thread-safe: give every worker thread
-/// its own copy (copies share the weights, each has its own scratch and cache).
+/// values per batch); the cache is cleared by set_weights. Not thread-safe: give every worker
+/// thread its own copy (copies share the weights, each has its own scratch and cache).
 class FastActor {
  public:
   FastActor();

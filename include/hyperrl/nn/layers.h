@@ -15,12 +15,12 @@
 namespace hyperrl::nn {
 
 /// y = x Wᵀ + b, W [out, in]. With spectral_norm, W is replaced by W / σ(W), σ estimated by power
-/// iteration with persistent buffers sn_u [out], sn_v [in]: one iteration per forward while training
-/// with grad mode on (as torch.nn.utils.spectral_norm), none otherwise.
+/// iteration with persistent buffers sn_u [out], sn_v [in]: one iteration per forward while
+/// training with grad mode on (as torch.nn.utils.spectral_norm), none otherwise.
 struct SnLinearOptions {
   SnLinearOptions(int in, int out) : in_(in), out_(out) {}
-  TORCH_ARG(int, in);                    // input features
-  TORCH_ARG(int, out);                   // output features
+  TORCH_ARG(int, in);   // input features
+  TORCH_ARG(int, out);  // output features
   TORCH_ARG(bool, spectral_norm) = false;
 };
 
@@ -64,9 +64,12 @@ TORCH_MODULE(HyperTrunk);
 
 /// The main network in = h_0 -> hidden... -> out, tanh on the hidden layers, conditioned per row:
 ///   plain: no conditioning;
-///   film:  h_{l+1} = tanh(s_l ⊙ (W_l h_l + b_l) + t_l), modulation [B, 2·Σhidden] = [s_0, t_0, s_1, t_1, ...]
-///          with s = 1 + 0.1 p_scale, t = 0.1 p_shift (film_modulation() builds it from the head output);
-///   lora:  h_{l+1} = tanh(h_l W_lᵀ + b_l + ((h_l V_l) ⊙ r_l) U_lᵀ), modulation [B, L·n_r] = [r_0, r_1, ...]
+///   film:  h_{l+1} = tanh(s_l ⊙ (W_l h_l + b_l) + t_l), modulation [B, 2·Σhidden] = [s_0, t_0,
+///   s_1, t_1, ...]
+///          with s = 1 + 0.1 p_scale, t = 0.1 p_shift (film_modulation() builds it from the head
+///          output);
+///   lora:  h_{l+1} = tanh(h_l W_lᵀ + b_l + ((h_l V_l) ⊙ r_l) U_lᵀ), modulation [B, L·n_r] = [r_0,
+///   r_1, ...]
 ///          with r = head / n_r (lora_modulation()). Never forms per-row weight matrices.
 struct MainNetOptions {
   MainNetOptions(int in, std::vector<int> hidden, int out)
@@ -93,10 +96,10 @@ class MainNetImpl : public torch::nn::Module {
   void reset(double out_gain, bool zero_u);
 
   MainNetOptions options;
-  std::vector<SnLinear> layers;        // hidden layers then the output layer
+  std::vector<SnLinear> layers;       // hidden layers then the output layer
   std::vector<torch::Tensor> lora_u;  // U_l [hidden_l, n_r]
   std::vector<torch::Tensor> lora_v;  // V_l [in_l, n_r]
-  torch::Tensor film_offset;          // [modulation_dim]: 1 at scale entries, 0 at shift (not saved)
+  torch::Tensor film_offset;  // [modulation_dim]: 1 at scale entries, 0 at shift (not saved)
 };
 TORCH_MODULE(MainNet);
 

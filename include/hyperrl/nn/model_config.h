@@ -1,6 +1,7 @@
-// The `model:` config section and the architecture facts derived from it without building a network:
-// parameter counts (ours and SB3-equivalent, the paper's Table IV), actor FLOPs, the training λ grid.
-// Reference: paper §III-A (FiLM, LoRA), §IV-A (architectures), Table IV; SPEC §4, §6. No torch here.
+// The `model:` config section and the architecture facts derived from it without building a
+// network: parameter counts (ours and SB3-equivalent, the paper's Table IV), actor FLOPs, the
+// training λ grid. Reference: paper §III-A (FiLM, LoRA), §IV-A (architectures), Table IV; SPEC §4,
+// §6. No torch here.
 #pragma once
 
 #include <cstdint>
@@ -15,22 +16,24 @@ namespace hyperrl::nn {
 
 /// YAML section `model:`. Selects the actor-critic architecture.
 struct ModelConfig {
-  std::string kind = "mlp";            // mlp | film | lora
-  int lora_rank = 16;                  // n_r, LoRA adaptation rank, >= 1 (kind lora only)
-  bool hyper_critic = false;           // +HC: the critic is conditioned by the same trunk (film/lora)
-  bool spectral_norm = false;          // spectral normalisation of the main networks' hidden layers
+  std::string kind = "mlp";    // mlp | film | lora
+  int lora_rank = 16;          // n_r, LoRA adaptation rank, >= 1 (kind lora only)
+  bool hyper_critic = false;   // +HC: the critic is conditioned by the same trunk (film/lora)
+  bool spectral_norm = false;  // spectral normalisation of the main networks' hidden layers
   std::vector<int> hidden = {64, 64};  // main-network hidden widths (actor and critic), each >= 1
   int hyper_hidden = 32;               // hypernetwork trunk width (two tanh layers), >= 1
   double log_std_init = 0.0;           // initial log standard deviation of the Gaussian policy
   bool lora_zero_u = true;             // LoRA U = 0 at init (the policy starts as the base network)
-  double hyper_head_gain = 1.4142135623730951;  // orthogonal gain of the hypernetwork heads (SB3: √2)
-  bool dedup_lambda = true;            // run the hypernetwork once per distinct λ row of a batch
-  int dedup_min_batch = 64;            // ... only for batches at least this large (rows), >= 1
+  double hyper_head_gain =
+      1.4142135623730951;    // orthogonal gain of the hypernetwork heads (SB3: √2)
+  bool dedup_lambda = true;  // run the hypernetwork once per distinct λ row of a batch
+  int dedup_min_batch = 64;  // ... only for batches at least this large (rows), >= 1
 
   void visit(config::Visitor& v);
 };
 
-/// Input/output sizes. The CZ-150 task is {34, 6, 4}; Pendulum uses {3, 0, 1} (lam 0: kind mlp only).
+/// Input/output sizes. The CZ-150 task is {34, 6, 4}; Pendulum uses {3, 0, 1} (lam 0: kind mlp
+/// only).
 struct Dims {
   int obs = 34;  // observation entries (normalised to [-1, 1])
   int lam = 6;   // failure-vector entries
@@ -39,8 +42,9 @@ struct Dims {
 
 /// Parameter counts of one actor-critic.
 struct ParamCount {
-  int64_t real = 0;            // trainable parameters of our module (log_std included)
-  int64_t sb3_equivalent = 0;  // plus SB3's unused heads: Linear(obs+lam, act), and Linear(obs+lam, 1) with +HC
+  int64_t real = 0;  // trainable parameters of our module (log_std included)
+  int64_t sb3_equivalent =
+      0;  // plus SB3's unused heads: Linear(obs+lam, act), and Linear(obs+lam, 1) with +HC
 };
 
 /// Throws hyperrl::Error when the config cannot be built with these dims (unknown kind, lam 0 for a
@@ -55,7 +59,8 @@ ParamCount count_parameters(const ModelConfig& cfg, const Dims& dims);
 /// and activations are not counted (they are < 2 % here). See docs/assumptions.md.
 int64_t actor_flops(const ModelConfig& cfg, const Dims& dims);
 
-/// Short architecture name: "mlp", "film", "film_hc", "lora16", "lora16_hc" (+ "_sn" with spectral norm).
+/// Short architecture name: "mlp", "film", "film_hc", "lora16", "lora16_hc" (+ "_sn" with spectral
+/// norm).
 std::string architecture_name(const ModelConfig& cfg);
 
 /// Failure vectors λ = [fail, val] x (right aileron, left aileron, rudder) of a grid: the nominal

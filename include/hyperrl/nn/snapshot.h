@@ -21,8 +21,8 @@ struct Matrix {
 
 /// y = W x + b.
 struct Dense {
-  Matrix w;               // [out, in]; with spectral norm, the normalised weight W / σ
-  std::vector<float> b;   // [out]
+  Matrix w;              // [out, in]; with spectral norm, the normalised weight W / σ
+  std::vector<float> b;  // [out]
   int in() const { return w.cols; }
   int out() const { return w.rows; }
 };
@@ -48,7 +48,7 @@ struct ActorSnapshot {
   std::vector<Matrix> lora_v;  // per hidden layer: V_l [in_l, n_r]
   std::vector<float> log_std;  // [act] state-independent log standard deviation
   int dedup_min_batch = 0;     // batches of at least this many rows run the hypernetwork once per
-                               // distinct λ row (0: never); exported so TorchScript computes the same
+                            // distinct λ row (0: never); exported so TorchScript computes the same
 
   /// Hypernetwork conditioning c(λ) (the head output, before the 0.1 or 1/n_r scaling) for one λ,
   /// evaluated in double. Empty for mlp.

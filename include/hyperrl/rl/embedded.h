@@ -6,7 +6,8 @@
 
 namespace hyperrl::rl {
 
-/// The text of experiments/<name>.yaml as it was at build time ("quick", "pendulum"); null if unknown.
+/// The text of experiments/<name>.yaml as it was at build time ("quick", "pendulum"); null if
+/// unknown.
 const char* embedded_experiment(const std::string& name);
 
 }  // namespace hyperrl::rl

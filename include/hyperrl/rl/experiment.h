@@ -15,12 +15,12 @@ namespace hyperrl::rl {
 
 /// `run:` section: identity, seeding and threads of one training run.
 struct RunConfig {
-  std::string name = "quick";      // run name; the run directory is out_dir/name
-  std::string out_dir = "runs";    // parent folder of run directories
-  int64_t seed = 1;                // run seed: env episodes, network init and sampling derive from it
-  int threads = 2;                 // environment worker threads (1..64)
-  int torch_threads = 1;           // torch intra-op threads (1..64); never oversubscribe with workers
-  std::string task = "flight";     // flight (the CZ-150 path-following env) | pendulum (sanity task)
+  std::string name = "quick";    // run name; the run directory is out_dir/name
+  std::string out_dir = "runs";  // parent folder of run directories
+  int64_t seed = 1;              // run seed: env episodes, network init and sampling derive from it
+  int threads = 2;               // environment worker threads (1..64)
+  int torch_threads = 1;         // torch intra-op threads (1..64); never oversubscribe with workers
+  std::string task = "flight";   // flight (the CZ-150 path-following env) | pendulum (sanity task)
 
   void visit(config::Visitor& v) {
     v.field("name", name, config::non_empty());

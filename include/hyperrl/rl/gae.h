@@ -1,7 +1,8 @@
 // Generalised advantage estimation (Schulman et al. 2016) exactly as Stable-Baselines3's
-// RolloutBuffer.compute_returns_and_advantage: float32 arithmetic in the same operation order, so the
-// results match SB3 bitwise. Time-limit bootstrapping is folded into the rewards beforehand
-// (reward += γ V(final_obs) on truncated steps, SB3's OnPolicyAlgorithm.collect_rollouts). Plain C++.
+// RolloutBuffer.compute_returns_and_advantage: float32 arithmetic in the same operation order, so
+// the results match SB3 bitwise. Time-limit bootstrapping is folded into the rewards beforehand
+// (reward += γ V(final_obs) on truncated steps, SB3's OnPolicyAlgorithm.collect_rollouts). Plain
+// C++.
 #pragma once
 
 #include <cstdint>
@@ -20,9 +21,10 @@ void compute_gae(int64_t T, int64_t N, const float* rewards, const float* values
                  float* advantages, float* returns);
 
 /// SB3's time-limit bootstrap: rewards[idx[j]] += γ · final_values[j] in float32 (γ rounded to
-/// float32, as a float32 tensor times a Python float is), for the n truncated (not terminated) steps.
-void add_time_limit_bootstrap(float* rewards, const int64_t* idx, const float* final_values, int64_t n,
-                              double gamma);
+/// float32, as a float32 tensor times a Python float is), for the n truncated (not terminated)
+/// steps.
+void add_time_limit_bootstrap(float* rewards, const int64_t* idx, const float* final_values,
+                              int64_t n, double gamma);
 
 /// SB3's explained_variance: 1 − Var[y_true − y_pred] / Var[y_true]; NaN when Var[y_true] = 0.
 /// Accumulated in double.

@@ -1,7 +1,7 @@
-// The PPO update of Stable-Baselines3 (ppo/ppo.py, PPO.train, SB3 2.x): clipped surrogate, value MSE
-// with optional value clipping, entropy term, per-minibatch advantage normalisation, Adam (eps 1e-5),
-// global gradient-norm clipping (torch.nn.utils.clip_grad_norm_) and the per-minibatch target-KL
-// stop taken before the optimiser step. SPEC §5.
+// The PPO update of Stable-Baselines3 (ppo/ppo.py, PPO.train, SB3 2.x): clipped surrogate, value
+// MSE with optional value clipping, entropy term, per-minibatch advantage normalisation, Adam (eps
+// 1e-5), global gradient-norm clipping (torch.nn.utils.clip_grad_norm_) and the per-minibatch
+// target-KL stop taken before the optimiser step. SPEC §5.
 #pragma once
 
 #include <torch/types.h>
@@ -35,11 +35,11 @@ struct RolloutTensors {
 
 /// Coefficients of the PPO objective.
 struct LossOptions {
-  double clip_range = 0.2;         // surrogate clip ε
-  double clip_range_vf = 0.0;      // value clip; 0 = off
-  double ent_coef = 0.0;           // entropy coefficient
-  double vf_coef = 0.5;            // value-loss coefficient
-  bool normalize_advantage = true; // per-minibatch (A − mean) / (std + 1e-8), only when M > 1
+  double clip_range = 0.2;          // surrogate clip ε
+  double clip_range_vf = 0.0;       // value clip; 0 = off
+  double ent_coef = 0.0;            // entropy coefficient
+  double vf_coef = 0.5;             // value-loss coefficient
+  bool normalize_advantage = true;  // per-minibatch (A − mean) / (std + 1e-8), only when M > 1
 };
 
 /// The loss of one minibatch and its logged terms (scalars; loss carries the graph).
@@ -94,7 +94,8 @@ class PpoLearner {
 
   /// n_epochs passes over `data` in minibatches of batch_size taken in the order `permute` gives
   /// (the last minibatch of an epoch may be smaller, as in SB3). `progress_remaining` sets the lr.
-  UpdateStats update(const RolloutTensors& data, double progress_remaining, const Permutation& permute);
+  UpdateStats update(const RolloutTensors& data, double progress_remaining,
+                     const Permutation& permute);
 
   /// One minibatch: loss, KL check, backward, clip, Adam step. Returns false (no step taken) when
   /// the target-KL stop fires. Terms of the minibatch go to `terms` either way.

@@ -14,25 +14,25 @@ namespace hyperrl::rl {
 
 /// YAML section `ppo:`.
 struct PpoConfig {
-  int n_envs = 64;                    // environments stepped together (rows of the VecEnv), >= 1
-  int n_steps = 64;                   // steps per env per rollout; rollout = n_envs * n_steps samples
-  int batch_size = 1024;              // minibatch size (samples), >= 2
-  int n_epochs = 5;                   // passes over the rollout per update
-  double lr = 3e-4;                   // Adam learning rate (initial value for lr_schedule linear)
+  int n_envs = 64;        // environments stepped together (rows of the VecEnv), >= 1
+  int n_steps = 64;       // steps per env per rollout; rollout = n_envs * n_steps samples
+  int batch_size = 1024;  // minibatch size (samples), >= 2
+  int n_epochs = 5;       // passes over the rollout per update
+  double lr = 3e-4;       // Adam learning rate (initial value for lr_schedule linear)
   std::string lr_schedule = "constant";  // constant | linear (lr * remaining fraction, SB3)
-  double adam_eps = 1e-5;             // Adam epsilon (SB3 PPO: 1e-5)
-  double gamma = 0.99;                // discount, (0, 1]
-  double gae_lambda = 0.95;           // GAE λ, [0, 1]
-  double clip_range = 0.2;            // surrogate clip ε, > 0
-  double clip_range_vf = 0.0;         // value clip; 0 = off (SB3's None)
-  double ent_coef = 0.0;              // entropy coefficient
-  double vf_coef = 0.5;               // value-loss coefficient
-  double max_grad_norm = 0.5;         // global gradient-norm clip, > 0
-  double target_kl = 0.0;             // early stop at approx_kl > 1.5 target_kl; 0 = off (SB3's None)
-  bool normalize_advantage = true;    // per-minibatch (std + 1e-8), SB3
+  double adam_eps = 1e-5;                // Adam epsilon (SB3 PPO: 1e-5)
+  double gamma = 0.99;                   // discount, (0, 1]
+  double gae_lambda = 0.95;              // GAE λ, [0, 1]
+  double clip_range = 0.2;               // surrogate clip ε, > 0
+  double clip_range_vf = 0.0;            // value clip; 0 = off (SB3's None)
+  double ent_coef = 0.0;                 // entropy coefficient
+  double vf_coef = 0.5;                  // value-loss coefficient
+  double max_grad_norm = 0.5;            // global gradient-norm clip, > 0
+  double target_kl = 0.0;           // early stop at approx_kl > 1.5 target_kl; 0 = off (SB3's None)
+  bool normalize_advantage = true;  // per-minibatch (std + 1e-8), SB3
   int64_t total_timesteps = 1000000;  // env steps to train for (all envs together)
   int eval_every = 10;                // iterations between evaluations on the fixed set; 0 = never
-  int checkpoint_every = 10;          // iterations between checkpoints (and at the end); 0 = end only
+  int checkpoint_every = 10;  // iterations between checkpoints (and at the end); 0 = end only
   std::string rollout_inference = "fast";  // fast: plain-C++ snapshot forward; torch: torch forward
 
   void visit(config::Visitor& v);

@@ -1,5 +1,5 @@
-// The PPO training loop in CleanRL's shape (collect, GAE, update, log) with SB3's semantics, the run
-// directory (resolved config, progress.csv, checkpoints, weights) and exact resume. SPEC §5.
+// The PPO training loop in CleanRL's shape (collect, GAE, update, log) with SB3's semantics, the
+// run directory (resolved config, progress.csv, checkpoints, weights) and exact resume. SPEC §5.
 // The header is torch-free: the model is only forward-declared.
 #pragma once
 
@@ -38,10 +38,11 @@ struct IterationLog {
   double termination_rate = 0.0;  // fraction of them that terminated (not time limit)
   double policy_gradient_loss = 0.0, value_loss = 0.0, entropy_loss = 0.0, approx_kl = 0.0,
          clip_fraction = 0.0, loss = 0.0, explained_variance = 0.0, std = 0.0, learning_rate = 0.0;
-  int64_t n_updates = 0;          // epochs run so far
-  double rollout_s = 0.0;         // env stepping (incl. episode bookkeeping), s
-  double inference_s = 0.0;       // per-step policy forward + sampling, and the batched value/log-prob pass, s
-  double gae_s = 0.0;             // GAE + flattening, s
+  int64_t n_updates = 0;   // epochs run so far
+  double rollout_s = 0.0;  // env stepping (incl. episode bookkeeping), s
+  double inference_s =
+      0.0;             // per-step policy forward + sampling, and the batched value/log-prob pass, s
+  double gae_s = 0.0;  // GAE + flattening, s
   double update_s = 0.0;          // PPO update, s
   double eval_maxpe_mean = 0.0;   // mean MaxPE on the fixed evaluation set (NaN if not evaluated)
   double eval_mpe_mean = 0.0;     // mean MPE there (NaN if not evaluated)
@@ -52,8 +53,8 @@ struct IterationLog {
 std::unique_ptr<env::VecEnv> make_env(const ExperimentConfig& cfg);
 
 /// Sets torch intra-op threads (run.torch_threads) and one inter-op thread, once per process, and
-/// logs both with the worker count; also raises glibc's mmap/trim thresholds so large tensor buffers
-/// are reused instead of re-mapped. Call before any torch work.
+/// logs both with the worker count; also raises glibc's mmap/trim thresholds so large tensor
+/// buffers are reused instead of re-mapped. Call before any torch work.
 void configure_threads(const RunConfig& run);
 
 /// The config stored in a checkpoint, with `overrides` ("ppo.total_timesteps=2e6") applied.
@@ -64,7 +65,8 @@ class Trainer {
  public:
   /// A new run on `env` (null: make_env(cfg)). Seeds torch's generator (network init) with
   /// run.seed; sampling and shuffling use hyperrl::Rng streams of run.seed.
-  Trainer(ExperimentConfig cfg, std::unique_ptr<env::VecEnv> env = nullptr, TrainerOptions opts = {});
+  Trainer(ExperimentConfig cfg, std::unique_ptr<env::VecEnv> env = nullptr,
+          TrainerOptions opts = {});
   ~Trainer();
   Trainer(const Trainer&) = delete;
   Trainer& operator=(const Trainer&) = delete;
@@ -75,7 +77,8 @@ class Trainer {
 
   /// True once total_timesteps env steps have been collected.
   bool finished() const;
-  /// One iteration: collect n_steps × n_envs, GAE, update, log; evaluates and checkpoints on schedule.
+  /// One iteration: collect n_steps × n_envs, GAE, update, log; evaluates and checkpoints on
+  /// schedule.
   IterationLog iterate();
   /// Iterates until finished(), `max_iterations` more iterations (< 0: no limit) or `should_stop`
   /// returns true (checked between iterations), then writes the final checkpoint.pt and

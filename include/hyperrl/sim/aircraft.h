@@ -1,7 +1,8 @@
 // Aircraft parameters (a const model, MuJoCo's mjModel in spirit) for the Beard & McLain fixed-wing
 // structure with propeller speed as throttle state and split ailerons. Equations and parameter
 // meanings: ../shared/design/cz150_surrogate.md §2; files: configs/aircraft/*.yaml.
-// Conventions: SI units, angles in rad, propeller speed in rev/s, body axes x fwd / y right / z down.
+// Conventions: SI units, angles in rad, propeller speed in rev/s, body axes x fwd / y right / z
+// down.
 #pragma once
 
 #include <string>
@@ -38,10 +39,10 @@ struct AircraftParams {
 
   // aero_longitudinal (stability-axis lift/drag, body-axis pitch moment; per rad / per hat rate)
   double CL_0 = 0, CL_alpha = 0, CL_q = 0, CL_dE = 0;
-  double M_blend = 0;  // sigmoid stall-blend rate, -
-  double alpha0 = 0;   // stall-blend centre, rad
-  double CD_p = 0;     // parasitic drag, -
-  double e_oswald = 0; // Oswald efficiency, -
+  double M_blend = 0;   // sigmoid stall-blend rate, -
+  double alpha0 = 0;    // stall-blend centre, rad
+  double CD_p = 0;      // parasitic drag, -
+  double e_oswald = 0;  // Oswald efficiency, -
   double CD_q = 0, CD_dE = 0;
   double Cm_0 = 0, Cm_alpha = 0, Cm_q = 0, Cm_dE = 0;
   double Cm_dA_diff = 0;  // pitch per (dA_r - dA_l), 1/rad (paper: -0.02)
@@ -69,9 +70,9 @@ struct AircraftParams {
   double n_max = 0;        // rev/s
 
   // trim_reference
-  double V_nom = 0;                // nominal airspeed, m/s
-  std::vector<double> kappa_set;   // path curvatures of the primitives, 1/m
-  std::vector<double> gamma_set;   // flight-path angles of the primitives, rad
+  double V_nom = 0;               // nominal airspeed, m/s
+  std::vector<double> kappa_set;  // path curvatures of the primitives, 1/m
+  std::vector<double> gamma_set;  // flight-path angles of the primitives, rad
 
   // failure (paper III-B): stuck value = lambda_val * delta_sat
   std::vector<double> lambda_train;  // lambda_val set used in training, -
@@ -87,10 +88,10 @@ struct AircraftParams {
 /// Parameters plus the derived constants the equations need, computed once (Γ terms, AR, ...).
 struct Aircraft {
   AircraftParams p;
-  double AR = 0;                       // aspect ratio b^2/S, -
+  double AR = 0;  // aspect ratio b^2/S, -
   double G = 0, G1 = 0, G2 = 0, G3 = 0, G4 = 0, G5 = 0, G6 = 0, G7 = 0, G8 = 0;  // B&M Γ terms
-  double inv_Jyy = 0;                  // 1/Jyy, 1/(kg m^2)
-  double cos_eps_T = 0, sin_eps_T = 0; // thrust-line direction, -
+  double inv_Jyy = 0;                   // 1/Jyy, 1/(kg m^2)
+  double cos_eps_T = 0, sin_eps_T = 0;  // thrust-line direction, -
 
   Aircraft() = default;
   explicit Aircraft(const AircraftParams& params);

@@ -34,8 +34,8 @@ class BatchSim {
   /// Vector width the batch is padded to (8 doubles = one AVX-512 register).
   static constexpr std::size_t kLanes = 8;
 
-  /// N = rows aircraft. Initial state: every row flies straight ahead at u = V_nom, everything else 0;
-  /// commands 0; no wind, Δ_C, failure or delay.
+  /// N = rows aircraft. Initial state: every row flies straight ahead at u = V_nom, everything else
+  /// 0; commands 0; no wind, Δ_C, failure or delay.
   BatchSim(const Aircraft& aircraft, std::size_t rows, BatchOptions options = {});
   BatchSim(BatchSim&&) noexcept;
   BatchSim& operator=(BatchSim&&) noexcept;
@@ -54,21 +54,21 @@ class BatchSim {
   double* x[kStateSize];
 
   // ---- Inputs, held over a step, [padded_rows] each -----------------------------------------
-  double* cmd[kNumCommands];       // new command [dE rad, dA rad, dR rad, n rev/s], unclipped
-  double* cmd_prev[kNumCommands];  // previous command (acts for delay s); step() copies cmd here
-  double* wind[3];                 // inertial wind [north, east, down], m/s
-  double* delta_C[6];              // [ΔC_X, ΔC_Y, ΔC_Z, ΔC_l, ΔC_m, ΔC_n], -
-  double* stuck_mask[kNumActuators];   // 1.0 = actuator stuck, 0.0 = nominal (ActuatorIndex)
+  double* cmd[kNumCommands];          // new command [dE rad, dA rad, dR rad, n rev/s], unclipped
+  double* cmd_prev[kNumCommands];     // previous command (acts for delay s); step() copies cmd here
+  double* wind[3];                    // inertial wind [north, east, down], m/s
+  double* delta_C[6];                 // [ΔC_X, ΔC_Y, ΔC_Z, ΔC_l, ΔC_m, ΔC_n], -
+  double* stuck_mask[kNumActuators];  // 1.0 = actuator stuck, 0.0 = nominal (ActuatorIndex)
   double* stuck_value[kNumActuators];  // held deflection when stuck, rad (kActN: rev/s)
-  double* delay;                   // control delay d in [0, dt], s (used if control_delay)
+  double* delay;                       // control delay d in [0, dt], s (used if control_delay)
 
   // ---- Outputs after each step, [padded_rows] each ------------------------------------------
-  uint8_t* nonfinite;   // 1 if any state entry of the row is NaN or inf after the step
-  double* airspeed;     // V_r, m/s                  (outputs only)
-  double* alpha;        // angle of attack, rad      (outputs only)
-  double* beta;         // sideslip, rad             (outputs only)
-  double* f_body[3];    // specific force F/m, body axes (accelerometer), m/s^2 (outputs only)
-  double* v_ned[3];     // inertial velocity R_Ib [u v w], m/s (outputs only)
+  uint8_t* nonfinite;  // 1 if any state entry of the row is NaN or inf after the step
+  double* airspeed;    // V_r, m/s                  (outputs only)
+  double* alpha;       // angle of attack, rad      (outputs only)
+  double* beta;        // sideslip, rad             (outputs only)
+  double* f_body[3];   // specific force F/m, body axes (accelerometer), m/s^2 (outputs only)
+  double* v_ned[3];    // inertial velocity R_Ib [u v w], m/s (outputs only)
 
   /// Advances every row by dt: clips commands, holds stuck actuators at their value, integrates,
   /// flags non-finite rows, fills the outputs, and copies cmd into cmd_prev. With a pool the rows
@@ -85,7 +85,7 @@ class BatchSim {
   // ---- Row helpers (not for the hot loop) ---------------------------------------------------
   void set_state(std::size_t row, const StateVector& X);
   StateVector state(std::size_t row) const;
-  void set_command(std::size_t row, const Command& c);       // sets cmd and cmd_prev
+  void set_command(std::size_t row, const Command& c);  // sets cmd and cmd_prev
   Command command(std::size_t row) const;
   /// Sets wind, Δ_C and the failure of a row (stuck values are applied at the next step).
   void set_inputs(std::size_t row, const StepInputs& in);

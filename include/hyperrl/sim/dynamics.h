@@ -11,6 +11,7 @@
 namespace hyperrl::sim {
 
 /// Index of each entry of the 17-state vector X = [x(12), δ(5)].
+// clang-format off
 enum StateIndex : int {
   kPn = 0, kPe, kPd,      // NED position, m
   kU, kV, kW,             // body velocity, m/s
@@ -20,6 +21,7 @@ enum StateIndex : int {
   kN,                     // propeller speed actuator output, rev/s
   kStateSize
 };
+// clang-format on
 /// Index of each actuator within δ = [δE, δA_l, δA_r, δR, n] (state index = kDE + actuator).
 enum ActuatorIndex : int { kActE = 0, kActAl, kActAr, kActR, kActN, kNumActuators };
 /// Index of each command entry δ_cmd = [δE, δA, δR, n]; one aileron command drives both servos.
@@ -32,15 +34,15 @@ using CoeffVector = std::array<double, 6>;  // Δ_C = [ΔC_X, ΔC_Y, ΔC_Z, ΔC_
 
 /// Stuck actuators: a stuck actuator's state is held at `value` exactly and ignores commands.
 struct StuckSet {
-  std::array<bool, kNumActuators> stuck{};     // per ActuatorIndex
-  std::array<double, kNumActuators> value{};   // held deflection, rad (n: rev/s)
+  std::array<bool, kNumActuators> stuck{};    // per ActuatorIndex
+  std::array<double, kNumActuators> value{};  // held deflection, rad (n: rev/s)
 };
 
 /// Everything held constant over a step besides the command.
 struct StepInputs {
-  Vec3 wind_ned{};       // inertial wind, NED, m/s
-  CoeffVector delta_C{}; // additive coefficient perturbations, -
-  StuckSet stuck;        // failures
+  Vec3 wind_ned{};        // inertial wind, NED, m/s
+  CoeffVector delta_C{};  // additive coefficient perturbations, -
+  StuckSet stuck;         // failures
 };
 
 /// Air data and aerodynamic bookkeeping of one force evaluation.
@@ -81,8 +83,8 @@ void apply_stuck(StateVector& X, const StuckSet& stuck);
 StateVector rk4_step(const Aircraft& ac, const StateVector& X, const Command& cmd,
                      const StepInputs& in, double dt);
 
-/// The delayed step: `prev_cmd` acts for the first `delay` s (0 <= delay <= dt), `cmd` for the rest;
-/// two RK4 pieces of lengths delay and dt - delay.
+/// The delayed step: `prev_cmd` acts for the first `delay` s (0 <= delay <= dt), `cmd` for the
+/// rest; two RK4 pieces of lengths delay and dt - delay.
 StateVector rk4_step_delayed(const Aircraft& ac, const StateVector& X, const Command& prev_cmd,
                              const Command& cmd, const StepInputs& in, double dt, double delay);
 

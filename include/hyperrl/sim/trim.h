@@ -14,10 +14,10 @@ namespace hyperrl::sim {
 
 /// Which actuator is stuck during the trim (report §4.5 modes).
 enum class TrimMode {
-  kNominal,             // unknowns (α, φ, θ, δE, δA, δR, n), β = 0, δA_l = δA_r = δA
-  kStuckRightAileron,   // δA_r = stuck value; unknowns (α, φ, θ, δE, δA_l, δR, n), β = 0
-  kStuckLeftAileron,    // δA_l = stuck value; unknowns (α, φ, θ, δE, δA_r, δR, n), β = 0
-  kStuckRudder,         // δR = stuck value; unknowns (α, β, φ, θ, δE, δA, n)
+  kNominal,            // unknowns (α, φ, θ, δE, δA, δR, n), β = 0, δA_l = δA_r = δA
+  kStuckRightAileron,  // δA_r = stuck value; unknowns (α, φ, θ, δE, δA_l, δR, n), β = 0
+  kStuckLeftAileron,   // δA_l = stuck value; unknowns (α, φ, θ, δE, δA_r, δR, n), β = 0
+  kStuckRudder,        // δR = stuck value; unknowns (α, β, φ, θ, δE, δA, n)
 };
 /// "nominal", "right_aileron", "left_aileron", "rudder".
 std::string to_string(TrimMode mode);
@@ -34,28 +34,28 @@ struct TrimRequest {
 
 /// Solver settings and the acceptance criteria of report §4.1.
 struct TrimOptions {
-  double tolerance = 1e-12;      // Newton stops when max |residual| < tolerance
-  double accept = 1e-10;         // the trim is accepted when max |residual| < accept
-  int max_iterations = 60;       // per Newton solve
-  int continuation_steps = 8;    // steps from straight-and-level when a direct solve fails
-  bool check_validity = true;    // also require |β| <= max_beta and α < α0 − 4/M_blend
+  double tolerance = 1e-12;              // Newton stops when max |residual| < tolerance
+  double accept = 1e-10;                 // the trim is accepted when max |residual| < accept
+  int max_iterations = 60;               // per Newton solve
+  int continuation_steps = 8;            // steps from straight-and-level when a direct solve fails
+  bool check_validity = true;            // also require |β| <= max_beta and α < α0 − 4/M_blend
   double max_beta = 0.2617993877991494;  // 15°, the linear-β model's trust limit, rad
 };
 
 /// A trim and the reference quantities the environment needs.
 struct TrimResult {
   TrimRequest request;
-  StateVector x{};     // full 17-state at trim (ψ = 0, position 0; actuators at their trim values)
-  Command cmd{};       // trim command [δE, δA, δR, n]; a stuck surface's entry is its stuck value
+  StateVector x{};  // full 17-state at trim (ψ = 0, position 0; actuators at their trim values)
+  Command cmd{};    // trim command [δE, δA, δR, n]; a stuck surface's entry is its stuck value
   double alpha = 0, beta = 0, phi = 0, theta = 0;  // rad
-  double psi_dot = 0;          // κ V cos γ, rad/s
-  double chi_minus_psi = 0;    // course minus heading atan2(ṗ_e, ṗ_n) − ψ, rad
-  double thrust = 0;           // N
-  double torque = 0;           // N m
-  Vec3 specific_force{};       // F/m at trim, body axes, m/s^2
-  Vec3 velocity_ned{};         // inertial velocity, m/s
-  double residual = 0;         // max |residual| of the seven equations
-  int iterations = 0;          // Newton iterations of the final solve
+  double psi_dot = 0;                              // κ V cos γ, rad/s
+  double chi_minus_psi = 0;  // course minus heading atan2(ṗ_e, ṗ_n) − ψ, rad
+  double thrust = 0;         // N
+  double torque = 0;         // N m
+  Vec3 specific_force{};     // F/m at trim, body axes, m/s^2
+  Vec3 velocity_ned{};       // inertial velocity, m/s
+  double residual = 0;       // max |residual| of the seven equations
+  int iterations = 0;        // Newton iterations of the final solve
 };
 
 /// Solves one trim. `seed` (optional) starts Newton from a neighbouring trim. Throws SolverError
