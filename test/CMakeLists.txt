@@ -11,6 +11,10 @@ add_executable(hyperrl_tests main_test.cpp ${HYPERRL_FAST_TESTS})
 target_link_libraries(hyperrl_tests PRIVATE hyperrl_env hyperrl_sim hyperrl_config hyperrl_core Catch2::Catch2)
 target_compile_definitions(hyperrl_tests PRIVATE HYPERRL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 catch_discover_tests(hyperrl_tests TEST_PREFIX "fast." PROPERTIES LABELS fast)
+# Golden replay: the hidden recorder case writes a trajectory, tools/env_replay.py recomputes it.
+add_test(NAME env.golden_replay COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/env/replay.sh
+         $<TARGET_FILE:hyperrl_tests> ${PROJECT_SOURCE_DIR})
+set_tests_properties(env.golden_replay PROPERTIES LABELS "env;fast")
 
 # The CLI on every invalid config fixture: exact message and a non-zero exit.
 add_test(NAME cli.invalid_configs
