@@ -1,8 +1,9 @@
 #!/usr/bin/python3
-"""Extracts the sim goldens from the surrogate report (../shared/design/cz150_surrogate.md).
+"""Extracts the sim goldens from the CZ-150 surrogate report (its Markdown source, given as the
+argument; the report is not part of the repository, see test/data/sim/README.md).
 
 The report's numbers come from its independent Python reference model (Appendix A); this script
-only copies them into CSV form. Usage: test/data/sim/extract_goldens.py PATH/TO/cz150_surrogate.md
+only copies them into CSV form. Usage: test/data/sim/extract_goldens.py REPORT.md
 """
 import ast
 import csv
@@ -10,7 +11,9 @@ import os
 import re
 import sys
 
-md = open(sys.argv[1] if len(sys.argv) > 1 else "../shared/design/cz150_surrogate.md").read()
+if len(sys.argv) != 2:
+    sys.exit("usage: extract_goldens.py REPORT.md  (the CZ-150 surrogate report's Markdown source)")
+md = open(sys.argv[1]).read()
 out = os.path.dirname(os.path.abspath(__file__))
 
 # §5.1 trim grid CSV, verbatim
