@@ -1,4 +1,4 @@
-# Path-following environment defaults (SPEC §1–3). Experiments compose this `env:` section; every
+# Path-following environment defaults (docs/model.md §3–§8). Experiments compose this `env:` section; every
 # key is a field of hyperrl::env::EnvConfig (include/hyperrl/env/env_config.h), whose member
 # initialisers hold the same values. The choices the paper leaves open are listed in
 # docs/assumptions.md ("Environment (issue 4)").

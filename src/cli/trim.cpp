@@ -1,5 +1,6 @@
 // `hyperrl trim`: solves one trim (V, κ, γ[, stuck actuator]) and prints it as YAML, or the whole
-// κ×γ grid as the surrogate report's §4.2 table (SPEC §2; cz150_surrogate.md §4.1–4.2).
+// κ×γ grid as the surrogate report's §4.2 table (docs/model.md §2; the CZ-150 surrogate report
+// §4.1–4.2).
 #include "hyperrl/sim/trim.h"
 
 #include <cstdio>

@@ -1,5 +1,5 @@
 // `hyperrl turbulence`: a Dryden gust time series (MIL-F-8785C low altitude, exactly discretised,
-// SPEC §1) written as CSV, so users can check their turbulence settings.
+// docs/model.md §3) written as CSV, so users can check their turbulence settings.
 #include <cstdio>
 #include <fstream>
 #include <vector>

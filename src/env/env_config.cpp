@@ -1,4 +1,4 @@
-// The `env:` config section: field lists, rules and cross-field checks (SPEC §1–3).
+// The `env:` config section: field lists, rules and cross-field checks (docs/model.md §3–§8).
 #include "hyperrl/env/env_config.h"
 
 #include <cmath>

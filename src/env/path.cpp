@@ -1,5 +1,5 @@
 // Motion-primitive trims, closed-form helix segments and the lemniscate-like path generator
-// (SPEC §2).
+// (docs/model.md §4).
 #include "hyperrl/env/path.h"
 
 #include <algorithm>

@@ -1,5 +1,5 @@
 // Failure scenarios: the training mixture, the evaluation protocols and the flutter generator
-// (SPEC §3; paper §IV-A/§IV-C).
+// (docs/model.md §5; paper §IV-A/§IV-C).
 #include "hyperrl/env/scenario.h"
 
 #include <algorithm>

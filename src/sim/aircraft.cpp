@@ -1,5 +1,5 @@
 // AircraftParams <-> YAML (sections as in cz150_surrogate.yaml) and the derived constants
-// (Γ terms: Beard & McLain eq. 3.13, as cz150_surrogate.md §2.6).
+// (Γ terms: Beard & McLain eq. 3.13, as docs/model.md §1).
 #include "hyperrl/sim/aircraft.h"
 
 #include <cmath>

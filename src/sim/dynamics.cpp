@@ -1,4 +1,4 @@
-// Scalar single-aircraft dynamics (cz150_surrogate.md §2) on top of the shared inline equations.
+// Scalar single-aircraft dynamics (docs/model.md §1) on top of the shared inline equations.
 #include "hyperrl/sim/dynamics.h"
 
 #include <cmath>

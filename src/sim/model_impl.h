@@ -1,7 +1,7 @@
-// The model equations of cz150_surrogate.md §2, written once as inline templates over a maths
-// policy so that the scalar API (std:: maths) and the vectorised batch kernel (libmvec through
-// simd-declared aliases) run the same operations in the same order as the Python reference
-// (Appendix A). Private to src/sim.
+// The model equations of docs/model.md §1 (the CZ-150 surrogate report §2), written once as inline
+// templates over a maths policy so that the scalar API (std:: maths) and the vectorised batch
+// kernel (libmvec through simd-declared aliases) run the same operations in the same order as the
+// Python reference (Appendix A). Private to src/sim.
 #pragma once
 
 #include <cmath>

@@ -1,6 +1,6 @@
-// Trim solver (SPEC §2; cz150_surrogate.md §4.1 and Appendix A trimlib.py): damped Newton on a
-// central-difference Jacobian, a Levenberg–Marquardt step when the Jacobian is singular, and
-// continuation from straight-and-level when a direct solve fails.
+// Trim solver (docs/model.md §2; the CZ-150 surrogate report §4.1 and its reference trim solver):
+// damped Newton on a central-difference Jacobian, a Levenberg–Marquardt step when the Jacobian is
+// singular, and continuation from straight-and-level when a direct solve fails.
 #include "hyperrl/sim/trim.h"
 
 #include <Eigen/Dense>

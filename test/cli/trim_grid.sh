@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# `hyperrl trim --grid` on the surrogate must print the report's §4.2 table (cz150_surrogate.md),
+# `hyperrl trim --grid` on the surrogate must print the report's §4.2 table (the CZ-150 surrogate report; test/data/sim/README.md),
 # cell for cell, except the solver-specific residual column.
 set -u
 bin=$1

@@ -1,6 +1,6 @@
-// Dryden turbulence against MIL-F-8785C: published scales (SPEC §1), the closed-form transition
-// matrix, variance, autocorrelation R_u(τ) = σ_u² e^{−Vτ/L_u} and Welch PSDs vs the analytic
-// spectra.
+// Dryden turbulence against MIL-F-8785C: published scales (docs/model.md §3), the closed-form
+// transition matrix, variance, autocorrelation R_u(τ) = σ_u² e^{−Vτ/L_u} and Welch PSDs vs the
+// analytic spectra.
 #include "hyperrl/env/dryden.h"
 
 #include <catch2/catch.hpp>
@@ -70,7 +70,7 @@ void fft(std::vector<std::complex<double>>& x) {
 
 TEST_CASE("Dryden scales match MIL-F-8785C low altitude at W20 = 30 kt, h = 50 m", "[unit]") {
   const DrydenScales s = mil8785c_low_altitude(30.0, 50.0);
-  // SPEC §1: σ_w = 1.543, σ_u = σ_v = 2.46 m/s, L_u = L_v = 202 m, L_w = 50 m
+  // docs/model.md §3: σ_w = 1.543, σ_u = σ_v = 2.46 m/s, L_u = L_v = 202 m, L_w = 50 m
   CHECK(s.sigma_w == Approx(1.543).margin(1e-3));
   CHECK(s.sigma_u == Approx(2.46).margin(5e-3));
   CHECK(s.sigma_v == Approx(2.46).margin(5e-3));

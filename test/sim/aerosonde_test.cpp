@@ -1,7 +1,7 @@
-// Beard & McLain's Aerosonde against the published mavsim_public checks (SPEC §8):
-// chap4_check.py forces/moments and chap5_check.py trim at 25 m/s. mavsim's throttle goes through a
-// voltage motor model; the tests use that model to convert between δt and our propeller speed n
-// (test/data/sim/README.md).
+// Beard & McLain's Aerosonde against the published mavsim_public checks (docs/model.md §1;
+// test/data/sim/README.md): chap4_check.py forces/moments and chap5_check.py trim at 25 m/s.
+// mavsim's throttle goes through a voltage motor model; the tests use that model to convert between
+// δt and our propeller speed n (test/data/sim/README.md).
 #include <catch2/catch.hpp>
 #include <cmath>
 
@@ -90,14 +90,14 @@ TEST_CASE("Aerosonde trim at 25 m/s matches mavsim chap5_check", "[golden][sim]"
                 << " dA " << t.x[kDAl] << " dR " << t.x[kDR] << " dt " << dt);
   auto pub = [](const char* q) { return check_value("chap5_trim_25", q); };
   auto exact = [](const char* q) { return check_value("chap5_trim_25_exact", q); };
-  // published (SLSQP, small residual) within SPEC §8's tolerances
+  // published (SLSQP, small residual) within the tolerances of test/data/sim/README.md
   CHECK(std::abs(t.alpha - pub("alpha")) <= 2e-4);
   CHECK(std::abs(t.theta - pub("theta")) <= 2e-4);
   CHECK(std::abs(t.x[kDE] - pub("delta_e")) <= 5e-4);
   CHECK(std::abs(dt - pub("delta_t")) <= 1e-3);
   CHECK(std::abs(t.x[kDAl] - pub("delta_a")) <= 1e-3);
   CHECK(std::abs(t.x[kDR] - pub("delta_r")) <= 1e-3);
-  // the exact root quoted in SPEC §8
+  // the exact root of our trim equations (test/data/sim/README.md)
   CHECK(std::abs(t.alpha - exact("alpha")) <= 1e-6);
   CHECK(std::abs(t.x[kDE] - exact("delta_e")) <= 1e-6);
   CHECK(std::abs(dt - exact("delta_t")) <= 1e-6);

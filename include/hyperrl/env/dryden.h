@@ -1,5 +1,5 @@
 // Dryden turbulence, MIL-F-8785C low-altitude model (MIL-F-8785C §3.7; Beard & McLain §4.4), with
-// filter coefficients at V_nom and an exact discretisation (SPEC §1):
+// filter coefficients at V_nom and an exact discretisation (docs/model.md §3):
 //   u (first order):  Gauss–Markov x⁺ = a x + σ√(1−a²) ξ, a = e^{−VΔt/L};
 //   v, w (second order): x⁺ = Φ x + L_q ξ (2 normals), Φ = e^{AΔt} and L_q L_qᵀ = ∫
 //   e^{As}BBᵀe^{Aᵀs}ds from Van Loan's block exponential; y = C x. Initial states are drawn from

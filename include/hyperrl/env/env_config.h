@@ -1,6 +1,7 @@
-// The `env:` config section of the path-following task (SPEC §1–3): disturbances, reference paths,
-// virtual vehicle, failure scenarios, observation scales, reward and termination. Defaults are the
-// SPEC values; every knob the paper leaves open is listed in docs/assumptions.md ("Environment").
+// The `env:` config section of the path-following task (docs/model.md §3–§8): disturbances,
+// reference paths, virtual vehicle, failure scenarios, observation scales, reward and termination.
+// Defaults are the paper's values where it gives them; every knob the paper leaves open is listed
+// in docs/assumptions.md ("Environment").
 #pragma once
 
 #include <string>
@@ -11,7 +12,7 @@
 
 namespace hyperrl::env {
 
-/// Steady horizontal wind, drawn once per episode (SPEC §1).
+/// Steady horizontal wind, drawn once per episode (docs/model.md §3).
 struct WindConfig {
   bool enabled = true;           // false: no steady wind
   double speed_min_mps = 3.0;    // magnitude ~ U[min, max], m/s
@@ -32,7 +33,7 @@ struct DrydenConfig {
   void visit(config::Visitor& v);
 };
 
-/// Gaussian measurement noise, one draw per channel per step (SPEC §1; paper §III-A).
+/// Gaussian measurement noise, one draw per channel per step (docs/model.md §3; paper §III-A).
 struct NoiseConfig {
   bool enabled = true;        // false: the policy sees the true state
   double omega_radps = 0.01;  // σ of p, q, r, rad/s
@@ -58,7 +59,7 @@ struct DeltaCConfig {
   void visit(config::Visitor& v);
 };
 
-/// Per-episode control delay d ~ U[0, max_fraction · dt] (SPEC §1).
+/// Per-episode control delay d ~ U[0, max_fraction · dt] (docs/model.md §3).
 struct DelayConfig {
   bool enabled = true;        // false: d = 0 (one RK4 piece)
   double max_fraction = 1.0;  // upper bound of d as a fraction of dt, -
@@ -66,7 +67,7 @@ struct DelayConfig {
   void visit(config::Visitor& v);
 };
 
-/// Lemniscate-like reference paths from motion primitives (SPEC §2).
+/// Lemniscate-like reference paths from motion primitives (docs/model.md §4).
 struct PathConfig {
   double airspeed_mps = 21.0;                                       // V_nom of every primitive, m/s
   std::vector<double> kappa_set = {-0.02, -0.012, 0.012, 0.02};     // turn curvatures, 1/m
@@ -86,7 +87,8 @@ struct PathConfig {
   void visit(config::Visitor& v);
 };
 
-/// Virtual vehicle: τ⁺ = τ + Δt · clip(1 + k_s e_along / V_nom, rate_min, rate_max) (SPEC §2).
+/// Virtual vehicle: τ⁺ = τ + Δt · clip(1 + k_s e_along / V_nom, rate_min, rate_max) (docs/model.md
+/// §4).
 struct VirtualVehicleConfig {
   double k_s = 0.5;       // along-track gain, 1/s
   double rate_min = 0.0;  // lower clip of dτ/dt, -
@@ -106,7 +108,7 @@ struct FlutterConfig {
   void visit(config::Visitor& v);
 };
 
-/// Failure scenarios: the training mixture and the evaluation sets (SPEC §3).
+/// Failure scenarios: the training mixture and the evaluation sets (docs/model.md §5).
 struct ScenarioConfig {
   double p_nominal = 0.2;      // training mixture probabilities (sum to 1)
   double p_stuck_start = 0.4;  // stuck for the whole episode
@@ -137,7 +139,7 @@ struct ObsScaleConfig {
   void visit(config::Visitor& v);
 };
 
-/// Reward (SPEC §3): dense normalised exponentials, or the paper's sparse banded Remark.
+/// Reward (docs/model.md §7): dense normalised exponentials, or the paper's sparse banded Remark.
 struct RewardConfig {
   std::string mode = "dense";  // dense | sparse
   // tracking terms in order (p, q, r, φ, θ, χ, x_b, y_b, z_b)
@@ -155,7 +157,7 @@ struct RewardConfig {
   void visit(config::Visitor& v);
 };
 
-/// Episode ends (SPEC §3).
+/// Episode ends (docs/model.md §8).
 struct TerminationConfig {
   double path_error_m = 25.0;      // training terminates above this path error, m (eval never)
   double airspeed_min_mps = 5.0;   // terminate below, m/s

@@ -1,5 +1,5 @@
-// Reference paths from motion primitives (SPEC §2; paper §III-E after Arifianto & Farhood 2015):
-// the trim of every (κ, γ) primitive at V_nom, closed-form helix segments, and the seeded
+// Reference paths from motion primitives (docs/model.md §4; paper §III-E after Arifianto & Farhood
+// 2015): the trim of every (κ, γ) primitive at V_nom, closed-form helix segments, and the seeded
 // lemniscate-like generator (straights alternating with 180°–360° turns, continuous position and
 // course). Frames: NED, z down; course χ is the direction of the inertial velocity, so a segment's
 // heading reference is ψ_ref = χ_ref − (χ − ψ)_trim.

@@ -1,6 +1,7 @@
-// Failure scenarios (SPEC §3; paper §III-B, §IV-A, §IV-C): nominal, stuck from the start, stuck at
-// an onset, and flutter (evaluation only), the training mixture and the evaluation protocols, and
-// the failure vector λ = [fail_Ar, val_Ar, fail_Al, val_Al, fail_R, val_R] over time.
+// Failure scenarios (docs/model.md §5; paper §III-B, §IV-A, §IV-C): nominal, stuck from the start,
+// stuck at an onset, and flutter (evaluation only), the training mixture and the evaluation
+// protocols, and the failure vector λ = [fail_Ar, val_Ar, fail_Al, val_Al, fail_R, val_R] over
+// time.
 #pragma once
 
 #include <cstdint>

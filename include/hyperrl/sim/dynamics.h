@@ -1,5 +1,5 @@
 // Scalar single-aircraft dynamics: air data, forces and moments, the 17-state derivative and the
-// RK4 step (with the two-piece control-delay step). Equations: cz150_surrogate.md §2 (order of
+// RK4 step (with the two-piece control-delay step). Equations: docs/model.md §1 (order of
 // operations as its Appendix A). The batched SoA kernel (batch.h) runs the same inline equations.
 // Frames: NED inertial, body x fwd / y right / z down, ZYX Euler angles; wind is inertial (NED).
 #pragma once

@@ -1,7 +1,7 @@
-// Trim solver for (V, κ, γ) (SPEC §2, cz150_surrogate.md §4.1): seven unknowns from
-// u̇ = v̇ = ẇ = ṗ = q̇ = ṙ = 0 and ṗ_d = −V sin γ with ψ̇ = κ V cos γ, ψ = 0, no wind.
-// Damped Newton / Levenberg–Marquardt on a central-difference Jacobian (Eigen), with continuation
-// from straight-and-level when a direct solve fails. Nominal and stuck modes as the report's §4.5.
+// Trim solver for (V, κ, γ) (docs/model.md §2; the CZ-150 surrogate report §4.1): seven unknowns
+// from u̇ = v̇ = ẇ = ṗ = q̇ = ṙ = 0 and ṗ_d = −V sin γ with ψ̇ = κ V cos γ, ψ = 0, no wind. Damped
+// Newton / Levenberg–Marquardt on a central-difference Jacobian (Eigen), with continuation from
+// straight-and-level when a direct solve fails. Nominal and stuck modes as the report's §4.5.
 #pragma once
 
 #include <string>
