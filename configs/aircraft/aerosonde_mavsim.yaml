@@ -98,10 +98,6 @@ trim_reference:
   kappa_set: [0.0]             # 1/m
   gamma_set: [0.0]             # rad
 
-failure:
-  lambda_train: [-0.5, -0.25, 0.0, 0.25, 0.5]    # -  [paper]
-  lambda_eval: [-0.5, -0.375, -0.25, -0.125, 0.0, 0.125, 0.25, 0.375, 0.5]   # -  [paper]
-
 perturbation_bounds:           # no Delta_C for the reference airframe
   dCX_max: 0.0
   dCY_max: 0.0

@@ -1,6 +1,5 @@
 // `hyperrl bench`: throughput numbers (not timed tests). This file owns the `bench` parent command
-// and `bench sim`: aircraft-steps/s of the full batched RK4 step (performance.md's measurement:
-// median of several trials).
+// and `bench sim`: aircraft-steps/s of the full batched RK4 step (median of several trials).
 #include <algorithm>
 #include <chrono>
 #include <cstdio>

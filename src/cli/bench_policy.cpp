@@ -13,6 +13,8 @@
 
 #include "commands.h"
 #include "hyperrl/core/error.h"
+#include "hyperrl/env/task_spec.h"
+#include "hyperrl/export/metadata.h"
 #include "hyperrl/export/torchscript.h"
 #include "hyperrl/nn/actor_critic.h"
 #include "hyperrl/nn/fast_actor.h"
@@ -92,10 +94,12 @@ void add_bench_policy_command(CLI::App& app) {
   on_run(sub, [o] {
     at::set_num_threads(1);
     torch::manual_seed(0);
-    const auto grid = nn::failure_grid(nn::training_lambda_values());
+    const env::TaskSpec spec = env::flight_task_spec("");  // the default flight task
+    const nn::Dims dims{spec.obs_dim(), spec.lam_dim(), spec.act_dim()};
+    const auto grid = spec.failure_grid();
     auto inputs = [&](int64_t b) {
-      torch::Tensor obs = torch::rand({b, 34}) * 2 - 1;
-      torch::Tensor lam = torch::zeros({b, 6});
+      torch::Tensor obs = torch::rand({b, dims.obs}) * 2 - 1;
+      torch::Tensor lam = torch::zeros({b, dims.lam});
       for (int64_t i = 0; i < b; ++i)
         lam[i] = torch::tensor(grid[static_cast<size_t>(i * 7) % grid.size()]);
       return std::make_pair(obs, lam);
@@ -107,8 +111,8 @@ void add_bench_policy_command(CLI::App& app) {
       const nn::ModelConfig cfg = parse_arch(a);
       nn::ModelConfig nodup_cfg = cfg;
       nodup_cfg.dedup_lambda = false;
-      auto model = nn::make_actor_critic(cfg, nn::Dims{});
-      auto nodup = nn::make_actor_critic(nodup_cfg, nn::Dims{});
+      auto model = nn::make_actor_critic(cfg, dims);
+      auto nodup = nn::make_actor_critic(nodup_cfg, dims);
       {
         torch::NoGradGuard g;
         auto src = model->named_parameters();
@@ -117,12 +121,11 @@ void add_bench_policy_command(CLI::App& app) {
       model->eval();
       nodup->eval();
       const nn::ActorSnapshot snap = model->actor_snapshot();
-      torch::jit::Module ts =
-          exporter::build_torchscript(snap, exporter::default_metadata(nn::Dims{}));
+      torch::jit::Module ts = exporter::build_torchscript(snap, exporter::task_metadata(spec));
       nn::FastActor fast(snap);
       for (int b : o->batches) {
         const auto [obs, lam] = inputs(b);
-        torch::Tensor out = torch::empty({b, 4});
+        torch::Tensor out = torch::empty({b, dims.act});
         c10::InferenceMode guard;
         const double t_mod = time_us([&] { model->action_mean(obs, lam); }, o->trials);
         const double t_nodup = cfg.kind == "mlp" || b < cfg.dedup_min_batch
@@ -140,7 +143,7 @@ void add_bench_policy_command(CLI::App& app) {
       }
       if (o->train_batch > 0 && cfg.kind != "mlp") {
         const auto [obs, lam] = inputs(o->train_batch);
-        const torch::Tensor act = torch::randn({o->train_batch, 4});
+        const torch::Tensor act = torch::randn({o->train_batch, dims.act});
         model->train();
         nodup->train();
         auto step = [&](nn::ActorCriticImpl& m) {

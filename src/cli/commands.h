@@ -32,6 +32,7 @@ void add_bench_sim_command(CLI::App& app);     // src/cli/bench.cpp
 void add_info_command(CLI::App& app);          // src/cli/info.cpp
 void add_export_command(CLI::App& app);        // src/cli/export.cpp
 void add_bench_policy_command(CLI::App& app);  // src/cli/bench_policy.cpp
+void add_bench_ppo_command(CLI::App& app);     // src/cli/bench_ppo.cpp
 void add_fly_command(CLI::App& app);           // src/cli/fly.cpp
 void add_turbulence_command(CLI::App& app);    // src/cli/turbulence.cpp
 void add_simulate_command(CLI::App& app);      // src/cli/simulate.cpp

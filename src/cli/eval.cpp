@@ -5,12 +5,12 @@
 
 #include <cstdio>
 #include <filesystem>
-#include <fstream>
 #include <iostream>
 #include <sstream>
 
 #include "commands.h"
 #include "hyperrl/core/error.h"
+#include "hyperrl/core/fs.h"
 #include "hyperrl/env/env_config.h"
 #include "hyperrl/eval/metrics.h"
 #include "hyperrl/eval/protocol.h"
@@ -18,10 +18,6 @@
 namespace hyperrl::cli {
 
 namespace {
-void write_file(const std::filesystem::path& p, const std::string& text) {
-  std::ofstream f(p);
-  if (!(f << text)) throw Error("cannot write '" + p.string() + "'");
-}
 std::vector<std::string> split(const std::string& s) {
   std::vector<std::string> out;
   std::stringstream ss(s);
@@ -110,11 +106,11 @@ void add_eval_command(CLI::App& app) {
       }
     }
     const auto summary = eval::summarise(all);
-    write_file(out / "episodes.csv", eval::episodes_csv(all));
-    write_file(out / "table1.md", eval::table1_markdown(summary));
-    write_file(out / "table1.csv", eval::table1_csv(summary));
-    write_file(out / "maxpe_by_deflection.csv",
-               eval::deflection_csv(eval::maxpe_by_deflection(all)));
+    write_file_atomic((out / "episodes.csv").string(), eval::episodes_csv(all));
+    write_file_atomic((out / "table1.md").string(), eval::table1_markdown(summary));
+    write_file_atomic((out / "table1.csv").string(), eval::table1_csv(summary));
+    write_file_atomic((out / "maxpe_by_deflection.csv").string(),
+                      eval::deflection_csv(eval::maxpe_by_deflection(all)));
     std::cout << eval::table1_markdown(summary);
     std::cerr << "[eval] wrote " << out.string() << "/{episodes.csv,table1.md,table1.csv,"
               << "maxpe_by_deflection.csv,traces/}\n";

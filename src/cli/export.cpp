@@ -1,7 +1,7 @@
 // `hyperrl export RUN_OR_CHECKPOINT --out policy.pt`: the deployable TorchScript actor, its plain
-// weights file and JSON description (SPEC §7). The observation names and scales and the action
-// scaling come from the environment config (the run's config.yaml env: section, or the defaults)
-// and its aircraft file.
+// weights file and JSON description. The observation names and scales and the action scaling come
+// from the flight task spec of the environment config (the run's config.yaml env: section, or the
+// defaults) and its aircraft file.
 #include <torch/script.h>
 #include <torch/torch.h>
 
@@ -11,6 +11,7 @@
 #include "commands.h"
 #include "hyperrl/core/error.h"
 #include "hyperrl/env/observation.h"
+#include "hyperrl/env/task_spec.h"
 #include "hyperrl/export/metadata.h"
 #include "hyperrl/export/torchscript.h"
 #include "hyperrl/nn/actor_critic.h"
@@ -34,20 +35,21 @@ void add_export_command(CLI::App& app) {
       "YAML with the env: section for observation scales (default: the run's config.yaml)");
   sub->add_option("--aircraft", o->aircraft, "aircraft YAML (default: env.aircraft)");
   on_run(sub, [o] {
-    const std::string weights = exporter::find_policy_weights(o->target);
+    const std::string weights = nn::find_policy_weights(o->target);
     nn::LoadedPolicy p = nn::load_policy(weights);
     const fs::path run =
         fs::is_directory(o->target) ? fs::path(o->target) : fs::path(weights).parent_path();
     const std::string out = o->out.empty() ? (run / "policy.pt").string() : o->out;
-    exporter::ExportMetadata meta;
     const nn::Dims& d = p.model->dims();
+    exporter::ExportMetadata meta = exporter::default_metadata(d);  // e.g. Pendulum: no spec
+    std::vector<std::vector<float>> lams = {std::vector<float>(d.lam, 0.0f)};
     if (d.obs == env::kObsDim && d.lam == env::kLamDim && d.act == env::kActDim) {
       std::string env_file = o->env_file;
       if (env_file.empty() && fs::is_regular_file(run / "config.yaml"))
         env_file = (run / "config.yaml").string();
-      meta = exporter::flight_metadata(env_file, o->aircraft);
-    } else {
-      meta = exporter::default_metadata(d);  // e.g. Pendulum: no layout to record
+      const env::TaskSpec spec = env::flight_task_spec(env_file, o->aircraft);
+      meta = exporter::task_metadata(spec);
+      lams = spec.failure_grid();
     }
     meta.source = weights;
     const exporter::ExportPaths paths = exporter::export_policy(*p.model, meta, out);
@@ -56,11 +58,9 @@ void add_export_command(CLI::App& app) {
     torch::NoGradGuard no_grad;
     torch::manual_seed(0);
     const torch::Tensor obs = torch::rand({64, d.obs}) * 2 - 1;
-    const auto grid = nn::failure_grid(nn::training_lambda_values());
     torch::Tensor lam = torch::zeros({64, d.lam});
-    if (d.lam == 6)
-      for (int64_t i = 0; i < 64; ++i)
-        lam[i] = torch::tensor(grid[static_cast<size_t>(i) % grid.size()]);
+    for (int64_t i = 0; d.lam > 0 && i < 64; ++i)
+      lam[i] = torch::tensor(lams[static_cast<size_t>(i) % lams.size()]);
     torch::jit::Module m = torch::jit::load(paths.module);
     const double diff = (m.forward({obs, lam}).toTensor() - p.model->action_mean(obs, lam))
                             .abs()

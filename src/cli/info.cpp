@@ -1,7 +1,7 @@
 // `hyperrl info EXPERIMENT.yaml | RUN_DIR | WEIGHTS`: the paper's Table IV columns for a policy —
 // parameter counts (ours and SB3-equivalent), actor FLOPs per forward — and the actor's Lipschitz
-// bound (product of exact spectral norms, paper §V-D) at λ = 0 and the largest over Λ_train (SPEC
-// §6).
+// bound (product of exact spectral norms, paper §V-D) at λ = 0 and the largest over the failure
+// grid of Λ_train (docs/model.md §5 Scenarios and episode sets), from the flight task spec.
 #include <torch/torch.h>
 
 #include <cstdio>
@@ -13,7 +13,7 @@
 #include "commands.h"
 #include "hyperrl/config/config.h"
 #include "hyperrl/core/error.h"
-#include "hyperrl/export/torchscript.h"
+#include "hyperrl/env/task_spec.h"
 #include "hyperrl/nn/actor_critic.h"
 #include "hyperrl/nn/analysis.h"
 
@@ -51,7 +51,7 @@ void add_info_command(CLI::App& app) {
     std::string target;
     std::vector<std::string> sets;
     int64_t seed = 1;
-    std::vector<int> dims = {34, 6, 4};
+    std::vector<int> dims;  // empty: the flight task spec's
   };
   auto o = std::make_shared<Opts>();
   auto* sub = app.add_subcommand(
@@ -64,25 +64,38 @@ void add_info_command(CLI::App& app) {
   sub->add_option("--set", o->sets, "override a key of the experiment: --set model.lora_rank=32");
   sub->add_option("--seed", o->seed, "torch seed of the fresh initialisation (experiment files)")
       ->capture_default_str();
-  sub->add_option("--dims", o->dims, "obs lam act sizes for experiment files")
-      ->expected(3)
-      ->capture_default_str();
+  sub->add_option("--dims", o->dims,
+                  "obs lam act sizes for experiment files (default: the flight task's)")
+      ->expected(3);
   on_run(sub, [o] {
     std::shared_ptr<nn::ActorCriticImpl> model;
     std::string source;
     const bool yaml = std::filesystem::is_regular_file(o->target) &&
                       (o->target.size() > 5 && (o->target.rfind(".yaml") == o->target.size() - 5 ||
                                                 o->target.rfind(".yml") == o->target.size() - 4));
+    // The task spec of the experiment's or the run's env: section (defaults for a weights file).
+    std::string env_file;
+    if (yaml)
+      env_file = o->target;
+    else if (std::filesystem::is_regular_file(std::filesystem::path(o->target) / "config.yaml"))
+      env_file = (std::filesystem::path(o->target) / "config.yaml").string();
+    std::vector<std::string> env_sets;
+    for (const auto& s : o->sets)
+      if (s.rfind("env.", 0) == 0) env_sets.push_back(s);
+    const env::EnvConfig env_cfg = env::load_env_config(env_file, env_sets);
+    const env::TaskSpec spec = env::flight_task_spec(env_cfg, sim::load_aircraft(env_cfg.aircraft));
     if (yaml) {
       config::Document doc = config::Document::load_file(o->target);
       for (const auto& s : o->sets) doc.set(s);
       nn::ModelConfig cfg;
       config::read(doc, "model", false, [&](config::Visitor& v) { cfg.visit(v); });
       torch::manual_seed(static_cast<uint64_t>(o->seed));
-      model = nn::make_actor_critic(cfg, nn::Dims{o->dims[0], o->dims[1], o->dims[2]});
+      const nn::Dims d = o->dims.empty() ? nn::Dims{spec.obs_dim(), spec.lam_dim(), spec.act_dim()}
+                                         : nn::Dims{o->dims[0], o->dims[1], o->dims[2]};
+      model = nn::make_actor_critic(cfg, d);
       source = "fresh SB3 initialisation, seed " + std::to_string(o->seed);
     } else {
-      const std::string path = exporter::find_policy_weights(o->target);
+      const std::string path = nn::find_policy_weights(o->target);
       model = nn::load_policy(path).model;
       source = "weights " + path;
     }
@@ -94,7 +107,9 @@ void add_info_command(CLI::App& app) {
     std::cout << o->target << ": " << arch << " (" << source << ")\n";
     std::string paper_params, paper_flops;
     auto it = table_iv().find(arch);
-    if (it != table_iv().end() && dims.obs == 34 && dims.lam == 6 && dims.act == 4) {
+    const bool flight =
+        dims.obs == spec.obs_dim() && dims.lam == spec.lam_dim() && dims.act == spec.act_dim();
+    if (it != table_iv().end() && flight) {
       paper_params = "; paper Table IV " + grouped(it->second.first) +
                      (it->second.first == pc.sb3_equivalent ? " (equal)" : " (DIFFERENT)");
       paper_flops = " (Table IV: " + std::string(it->second.second) + ")";
@@ -110,9 +125,9 @@ void add_info_command(CLI::App& app) {
       for (size_t i = 0; i < b.layer_norms.size(); ++i) s << (i ? " x " : "") << b.layer_norms[i];
       return s.str();
     };
-    if (dims.lam == 6) {
-      const nn::LipschitzBound at0 = nn::lipschitz_bound(snap, std::vector<float>(6, 0.0f));
-      const auto grid = nn::failure_grid(nn::training_lambda_values());
+    if (flight) {
+      const nn::LipschitzBound at0 = nn::lipschitz_bound(snap, std::vector<float>(dims.lam, 0.0f));
+      const auto grid = spec.failure_grid();
       const nn::WorstLipschitz worst = nn::worst_lipschitz_bound(snap, grid);
       std::printf("  Lipschitz bound  %.6g at lambda = 0 (%s)\n", at0.bound, norms(at0).c_str());
       std::printf("                   %.6g max over Lambda_train (%zu vectors), at lambda = %s\n",

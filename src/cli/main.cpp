@@ -20,8 +20,7 @@ Globals& globals() {
 
 int main(int argc, char** argv) {
   hyperrl::tune_allocator();
-  // One BLAS thread: torch intra-op threads and our workers are the only parallelism
-  // (toolchain.md).
+  // One BLAS thread: torch intra-op threads and our workers are the only parallelism.
   setenv("OPENBLAS_NUM_THREADS", "1", 0);
   setenv("OMP_NUM_THREADS", "1", 0);
 
@@ -42,6 +41,7 @@ int main(int argc, char** argv) {
   cli::add_info_command(app);
   cli::add_export_command(app);
   cli::add_bench_policy_command(app);
+  cli::add_bench_ppo_command(app);
   cli::add_fly_command(app);
   cli::add_turbulence_command(app);
   cli::add_simulate_command(app);

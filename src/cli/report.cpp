@@ -9,6 +9,7 @@
 
 #include "commands.h"
 #include "hyperrl/core/error.h"
+#include "hyperrl/core/fs.h"
 
 namespace hyperrl::cli {
 
@@ -56,10 +57,7 @@ void add_report_command(CLI::App& app) {
         {"table4.csv", &rep.table4_csv},
         {"lipschitz.md", &rep.lipschitz_md},
         {"lipschitz.csv", &rep.lipschitz_csv}};
-    for (const auto& [name, text] : files) {
-      std::ofstream f(out / name);
-      if (!(f << *text)) throw Error("report: cannot write '" + (out / name).string() + "'");
-    }
+    for (const auto& [name, text] : files) write_file_atomic((out / name).string(), *text);
     if (!records.empty())
       std::cout << "## Table I over seeds (mean; WC the worst of all seeds)\n\n"
                 << rep.table1_md << "\n## Seed spread (all actuators)\n\n"

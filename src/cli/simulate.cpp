@@ -1,11 +1,11 @@
 // `hyperrl simulate`: flies one evaluation episode open-loop on the trim command (action 0) and
 // writes the full state, command, reference, disturbance and λ history as CSV.
 #include <cstdio>
-#include <fstream>
 #include <vector>
 
 #include "commands.h"
 #include "hyperrl/core/error.h"
+#include "hyperrl/core/fs.h"
 #include "hyperrl/env/flight_env.h"
 #include "hyperrl/env/trace.h"
 
@@ -51,10 +51,8 @@ void add_simulate_command(CLI::App& app) {
     const env::StepOutputs out{obs.data(),   lam.data(),  rew.data(), term.data(),
                                trunc.data(), fobs.data(), flam.data()};
     e.reset(out);
-    std::ofstream f(o->trace);
-    if (!f) throw Error("cannot write " + o->trace);
-    auto row = [&](const env::RowSnapshot& snap) { f << env::trace_row(snap); };
-    f << env::trace_header();
+    std::string text = env::trace_header();
+    auto row = [&](const env::RowSnapshot& snap) { text += env::trace_row(snap); };
     const env::ScenarioSpec spec = e.scenario(0);
     row(e.snapshot(0));
     std::vector<env::EpisodeInfo> done;
@@ -64,6 +62,7 @@ void add_simulate_command(CLI::App& app) {
       done = e.take_finished();
       row(done.empty() ? e.snapshot(0) : e.final_snapshot(0));
     }
+    write_file_atomic(o->trace, text);
     const env::EpisodeInfo& d = done.front();
     std::printf(
         "episode %lld (%s, %s, lambda %.3f, onset step %lld): %lld steps, end %s, "

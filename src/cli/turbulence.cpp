@@ -1,11 +1,11 @@
-// `hyperrl turbulence`: a Dryden gust time series (MIL-F-8785C low altitude, exactly discretised,
-// SPEC §1) written as CSV, so users can check their turbulence settings.
+// `hyperrl turbulence`: a Dryden gust time series (MIL-F-8785C low altitude, exactly discretised;
+// docs/model.md §3 Atmosphere) written as CSV, so users can check their turbulence settings.
 #include <cstdio>
-#include <fstream>
 #include <vector>
 
 #include "commands.h"
 #include "hyperrl/core/error.h"
+#include "hyperrl/core/fs.h"
 #include "hyperrl/env/dryden.h"
 #include "hyperrl/env/env_config.h"
 
@@ -33,8 +33,6 @@ void add_turbulence_command(CLI::App& app) {
     if (!(o->seconds > 0)) throw Error("--seconds must be > 0");
     const env::DrydenDiscrete d =
         env::DrydenDiscrete::make(cfg.dryden, cfg.path.airspeed_mps, cfg.dt);
-    std::ofstream f(o->out);
-    if (!f) throw Error("cannot write " + o->out);
     double st[8] = {0, 0, 0, 0, 0, 0, 0, 0};
     uint64_t w[4];
     env::DrydenLanes lanes;
@@ -50,13 +48,14 @@ void add_turbulence_command(CLI::App& app) {
     env::dryden_init_row(d, lanes, 0, r);
     rng.set(0, r);
     const int64_t steps = static_cast<int64_t>(o->seconds / cfg.dt);
-    f << "t_s,u_mps,v_mps,w_mps\n";
+    std::string text = "t_s,u_mps,v_mps,w_mps\n";
     char line[128];
     for (int64_t k = 0; k <= steps; ++k) {
       std::snprintf(line, sizeof line, "%.4f,%.9g,%.9g,%.9g\n", k * cfg.dt, st[5], st[6], st[7]);
-      f << line;
+      text += line;
       env::dryden_step(d, lanes, rng, 0, 1);
     }
+    write_file_atomic(o->out, text);
     std::printf(
         "wrote %s: %lld samples at dt = %g s; sigma_u = sigma_v = %.3f m/s, sigma_w = %.3f m/s, "
         "L_u = L_v = %.1f m, L_w = %.1f m, V = %.1f m/s\n",

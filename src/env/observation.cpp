@@ -1,17 +1,7 @@
-// Observation layout names and scales (SPEC §3).
+// Observation and action scales (docs/model.md §6 Observation).
 #include "hyperrl/env/observation.h"
 
 namespace hyperrl::env {
-
-const std::array<std::string, kObsDim>& obs_names() {
-  static const std::array<std::string, kObsDim> names = {
-      "err_p",     "err_q",     "err_r",     "err_va",   "err_phi",     "err_theta",  "err_psi",
-      "err_xb",    "err_yb",    "err_zb",    "err_fx",   "err_fy",      "err_fz",     "ref_de",
-      "ref_da",    "ref_dr",    "ref_n",     "prev_de",  "prev_da",     "prev_dr",    "prev_n",
-      "margin_de", "margin_da", "margin_dr", "margin_n", "kappa",       "gamma",      "err_xn",
-      "err_yn",    "err_zn",    "sin_chi",   "cos_chi",  "sin_chi_err", "cos_chi_err"};
-  return names;
-}
 
 std::array<double, kObsDim> obs_scales(const ObsScaleConfig& s, const sim::Aircraft& ac) {
   std::array<double, kObsDim> k{};
@@ -33,6 +23,10 @@ std::array<double, kObsDim> obs_scales(const ObsScaleConfig& s, const sim::Aircr
   k[kObsXn] = k[kObsYn] = k[kObsZn] = s.pos_ned_m;
   k[kObsSinChi] = k[kObsCosChi] = k[kObsSinChiErr] = k[kObsCosChiErr] = 1.0;
   return k;
+}
+
+std::array<double, kActDim> action_scales(const sim::Aircraft& ac) {
+  return {ac.p.dE_max, ac.p.dA_max, ac.p.dR_max, 0.5 * ac.p.n_max};
 }
 
 }  // namespace hyperrl::env

@@ -3,15 +3,21 @@
 
 #include <cstdio>
 
+#include "hyperrl/env/task_spec.h"
+
 namespace hyperrl::env {
 
 const std::string& trace_header() {
-  static const std::string h =
-      "step,t_s,tau_s,pn,pe,pd,u,v,w,phi,theta,psi,p,q,r,dE,dAl,dAr,dR,n,"
-      "cmd_dE,cmd_dA,cmd_dR,cmd_n,ref_dE,ref_dA,ref_dR,ref_n,pn_ref,pe_ref,pd_ref,"
-      "chi,chi_ref,psi_ref,phi_ref,theta_ref,kappa,gamma,airspeed,alpha,beta,path_error,"
-      "lam_fail_Ar,lam_val_Ar,lam_fail_Al,lam_val_Al,lam_fail_R,lam_val_R,"
-      "gust_u,gust_v,gust_w,wind_n,wind_e,wind_d,dCX,dCY,dCZ,dCl,dCm,dCn,reward\n";
+  static const std::string h = [] {
+    // Command, reference and λ columns carry the task spec's action and λ names.
+    std::string s = "step,t_s,tau_s,pn,pe,pd,u,v,w,phi,theta,psi,p,q,r,dE,dAl,dAr,dR,n,";
+    for (const std::string& a : action_names()) s += "cmd_" + a + ",";
+    for (const std::string& a : action_names()) s += "ref_" + a + ",";
+    s += "pn_ref,pe_ref,pd_ref,chi,chi_ref,psi_ref,phi_ref,theta_ref,kappa,gamma,airspeed,alpha,"
+         "beta,path_error,";
+    for (const std::string& l : lam_names()) s += "lam_" + l + ",";
+    return s + "gust_u,gust_v,gust_w,wind_n,wind_e,wind_d,dCX,dCY,dCZ,dCl,dCm,dCn,reward\n";
+  }();
   return h;
 }
 

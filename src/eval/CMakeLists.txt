@@ -1,5 +1,8 @@
-# eval: sources are globbed; the area's owner replaces this with an explicit list when it grows.
-file(GLOB HYPERRL_eval_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
-add_library(hyperrl_eval STATIC ${HYPERRL_eval_SOURCES} ${PROJECT_SOURCE_DIR}/src/core/empty.cpp)
-target_link_libraries(hyperrl_eval PUBLIC hyperrl_rl hyperrl_export)
+# eval: protocols, metrics and reports. Links env, nn and core only (no rl, no export).
+add_library(hyperrl_eval STATIC
+  metrics.cpp    # plain: per-episode metrics, Table I, Fig. 2 data
+  protocol.cpp   # torch: policies (weights, TorchScript) flying fixed episode sets, traces
+  report.cpp     # torch: Tables II-IV and Lipschitz bounds from run directories
+)
+target_link_libraries(hyperrl_eval PUBLIC hyperrl_env hyperrl_nn hyperrl_core)
 hyperrl_torch_pch(hyperrl_eval)

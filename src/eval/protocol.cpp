@@ -9,9 +9,9 @@
 #include <fstream>
 
 #include "hyperrl/core/error.h"
+#include "hyperrl/core/fs.h"
 #include "hyperrl/env/flight_env.h"
 #include "hyperrl/env/trace.h"
-#include "hyperrl/export/torchscript.h"
 #include "hyperrl/nn/actor_critic.h"
 #include "hyperrl/nn/fast_actor.h"
 
@@ -86,7 +86,7 @@ std::unique_ptr<Policy> load_policy(const std::string& path) {
                             "': " + e.what_without_backtrace());
     }
   } else {
-    const std::string weights = exporter::find_policy_weights(path);
+    const std::string weights = nn::find_policy_weights(path);
     nn::LoadedPolicy lp = nn::load_policy(weights);
     if (lp.dims.obs != env::kObsDim || lp.dims.lam != env::kLamDim || lp.dims.act != env::kActDim)
       throw CheckpointError("policy '" + path + "' is not a CZ-150 path-following policy (dims " +
@@ -191,10 +191,8 @@ int64_t write_trace(Policy& policy, const env::EnvConfig& cfg, const env::Episod
   const env::StepOutputs out = b.outputs();
   venv.reset(out);
 
-  std::ofstream f(path);
-  if (!f) throw Error("cannot write trace '" + path + "'");
-  f << env::trace_header();
-  auto row = [&](const env::RowSnapshot& s) { f << env::trace_row(s); };
+  std::string text = env::trace_header();
+  auto row = [&](const env::RowSnapshot& s) { text += env::trace_row(s); };
   venv.set_capture_final(true);
   int64_t steps = 0;
   row(venv.snapshot(0));
@@ -208,6 +206,7 @@ int64_t write_trace(Policy& policy, const env::EnvConfig& cfg, const env::Episod
     }
     row(venv.snapshot(0));
   }
+  write_file_atomic(path, text);
   return steps;
 }
 

@@ -12,8 +12,8 @@
 #include <tuple>
 
 #include "hyperrl/core/error.h"
+#include "hyperrl/env/task_spec.h"
 #include "hyperrl/eval/protocol.h"
-#include "hyperrl/export/torchscript.h"
 #include "hyperrl/nn/actor_critic.h"
 #include "hyperrl/nn/analysis.h"
 
@@ -143,7 +143,7 @@ RunFacts run_facts(const std::string& run_dir) {
   if (p.filename().empty()) p = p.parent_path();
   f.label = policy_label(run_dir);
   f.variant = variant_of(f.label);
-  const std::string weights = exporter::find_policy_weights(run_dir);
+  const std::string weights = nn::find_policy_weights(run_dir);
   nn::LoadedPolicy lp = nn::load_policy(weights);
   const nn::ModelConfig& cfg = lp.config;
   f.architecture = nn::architecture_name(cfg);
@@ -158,8 +158,16 @@ RunFacts run_facts(const std::string& run_dir) {
   f.lipschitz_nominal =
       nn::lipschitz_bound(snap, std::vector<float>(static_cast<std::size_t>(lp.dims.lam), 0.f))
           .bound;
-  f.lipschitz_worst =
-      nn::worst_lipschitz_bound(snap, nn::failure_grid(nn::training_lambda_values())).bound.bound;
+  // The failure grid of the run's own task spec (its config.yaml; the defaults without one).
+  const std::string config = fs::is_directory(p) && fs::is_regular_file(p / "config.yaml")
+                                 ? (p / "config.yaml").string()
+                                 : "";
+  const env::TaskSpec spec = env::flight_task_spec(config);
+  const std::vector<std::vector<float>> lams =
+      lp.dims.lam == spec.lam_dim()
+          ? spec.failure_grid()
+          : std::vector<std::vector<float>>{std::vector<float>(lp.dims.lam, 0.f)};
+  f.lipschitz_worst = nn::worst_lipschitz_bound(snap, lams).bound.bound;
   if (fs::is_directory(p))
     read_progress(p / "progress.csv", &f);
   else

@@ -1,26 +1,24 @@
-// Flight-task deployment metadata: the env's observation layout and scales, the aircraft's action
-// scaling (SPEC §3).
+// Deployment metadata from the task spec.
 #include "hyperrl/export/metadata.h"
-
-#include "hyperrl/env/observation.h"
 
 namespace hyperrl::exporter {
 
-ExportMetadata flight_metadata(const env::EnvConfig& ec, const sim::Aircraft& ac) {
-  ExportMetadata m = default_metadata(nn::Dims{env::kObsDim, env::kLamDim, env::kActDim});
-  const auto names = env::obs_names();
-  const auto scales = env::obs_scales(ec.obs_scale, ac);
-  m.obs_names.assign(names.begin(), names.end());
-  m.obs_scales.assign(scales.begin(), scales.end());
-  m.action_scales = {ac.p.dE_max, ac.p.dA_max, ac.p.dR_max, 0.5 * ac.p.n_max};
+ExportMetadata task_metadata(const env::TaskSpec& spec) {
+  ExportMetadata m;
+  for (const env::TaskEntry& e : spec.obs) {
+    m.obs_names.push_back(e.name);
+    m.obs_scales.push_back(e.scale);
+  }
+  m.lam_names = spec.lam;
+  for (const env::TaskEntry& e : spec.act) {
+    m.action_names.push_back(e.name);
+    m.action_scales.push_back(e.scale);
+  }
   return m;
 }
 
-ExportMetadata flight_metadata(const std::string& env_file, const std::string& aircraft_file) {
-  env::EnvConfig ec;
-  if (!env_file.empty()) ec = env::load_env_config(env_file);
-  return flight_metadata(ec,
-                         sim::load_aircraft(aircraft_file.empty() ? ec.aircraft : aircraft_file));
+ExportMetadata flight_metadata(const env::EnvConfig& ec, const sim::Aircraft& ac) {
+  return task_metadata(env::flight_task_spec(ec, ac));
 }
 
 }  // namespace hyperrl::exporter

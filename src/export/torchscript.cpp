@@ -1,19 +1,18 @@
-// TorchScript, plain-weights and JSON export of an actor snapshot (SPEC §7). The module is
-// assembled in C++ with register_parameter + define(); its script uses only aten builtins
-// (toolchain.md §4) and the same ops, in the same order, as nn::MainNetImpl::forward.
+// TorchScript, plain-weights and JSON export of an actor snapshot. The module is assembled in C++
+// with register_parameter + define(); its script uses only aten builtins (no Python-only
+// constructs) and the same ops, in the same order, as nn::MainNetImpl::forward.
 #include "hyperrl/export/torchscript.h"
 
 #include <torch/script.h>
 #include <torch/torch.h>
 
-#include <algorithm>
 #include <cstring>
 #include <filesystem>
-#include <fstream>
 #include <iomanip>
 #include <sstream>
 
 #include "hyperrl/core/error.h"
+#include "hyperrl/core/fs.h"
 #include "hyperrl/nn/actor_critic.h"
 
 namespace hyperrl::exporter {
@@ -124,23 +123,9 @@ void check_metadata(const nn::ActorSnapshot& a, const ExportMetadata& m) {
 
 ExportMetadata default_metadata(const nn::Dims& dims) {
   ExportMetadata m;
-  if (dims.obs == 34 && dims.lam == 6 && dims.act == 4) {
-    m.obs_names = {
-        "err_p",         "err_q",           "err_r",          "err_airspeed",  "err_phi",
-        "err_theta",     "err_psi",         "err_x_body",     "err_y_body",    "err_z_body",
-        "err_fx",        "err_fy",          "err_fz",         "ref_elevator",  "ref_aileron",
-        "ref_rudder",    "ref_throttle",    "prev_elevator",  "prev_aileron",  "prev_rudder",
-        "prev_throttle", "margin_elevator", "margin_aileron", "margin_rudder", "margin_throttle",
-        "kappa",         "gamma",           "err_x_ned",      "err_y_ned",     "err_z_ned",
-        "sin_chi",       "cos_chi",         "sin_chi_err",    "cos_chi_err"};
-    m.lam_names = {"fail_right_aileron", "val_right_aileron", "fail_left_aileron",
-                   "val_left_aileron",   "fail_rudder",       "val_rudder"};
-    m.action_names = {"elevator", "aileron", "rudder", "throttle"};
-  } else {
-    for (int i = 0; i < dims.obs; ++i) m.obs_names.push_back("obs" + std::to_string(i));
-    for (int i = 0; i < dims.lam; ++i) m.lam_names.push_back("lam" + std::to_string(i));
-    for (int i = 0; i < dims.act; ++i) m.action_names.push_back("act" + std::to_string(i));
-  }
+  for (int i = 0; i < dims.obs; ++i) m.obs_names.push_back("obs" + std::to_string(i));
+  for (int i = 0; i < dims.lam; ++i) m.lam_names.push_back("lam" + std::to_string(i));
+  for (int i = 0; i < dims.act; ++i) m.action_names.push_back("act" + std::to_string(i));
   m.obs_scales.assign(dims.obs, 1.0);
   m.action_scales.assign(dims.act, 1.0);
   return m;
@@ -244,14 +229,16 @@ ExportPaths export_snapshot(const nn::ActorSnapshot& a, const ExportMetadata& me
   std::error_code ec;
   if (out.has_parent_path()) fs::create_directories(out.parent_path(), ec);
 
-  // TorchScript archive.
+  // TorchScript archive, serialised in memory and written atomically like every artefact.
   torch::jit::Module m = build_torchscript(a, meta);
+  std::ostringstream archive;
   try {
-    m.save(p.module);
+    m.save(archive);
   } catch (const c10::Error& e) {
-    throw Error("export: cannot write '" + p.module +
+    throw Error("export: cannot serialise '" + p.module +
                 "': " + std::string(e.what_without_backtrace()));
   }
+  write_file_atomic(p.module, archive.str());
 
   // Plain weights: float32 little-endian, tensors concatenated in table order.
   std::vector<NamedMatrix> tensors = actor_tensors(a);
@@ -259,9 +246,7 @@ ExportPaths export_snapshot(const nn::ActorSnapshot& a, const ExportMetadata& me
   if (a.kind == "film")
     tensors.push_back({"film_offset", {static_cast<int64_t>(off.size())}, &off});
   tensors.push_back({"log_std", {static_cast<int64_t>(a.log_std.size())}, &a.log_std});
-  std::ofstream bin(p.weights, std::ios::binary | std::ios::trunc);
-  if (!bin) throw Error("export: cannot write '" + p.weights + "'");
-  std::string table;
+  std::string bin, table;
   size_t offset = 0;
   for (size_t i = 0; i < tensors.size(); ++i) {
     const auto& t = tensors[i];
@@ -270,23 +255,21 @@ ExportPaths export_snapshot(const nn::ActorSnapshot& a, const ExportMetadata& me
       std::memcpy(&u, &f, 4);
       const char b[4] = {static_cast<char>(u & 0xff), static_cast<char>((u >> 8) & 0xff),
                          static_cast<char>((u >> 16) & 0xff), static_cast<char>((u >> 24) & 0xff)};
-      bin.write(b, 4);
+      bin.append(b, 4);
     }
     table += std::string(i ? ",\n" : "") + "    {\"name\": " + json_string(t.name) +
              ", \"shape\": " + json_list(t.shape, [](int64_t v) { return std::to_string(v); }) +
              ", \"offset_bytes\": " + std::to_string(offset) + "}";
     offset += t.data->size() * 4;
   }
-  bin.close();
-  if (!bin) throw Error("export: write to '" + p.weights + "' failed");
+  write_file_atomic(p.weights, bin);
 
   // JSON description.
   std::vector<int> hidden;
   for (size_t l = 0; l + 1 < a.main.size(); ++l) hidden.push_back(a.main[l].out());
   auto str = [](const std::string& s) { return json_string(s); };
   auto dbl = [](double x) { return num(x); };
-  std::ofstream js(p.json, std::ios::trunc);
-  if (!js) throw Error("export: cannot write '" + p.json + "'");
+  std::ostringstream js;
   js << "{\n"
      << "  \"format\": " << json_string(kFormat) << ",\n"
      << "  \"architecture\": " << json_string(a.architecture) << ",\n"
@@ -323,34 +306,13 @@ ExportPaths export_snapshot(const nn::ActorSnapshot& a, const ExportMetadata& me
      << "             \"scales\": " << json_list(meta.action_scales, dbl) << "},\n"
      << "  \"source\": " << json_string(meta.source) << "\n"
      << "}\n";
-  js.close();
-  if (!js) throw Error("export: write to '" + p.json + "' failed");
+  write_file_atomic(p.json, js.str());
   return p;
 }
 
 ExportPaths export_policy(nn::ActorCriticImpl& model, const ExportMetadata& meta,
                           const std::string& out_path) {
   return export_snapshot(model.actor_snapshot(), meta, out_path);
-}
-
-std::string find_policy_weights(const std::string& run_or_checkpoint) {
-  const fs::path p(run_or_checkpoint);
-  std::error_code ec;
-  if (fs::is_regular_file(p, ec)) return p.string();
-  if (!fs::is_directory(p, ec))
-    throw CheckpointError("'" + run_or_checkpoint +
-                          "' is neither a run directory nor a weights file");
-  if (fs::is_regular_file(p / "policy.weights", ec)) return (p / "policy.weights").string();
-  std::vector<fs::path> found;
-  if (fs::is_directory(p / "checkpoints", ec))
-    for (const auto& e : fs::directory_iterator(p / "checkpoints", ec))
-      if (e.is_directory() && fs::is_regular_file(e.path() / "policy.weights", ec))
-        found.push_back(e.path() / "policy.weights");
-  if (found.empty())
-    throw CheckpointError("run directory '" + run_or_checkpoint +
-                          "' has no policy.weights (looked at the top and in checkpoints/*/)");
-  std::sort(found.begin(), found.end());
-  return found.back().string();
 }
 
 }  // namespace hyperrl::exporter

@@ -1,6 +1,6 @@
 // MLP and hypernetwork (FiLM / LoRA, ±HC) actor-critics, the diagonal Gaussian, SB3 init and weight
-// files. Paper §III-A, §IV-A; SPEC §4; SB3 ActorCriticPolicy (ortho_init,
-// DiagGaussianDistribution).
+// files. Paper §III-A, §IV-A; docs/model.md §9 Policies and PPO; SB3 ActorCriticPolicy
+// (ortho_init, DiagGaussianDistribution).
 #include "hyperrl/nn/actor_critic.h"
 
 #include <torch/csrc/jit/serialization/pickle.h>
@@ -10,13 +10,12 @@
 #include <cmath>
 #include <cstring>
 #include <filesystem>
-#include <fstream>
-#include <iterator>
 #include <numeric>
 #include <set>
 
 #include "hyperrl/config/config.h"
 #include "hyperrl/core/error.h"
+#include "hyperrl/core/fs.h"
 #include "hyperrl/nn/layers.h"
 
 namespace hyperrl::nn {
@@ -265,27 +264,10 @@ std::vector<std::pair<std::string, torch::Tensor>> named_state(ActorCriticImpl& 
   return out;
 }
 
-std::vector<char> read_file(const std::string& path) {
-  std::error_code ec;
-  if (!std::filesystem::is_regular_file(path, ec))
-    throw CheckpointError("weights file '" + path + "' does not exist or is not a file");
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw CheckpointError("cannot open weights file '" + path + "'");
-  return std::vector<char>(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
-}
-
-void write_file_atomic(const std::string& path, const std::vector<char>& bytes) {
-  const std::string tmp = path + ".tmp";
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) throw CheckpointError("cannot write weights file '" + tmp + "'");
-    out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
-    out.flush();
-    if (!out) throw CheckpointError("write to '" + tmp + "' failed");
-  }
-  std::error_code ec;
-  std::filesystem::rename(tmp, path, ec);
-  if (ec) throw CheckpointError("cannot rename '" + tmp + "' to '" + path + "': " + ec.message());
+// A weights file's bytes (pickle_load wants a vector).
+std::vector<char> read_weights_file(const std::string& path) {
+  const std::string bytes = read_file(path);
+  return std::vector<char>(bytes.begin(), bytes.end());
 }
 
 // The decoded top-level dict of a weights file.
@@ -417,7 +399,8 @@ std::vector<char> serialize_weights(ActorCriticImpl& model) {
 }
 
 void save_weights(ActorCriticImpl& model, const std::string& path) {
-  write_file_atomic(path, serialize_weights(model));
+  const std::vector<char> bytes = serialize_weights(model);
+  write_file_atomic(path, std::string_view(bytes.data(), bytes.size()));
 }
 
 void deserialize_weights(ActorCriticImpl& model, const std::vector<char>& bytes,
@@ -426,7 +409,7 @@ void deserialize_weights(ActorCriticImpl& model, const std::vector<char>& bytes,
 }
 
 void load_weights(ActorCriticImpl& model, const std::string& path) {
-  deserialize_weights(model, read_file(path), "weights file '" + path + "'");
+  deserialize_weights(model, read_weights_file(path), "weights file '" + path + "'");
 }
 
 LoadedPolicy load_policy_bytes(const std::vector<char>& bytes, const std::string& what) {
@@ -450,7 +433,28 @@ LoadedPolicy load_policy_bytes(const std::vector<char>& bytes, const std::string
 }
 
 LoadedPolicy load_policy(const std::string& path) {
-  return load_policy_bytes(read_file(path), "weights file '" + path + "'");
+  return load_policy_bytes(read_weights_file(path), "weights file '" + path + "'");
+}
+
+std::string find_policy_weights(const std::string& run_or_checkpoint) {
+  namespace fs = std::filesystem;
+  const fs::path p(run_or_checkpoint);
+  std::error_code ec;
+  if (fs::is_regular_file(p, ec)) return p.string();
+  if (!fs::is_directory(p, ec))
+    throw CheckpointError("'" + run_or_checkpoint +
+                          "' is neither a run directory nor a weights file");
+  if (fs::is_regular_file(p / "policy.weights", ec)) return (p / "policy.weights").string();
+  std::vector<fs::path> found;
+  if (fs::is_directory(p / "checkpoints", ec))
+    for (const auto& e : fs::directory_iterator(p / "checkpoints", ec))
+      if (e.is_directory() && fs::is_regular_file(e.path() / "policy.weights", ec))
+        found.push_back(e.path() / "policy.weights");
+  if (found.empty())
+    throw CheckpointError("run directory '" + run_or_checkpoint +
+                          "' has no policy.weights (looked at the top and in checkpoints/*/)");
+  std::sort(found.begin(), found.end());
+  return found.back().string();
 }
 
 }  // namespace hyperrl::nn

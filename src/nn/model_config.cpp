@@ -1,5 +1,5 @@
-// The `model:` section and architecture arithmetic (parameter counts of Table IV, FLOPs, λ grids).
-// Reference: paper §III-A, §IV-A, Table IV; SPEC §4, §6.
+// The `model:` section and architecture arithmetic (parameter counts of Table IV, FLOPs).
+// Reference: paper §III-A, §IV-A, Table IV; docs/model.md §9 Policies and PPO.
 #include "hyperrl/nn/model_config.h"
 
 #include <numeric>
@@ -129,21 +129,5 @@ std::string architecture_name(const ModelConfig& cfg) {
   if (cfg.spectral_norm) name += "_sn";
   return name;
 }
-
-std::vector<std::vector<float>> failure_grid(const std::vector<double>& values) {
-  std::vector<std::vector<float>> grid;
-  grid.push_back(std::vector<float>(6, 0.0f));  // nominal
-  for (int actuator = 0; actuator < 3; ++actuator) {
-    for (double v : values) {
-      std::vector<float> lam(6, 0.0f);
-      lam[2 * actuator] = 1.0f;                       // λ_fail
-      lam[2 * actuator + 1] = static_cast<float>(v);  // λ_val
-      grid.push_back(lam);
-    }
-  }
-  return grid;
-}
-
-std::vector<double> training_lambda_values() { return {0.0, -0.25, 0.25, -0.5, 0.5}; }
 
 }  // namespace hyperrl::nn

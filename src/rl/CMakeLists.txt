@@ -2,13 +2,12 @@
 add_library(hyperrl_rl STATIC
   ppo_config.cpp   # plain: the ppo: section
   gae.cpp          # plain: GAE and explained variance (float32, SB3's order)
-  checkpoint.cpp   # plain: atomic file writes
   ppo.cpp          # torch: losses, gradient clipping, Adam, epochs/minibatches
   trainer.cpp      # torch: the training loop, run directory, checkpoints, resume
 )
 target_link_libraries(hyperrl_rl PUBLIC hyperrl_nn hyperrl_env)
 hyperrl_torch_pch(hyperrl_rl)
-set_source_files_properties(ppo_config.cpp gae.cpp checkpoint.cpp PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
+set_source_files_properties(ppo_config.cpp gae.cpp PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
 
 # Embed experiments/quick.yaml and pendulum.yaml (re-generated whenever they change).
 file(READ ${PROJECT_SOURCE_DIR}/experiments/quick.yaml HYPERRL_QUICK_YAML)

@@ -20,12 +20,12 @@
 #include <thread>
 
 #include "hyperrl/core/error.h"
+#include "hyperrl/core/fs.h"
 #include "hyperrl/core/thread_pool.h"
 #include "hyperrl/env/flight_env.h"
 #include "hyperrl/env/pendulum.h"
 #include "hyperrl/nn/actor_critic.h"
 #include "hyperrl/nn/fast_actor.h"
-#include "hyperrl/rl/checkpoint.h"
 #include "hyperrl/rl/gae.h"
 #include "hyperrl/rl/ppo.h"
 

@@ -122,11 +122,6 @@ void AircraftParams::visit(config::Visitor& v) {
     s.field("gamma_set", gamma_set, config::non_empty());
   });
   v.section("trim_reference", trim);
-  auto fail = flat([&](config::Visitor& s) {
-    s.field("lambda_train", lambda_train, range(-1.0, 1.0));
-    s.field("lambda_eval", lambda_eval, range(-1.0, 1.0));
-  });
-  v.section("failure", fail);
   auto pb = flat([&](config::Visitor& s) {
     s.field("dCX_max", dCX_max, non_negative());
     s.field("dCY_max", dCY_max, non_negative());

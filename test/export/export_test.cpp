@@ -13,6 +13,9 @@
 #include <iomanip>
 
 #include "hyperrl/core/error.h"
+#include "hyperrl/env/observation.h"
+#include "hyperrl/env/task_spec.h"
+#include "hyperrl/export/metadata.h"
 #include "hyperrl/export/torchscript.h"
 #include "hyperrl/nn/actor_critic.h"
 
@@ -20,6 +23,17 @@ using namespace hyperrl;
 namespace fs = std::filesystem;
 
 namespace {
+
+// The flight task's spec (default config), sizes and Λ_train failure grid (env/task_spec.h).
+const env::TaskSpec& flight_spec() {
+  static const env::TaskSpec spec = env::flight_task_spec("");
+  return spec;
+}
+const nn::Dims kFlight{env::kObsDim, env::kLamDim, env::kActDim};
+const std::vector<std::vector<float>>& flight_grid() {
+  static const auto grid = flight_spec().failure_grid();
+  return grid;
+}
 
 nn::ModelConfig make_cfg(const std::string& kind, int rank = 16, bool hc = false, bool sn = false) {
   nn::ModelConfig c;
@@ -32,7 +46,7 @@ nn::ModelConfig make_cfg(const std::string& kind, int rank = 16, bool hc = false
 }
 
 std::shared_ptr<nn::ActorCriticImpl> trained_like(const nn::ModelConfig& c,
-                                                  const nn::Dims& d = {}) {
+                                                  const nn::Dims& d = kFlight) {
   auto m = nn::make_actor_critic(c, d);
   torch::NoGradGuard g;
   for (auto& p : m->parameters()) p.add_(torch::randn_like(p) * 0.3);
@@ -40,8 +54,8 @@ std::shared_ptr<nn::ActorCriticImpl> trained_like(const nn::ModelConfig& c,
   return m;
 }
 
-std::pair<torch::Tensor, torch::Tensor> batch(int64_t b, const nn::Dims& d = {}) {
-  const auto grid = nn::failure_grid(nn::training_lambda_values());
+std::pair<torch::Tensor, torch::Tensor> batch(int64_t b, const nn::Dims& d = kFlight) {
+  const auto grid = flight_grid();
   torch::Tensor obs = torch::rand({b, d.obs}) * 2 - 1;
   torch::Tensor lam = torch::zeros({b, d.lam});
   for (int64_t i = 0; i < b; ++i)
@@ -79,7 +93,7 @@ TEST_CASE("exported TorchScript equals the C++ policy for every architecture", "
     const std::string arch = nn::architecture_name(cfg);
     INFO(arch);
     auto model = trained_like(cfg);
-    exporter::ExportMetadata meta = exporter::default_metadata(model->dims());
+    exporter::ExportMetadata meta = exporter::task_metadata(flight_spec());
     meta.source = "export_test";
     const exporter::ExportPaths paths =
         exporter::export_policy(*model, meta, (dir / (arch + ".pt")).string());
@@ -94,8 +108,10 @@ TEST_CASE("exported TorchScript equals the C++ policy for every architecture", "
       CHECK((got - want).abs().max().item<double>() <= 1e-6);
     }
     CHECK(loaded.attr("architecture").toStringRef() == arch);
-    CHECK(loaded.attr("obs_names").toListRef().size() == 34);
-    CHECK(loaded.attr("action_scales").toListRef().size() == 4);
+    CHECK(loaded.attr("obs_names").toListRef().size() == static_cast<std::size_t>(env::kObsDim));
+    CHECK(loaded.attr("obs_names").toListRef()[env::kObsVa].toStringRef() == "err_va");
+    CHECK(loaded.attr("lam_names").toListRef()[env::kLamValR].toStringRef() == "val_R");
+    CHECK(loaded.attr("action_scales").toDoubleList().get(3) == flight_spec().act[3].scale);
   }
   // Pendulum-sized MLP (no λ): same signature, lam ignored.
   auto pend = trained_like(make_cfg("mlp"), nn::Dims{3, 0, 1});
@@ -108,12 +124,12 @@ TEST_CASE("exported TorchScript equals the C++ policy for every architecture", "
             .max()
             .item<double>() <= 1e-6);
   // Metadata of the wrong size is refused.
-  exporter::ExportMetadata bad = exporter::default_metadata(nn::Dims{});
+  exporter::ExportMetadata bad = exporter::default_metadata(kFlight);
   bad.obs_scales.pop_back();
   CHECK_THROWS_AS(
       exporter::build_torchscript(trained_like(make_cfg("film"))->actor_snapshot(), bad), Error);
   // A run directory without weights.
-  CHECK_THROWS_AS(exporter::find_policy_weights(dir.string()), CheckpointError);
+  CHECK_THROWS_AS(nn::find_policy_weights(dir.string()), CheckpointError);
 }
 
 TEST_CASE("Python torch.jit.load and a numpy forward of the plain weights agree", "[export]") {

@@ -11,6 +11,8 @@
 
 #include "hyperrl/config/config.h"
 #include "hyperrl/core/error.h"
+#include "hyperrl/env/observation.h"
+#include "hyperrl/env/task_spec.h"
 #include "hyperrl/nn/actor_critic.h"
 #include "hyperrl/nn/analysis.h"
 #include "hyperrl/nn/fast_actor.h"
@@ -21,6 +23,13 @@ using nn::Dims;
 using nn::ModelConfig;
 
 namespace {
+
+// The flight task's sizes and Λ_train failure grid (env/task_spec.h, default config).
+const Dims kFlight{env::kObsDim, env::kLamDim, env::kActDim};
+const std::vector<std::vector<float>>& flight_grid() {
+  static const auto grid = env::flight_task_spec("").failure_grid();
+  return grid;
+}
 
 ModelConfig make_cfg(const std::string& kind, int rank = 16, bool hc = false, bool sn = false) {
   ModelConfig c;
@@ -55,8 +64,8 @@ void perturb(nn::ActorCriticImpl& m, double scale = 0.3) {
 }
 
 // A batch whose λ rows come from the training grid (few distinct values), obs uniform in [-1, 1].
-std::pair<torch::Tensor, torch::Tensor> batch(int64_t b, const Dims& d = {}) {
-  const auto grid = nn::failure_grid(nn::training_lambda_values());
+std::pair<torch::Tensor, torch::Tensor> batch(int64_t b, const Dims& d = kFlight) {
+  const auto grid = flight_grid();
   torch::Tensor obs = torch::rand({b, d.obs}) * 2 - 1;
   torch::Tensor lam = torch::zeros({b, d.lam});
   for (int64_t i = 0; i < b; ++i)
@@ -81,7 +90,7 @@ std::string temp_path(const std::string& name) {
 }  // namespace
 
 TEST_CASE("parameter counts equal the paper's Table IV; FLOPs", "[nn]") {
-  const Dims d;
+  const Dims d = kFlight;
   struct Row {
     ModelConfig cfg;
     int64_t sb3;  // Table IV
@@ -120,7 +129,7 @@ TEST_CASE("parameter counts equal the paper's Table IV; FLOPs", "[nn]") {
             ->parameter_count()
             .sb3_equivalent == 23958);
   CHECK_THROWS_AS(nn::make_actor_critic(make_cfg("film"), Dims{3, 0, 1}), Error);
-  CHECK(nn::failure_grid(nn::training_lambda_values()).size() == 16);
+  CHECK(flight_grid().size() == 16);
   // The model: section is validated by the config layer.
   auto read = [](const std::string& yaml) {
     ModelConfig c;
@@ -148,7 +157,7 @@ TEST_CASE("FiLM zero head is the plain net; LoRA is W + U diag(r) V^T; U = 0 is 
   };
 
   SECTION("FiLM with a zero head") {
-    auto m = nn::make_actor_critic(make_cfg("film", 16, true), Dims{});
+    auto m = nn::make_actor_critic(make_cfg("film", 16, true), kFlight);
     perturb(*m);
     auto p = params(*m);
     CHECK(max_diff(m->action_mean(obs, lam), plain(p, obs)) > 1e-3);  // conditioning matters
@@ -157,7 +166,7 @@ TEST_CASE("FiLM zero head is the plain net; LoRA is W + U diag(r) V^T; U = 0 is 
     CHECK(max_diff(m->action_mean(obs, lam), plain(p, obs)) == 0.0);
   }
   SECTION("LoRA at init (U = 0) and against explicit per-row weights") {
-    auto m = nn::make_actor_critic(make_cfg("lora", 8), Dims{});
+    auto m = nn::make_actor_critic(make_cfg("lora", 8), kFlight);
     auto p = params(*m);
     CHECK(p["actor.lora_u0"].abs().max().item<float>() == 0.0f);
     for (auto& [name, t] : p)  // perturb everything except U
@@ -198,8 +207,8 @@ TEST_CASE("gradients reach trunk, heads, U and V; λ dedup changes nothing", "[n
     ModelConfig cd = c;
     cd.dedup_lambda = true;
     cd.dedup_min_batch = 1;
-    auto m = nn::make_actor_critic(c, Dims{});
-    auto md = nn::make_actor_critic(cd, Dims{});
+    auto m = nn::make_actor_critic(c, kFlight);
+    auto md = nn::make_actor_critic(cd, kFlight);
     perturb(*m);
     {
       torch::NoGradGuard g;  // same weights in both
@@ -229,7 +238,7 @@ TEST_CASE("gradients reach trunk, heads, U and V; λ dedup changes nothing", "[n
     CHECK(max_diff(evals[0].value, evals[1].value) < 1e-5);
   }
   // With U = 0 at init the first gradient reaches U (and V only through it: zero).
-  auto m = nn::make_actor_critic(make_cfg("lora", 16), Dims{});
+  auto m = nn::make_actor_critic(make_cfg("lora", 16), kFlight);
   const auto [obs, lam] = batch(32);
   m->action_mean(obs, lam).pow(2).sum().backward();
   auto p = params(*m);
@@ -254,11 +263,11 @@ TEST_CASE("weight files: round trip, rebuild from file, corrupt and missing file
   const auto [obs, lam] = batch(5);
   const std::string path = temp_path("weights.pt");
   for (const auto& cfg : {make_cfg("lora", 16, true, true), make_cfg("mlp")}) {
-    auto a = nn::make_actor_critic(cfg, Dims{});
+    auto a = nn::make_actor_critic(cfg, kFlight);
     perturb(*a);
     a->eval();  // (a training-mode forward would advance the spectral-norm power iteration)
     nn::save_weights(*a, path);
-    auto b = nn::make_actor_critic(cfg, Dims{});
+    auto b = nn::make_actor_critic(cfg, kFlight);
     b->eval();
     CHECK(max_diff(a->action_mean(obs, lam), b->action_mean(obs, lam)) > 0.0);
     nn::load_weights(*b, path);
@@ -270,7 +279,7 @@ TEST_CASE("weight files: round trip, rebuild from file, corrupt and missing file
     CHECK(max_diff(a->action_mean(obs, lam), p.model->action_mean(obs, lam)) == 0.0);
   }
   // Wrong architecture.
-  auto film = nn::make_actor_critic(make_cfg("film"), Dims{});
+  auto film = nn::make_actor_critic(make_cfg("film"), kFlight);
   CHECK_THROWS_AS(nn::load_weights(*film, path), CheckpointError);
   // Missing, truncated, garbage.
   CHECK_THROWS_AS(nn::load_policy(temp_path("does_not_exist.pt")), CheckpointError);
@@ -294,7 +303,7 @@ TEST_CASE("weight files: round trip, rebuild from file, corrupt and missing file
 TEST_CASE("Lipschitz bound: closed form at init, power iteration, empirical ratios", "[nn]") {
   torch::manual_seed(4);
   // At init every hidden layer is √2 times an orthogonal matrix and the head 0.01 times one.
-  auto mlp = nn::make_actor_critic(make_cfg("mlp"), Dims{});
+  auto mlp = nn::make_actor_critic(make_cfg("mlp"), kFlight);
   const nn::LipschitzBound b0 =
       nn::lipschitz_bound(mlp->actor_snapshot(), std::vector<float>(6, 0.0f));
   REQUIRE(b0.layer_norms.size() == 3);
@@ -304,7 +313,7 @@ TEST_CASE("Lipschitz bound: closed form at init, power iteration, empirical rati
   CHECK(b0.bound == Approx(0.02).epsilon(1e-4));
   // Spectral norm: once power iteration (one step per training forward) has caught up with the
   // perturbed weights, the normalised hidden layers have norm 1.
-  auto sn = nn::make_actor_critic(make_cfg("lora", 16, true, true), Dims{});
+  auto sn = nn::make_actor_critic(make_cfg("lora", 16, true, true), kFlight);
   perturb(*sn);
   sn->train();
   const auto [obs, lam] = batch(4);
@@ -320,10 +329,10 @@ TEST_CASE("Lipschitz bound: closed form at init, power iteration, empirical rati
     INFO(nn::architecture_name(cfg));
     ModelConfig c = cfg;
     c.lora_zero_u = false;
-    auto m = nn::make_actor_critic(c, Dims{});
+    auto m = nn::make_actor_critic(c, kFlight);
     perturb(*m, 0.5);
     const nn::ActorSnapshot s = m->actor_snapshot();
-    const auto grid = nn::failure_grid(nn::training_lambda_values());
+    const auto grid = flight_grid();
     const nn::WorstLipschitz worst = nn::worst_lipschitz_bound(s, grid);
     for (const auto& lam : {grid[0], grid[7], worst.lam}) {
       const nn::LipschitzBound b = nn::lipschitz_bound(s, lam);
@@ -362,7 +371,7 @@ TEST_CASE("FastActor and the double-precision reference equal the torch module",
   for (ModelConfig c : all_configs()) {
     INFO(nn::architecture_name(c));
     c.lora_zero_u = false;
-    auto m = nn::make_actor_critic(c, Dims{});
+    auto m = nn::make_actor_critic(c, kFlight);
     perturb(*m);
     m->eval();
     const nn::ActorSnapshot s = m->actor_snapshot();
@@ -390,7 +399,7 @@ TEST_CASE("FastActor and the double-precision reference equal the torch module",
   // hold.
   for (ModelConfig c : {make_cfg("film", 16, true), make_cfg("lora", 32)}) {
     INFO(nn::architecture_name(c));
-    auto m = nn::make_actor_critic(c, Dims{});
+    auto m = nn::make_actor_critic(c, kFlight);
     perturb(*m);
     const torch::Tensor obs = torch::rand({600, 34}) * 2 - 1;
     const torch::Tensor lam = torch::rand({600, 6}) - 0.5;

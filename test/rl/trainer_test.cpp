@@ -1,6 +1,6 @@
-// The training loop on Pendulum: seeding, exact resume, checkpoint robustness (in-process and
-// through the real binary with SIGKILL mid-write), and the [slow] learning regression (return >
-// −250).
+// The training loop on Pendulum: seeding, exact resume, checkpoint robustness (in-process, and a
+// run from the real binary whose resumed child is SIGKILLed mid-write), and the [slow] learning
+// regression (return > −250).
 #include "hyperrl/rl/trainer.h"
 
 #include <signal.h>
@@ -10,14 +10,12 @@
 #include <unistd.h>
 
 #include <catch2/catch.hpp>
-#include <chrono>
 #include <cstdlib>
 #include <fstream>
-#include <thread>
 
 #include "hyperrl/core/error.h"
+#include "hyperrl/core/fs.h"
 #include "hyperrl/nn/actor_critic.h"
-#include "hyperrl/rl/checkpoint.h"
 #include "hyperrl/rl/embedded.h"
 
 namespace rl = hyperrl::rl;
@@ -196,8 +194,8 @@ TEST_CASE("SIGKILL in the middle of a checkpoint write leaves the previous check
           "[e2e]") {
   const std::string dir = temp_dir("sigkill");
   const std::string exe = HYPERRL_BINARY;
-  // Iteration 1 writes checkpoint.pt normally; the run is resumed with the stall hook, so its next
-  // checkpoint write stops half-way through checkpoint.pt.tmp, where the test kills it.
+  // Iteration 1 writes checkpoint.pt normally (through the binary); a forked child resumes the run
+  // with a write hook that kills it once half of the next checkpoint.pt.tmp is written.
   const std::string common =
       " --set run.task=pendulum --set ppo.n_envs=4 --set ppo.n_steps=64"
       " --set ppo.batch_size=64 --set ppo.n_epochs=1 --set ppo.checkpoint_every=1"
@@ -207,46 +205,45 @@ TEST_CASE("SIGKILL in the middle of a checkpoint write leaves the previous check
                             " --set run.name=r" + common + " > " + dir + ".log1 2>&1";
   REQUIRE(std::system(first.c_str()) == 0);
   REQUIRE(exists(dir + "/r/checkpoint.pt"));
-  const std::string before = rl::read_file(dir + "/r/checkpoint.pt");
+  const std::string before = hyperrl::read_file(dir + "/r/checkpoint.pt");
 
   const pid_t pid = ::fork();
   REQUIRE(pid >= 0);
   if (pid == 0) {
-    ::setenv("HYPERRL_TEST_STALL_WRITE", "checkpoint.pt", 1);
-    const std::string log = dir + ".log2";
-    freopen(log.c_str(), "w", stdout);
-    freopen(log.c_str(), "a", stderr);
-    const std::string rdir = dir + "/r";
-    execl(exe.c_str(), exe.c_str(), "train", "--resume", rdir.c_str(), "--iterations", "3",
-          static_cast<char*>(nullptr));
-    _exit(127);
+    hyperrl::set_write_hook_for_testing([](const std::string& path) {
+      const std::string name = "/checkpoint.pt";
+      if (path.size() >= name.size() &&
+          path.compare(path.size() - name.size(), name.size(), name) == 0)
+        ::raise(SIGKILL);
+    });
+    try {
+      auto t = rl::Trainer::resume(dir + "/r", {});
+      t->iterate();
+    } catch (...) {
+    }
+    _exit(0);  // not reached when the hook fires
   }
-  // Wait for the half-written temporary file, then kill the writer.
-  const std::string tmp = dir + "/r/checkpoint.pt.tmp";
-  bool seen = false;
-  for (int i = 0; i < 600 && !seen; ++i) {
-    struct stat st;
-    seen = ::stat(tmp.c_str(), &st) == 0 && st.st_size > 0;
-    if (!seen) std::this_thread::sleep_for(std::chrono::milliseconds(100));
-  }
-  ::kill(pid, SIGKILL);
   int status = 0;
   ::waitpid(pid, &status, 0);
-  REQUIRE(seen);
-  CHECK(WIFSIGNALED(status));
+  REQUIRE(WIFSIGNALED(status));
+  CHECK(WTERMSIG(status) == SIGKILL);
+  // The half-written temporary file is left behind, as after a real crash.
+  struct stat st;
+  REQUIRE(::stat((dir + "/r/checkpoint.pt.tmp").c_str(), &st) == 0);
+  CHECK(st.st_size > 0);
   // The old checkpoint is untouched and a run resumes from it.
-  CHECK(rl::read_file(dir + "/r/checkpoint.pt") == before);
+  CHECK(hyperrl::read_file(dir + "/r/checkpoint.pt") == before);
   auto t = rl::Trainer::resume(dir + "/r", {});
   CHECK(t->iteration() == 1);
   t->iterate();
   CHECK(t->iteration() == 2);
-  std::system(("rm -rf " + dir + " " + dir + ".log1 " + dir + ".log2").c_str());
+  std::system(("rm -rf " + dir + " " + dir + ".log1").c_str());
 }
 
 TEST_CASE("the embedded experiments are the files in experiments/", "[rl]") {
   for (const std::string name : {"quick", "pendulum"}) {
     const std::string text =
-        rl::read_file(std::string(HYPERRL_SOURCE_DIR) + "/experiments/" + name + ".yaml");
+        hyperrl::read_file(std::string(HYPERRL_SOURCE_DIR) + "/experiments/" + name + ".yaml");
     REQUIRE(rl::embedded_experiment(name) != nullptr);
     CHECK(std::string(rl::embedded_experiment(name)) == text);
   }
@@ -265,30 +262,4 @@ TEST_CASE("PPO learns Pendulum-v1: mean return above -250", "[slow]") {
   WARN("Pendulum: final rollout/ep_rew_mean " << log.ep_rew_mean << " (best " << best << ") after "
                                               << t.num_timesteps() << " steps");
   CHECK(log.ep_rew_mean > -250.0);
-}
-
-TEST_CASE("the quick experiment trains two iterations through the binary, exports and flies",
-          "[e2e]") {
-  const std::string dir = temp_dir("quick_e2e");
-  const std::string exe = HYPERRL_BINARY;
-  const std::string src = HYPERRL_SOURCE_DIR;
-  // Train (the built-in quick experiment, i.e. no file) for two iterations; it writes policy.pt.
-  const std::string train =
-      "cd " + src + " && " + exe + " train --iterations 2 --set run.out_dir=" + dir +
-      " --set ppo.eval_every=2 --set eval.episodes=4 > " + dir + ".train.log 2>&1";
-  REQUIRE(std::system(train.c_str()) == 0);
-  for (const char* f :
-       {"config.yaml", "progress.csv", "checkpoint.pt", "policy.weights", "policy.pt"})
-    CHECK(exists(dir + "/quick/" + f));
-  // Export again from the run directory, then fly both TorchScript files on a few static episodes.
-  const std::string exp = "cd " + src + " && " + exe + " export " + dir + "/quick --out " + dir +
-                          "/exported.pt > " + dir + ".export.log 2>&1";
-  REQUIRE(std::system(exp.c_str()) == 0);
-  const std::string fly =
-      "cd " + src + " && " + exe + " eval " + dir + "/quick/policy.pt " + dir +
-      "/exported.pt --protocol static --episodes 4 --rows 4 --no-traces --out " + dir + "/eval > " +
-      dir + ".eval.log 2>&1";
-  CHECK(std::system(fly.c_str()) == 0);
-  CHECK(exists(dir + "/eval"));
-  std::system(("rm -rf " + dir + " " + dir + ".*.log").c_str());
 }

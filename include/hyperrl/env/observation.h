@@ -1,9 +1,9 @@
-// The 34-entry observation of SPEC §3 (paper §III-D) and the failure vector λ: the index of each
-// entry, its name and its fixed scale (entry / scale, clipped to [-1, 1]), plus the control margin.
+// The 34-entry observation (docs/model.md §6 Observation; paper §III-D) and the failure vector λ:
+// the index of each entry and its fixed scale (entry / scale, clipped to [-1, 1]), the action
+// scales, plus the control margin. Names and the whole layout: env/task_spec.h.
 #pragma once
 
 #include <array>
-#include <string>
 
 #include "hyperrl/env/env_config.h"
 #include "hyperrl/sim/aircraft.h"
@@ -14,7 +14,7 @@ constexpr int kObsDim = 34;
 constexpr int kLamDim = 6;
 constexpr int kActDim = 4;
 
-/// Observation layout (SPEC §3 order). Errors are measured − reference.
+/// Observation layout (docs/model.md §6 order). Errors are measured − reference.
 // clang-format off
 enum ObsIndex : int {
   kObsP = 0, kObsQ, kObsR,             // body-rate error, / obs_scale.omega_radps
@@ -35,11 +35,11 @@ enum ObsIndex : int {
 /// Failure-vector layout (paper §III-B).
 enum LamIndex : int { kLamFailAr = 0, kLamValAr, kLamFailAl, kLamValAl, kLamFailR, kLamValR };
 
-/// Short names of the 34 entries, in order (for traces and documentation).
-const std::array<std::string, kObsDim>& obs_names();
-
 /// The scale each entry is divided by before clipping (commands use the aircraft's limits).
 std::array<double, kObsDim> obs_scales(const ObsScaleConfig& s, const sim::Aircraft& ac);
+
+/// The action scales s = (δE_sat, δA_sat, δR_sat, n_max/2): δ_cmd = δ_ref + clip(a, -1, 1) ⊙ s.
+std::array<double, kActDim> action_scales(const sim::Aircraft& ac);
 
 /// Control margin of one channel with limits [lo, hi] and reference u_ref ∈ (lo, hi):
 /// min(max(0, (hi − u)/(hi − u_ref)), max(0, (u − lo)/(u_ref − lo))): 1 at u = u_ref, 0 at a limit.

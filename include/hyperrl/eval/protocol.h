@@ -1,5 +1,6 @@
-// Evaluation protocols (SPEC §3, §6): every policy flies the identical fixed episode sets (static
-// failures over Λ_eval, flutter, nominal), episodes run to their full length, divergences counted.
+// Evaluation protocols (docs/model.md §5 Scenarios and episode sets, §8 Termination and episode
+// metrics): every policy flies the identical fixed episode sets (static failures over Λ_eval,
+// flutter, nominal), episodes run to their full length, divergences counted.
 #pragma once
 
 #include <functional>

@@ -1,22 +1,20 @@
-// The deployment metadata of the flight task (SPEC §3): observation names and scales and the action
-// scaling s = (δE_sat, δA_sat, δR_sat, n_max/2), taken from the environment config and the
-// airframe.
+// The deployment metadata of a task: observation names and scales, failure-vector names and the
+// action scaling s, copied from the task spec (env/task_spec.h) so that export and the env share
+// one layout.
 #pragma once
 
-#include <string>
-
 #include "hyperrl/env/env_config.h"
+#include "hyperrl/env/task_spec.h"
 #include "hyperrl/export/torchscript.h"
 #include "hyperrl/sim/aircraft.h"
 
 namespace hyperrl::exporter {
 
-/// Metadata for the 34/6/4 flight task from an env config and its aircraft.
-ExportMetadata flight_metadata(const env::EnvConfig& env, const sim::Aircraft& aircraft);
+/// Metadata holding the spec's names and scales.
+ExportMetadata task_metadata(const env::TaskSpec& spec);
 
-/// The same, loading the env: section of `env_file` ("" for the defaults) and its aircraft file
-/// (`aircraft_file` overrides env.aircraft when not empty). Throws config::ConfigError /
-/// hyperrl::Error.
-ExportMetadata flight_metadata(const std::string& env_file, const std::string& aircraft_file = "");
+/// Metadata of the flight task for an env config and its aircraft
+/// (task_metadata(env::flight_task_spec(env, aircraft))).
+ExportMetadata flight_metadata(const env::EnvConfig& env, const sim::Aircraft& aircraft);
 
 }  // namespace hyperrl::exporter

@@ -1,4 +1,4 @@
-// Deployment artefacts of a trained actor (SPEC §7): a TorchScript module built in C++
+// Deployment artefacts of a trained actor: a TorchScript module built in C++
 // (register_parameter + define(), loadable by torch::jit::load and Python's torch.jit.load) with
 // forward(obs [B, obs], lam [B, lam]) -> action mean [B, act], plus a plain float32 weights file
 // and a JSON description beside it, so the model outlives TorchScript. (Namespace
@@ -29,8 +29,8 @@ struct ExportMetadata {
   std::string source;                 // where the weights came from (run dir, checkpoint)
 };
 
-/// SPEC §3 names for the CZ-150 task (dims {34, 6, 4}); generic names ("obs0", ...) otherwise.
-/// Scales are 1 (unknown): the caller fills them from the environment.
+/// Generic metadata for a task without a spec (e.g. Pendulum): names "obs0", "lam0", "act0", ...
+/// and scales 1. The flight task's comes from its spec (export/metadata.h).
 ExportMetadata default_metadata(const nn::Dims& dims);
 
 /// Builds the TorchScript module for an actor snapshot. Parameters are copies (requires_grad off);
@@ -54,10 +54,5 @@ ExportPaths export_policy(nn::ActorCriticImpl& model, const ExportMetadata& meta
                           const std::string& out_path);
 ExportPaths export_snapshot(const nn::ActorSnapshot& actor, const ExportMetadata& meta,
                             const std::string& out_path);
-
-/// Resolves RUN_OR_CHECKPOINT to a weights file (nn::save_weights format): a file is taken as is; a
-/// directory is searched for policy.weights, then the last (by name) checkpoints/*/policy.weights.
-/// Throws hyperrl::CheckpointError when nothing is found.
-std::string find_policy_weights(const std::string& run_or_checkpoint);
 
 }  // namespace hyperrl::exporter

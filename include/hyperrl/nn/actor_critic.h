@@ -1,7 +1,7 @@
 // The actor-critic policies of the paper (§III-A, §IV-A): MLP, FiLM and LoRA(n_r) hypernetwork
 // actors with plain or hyper-conditioned (+HC) critics, a diagonal Gaussian with a
-// state-independent log-std, SB3's initialisation, and weight files. SPEC §4. Layers live in
-// nn/layers.h.
+// state-independent log-std, SB3's initialisation, and weight files (docs/model.md §9 Policies and
+// PPO). Layers live in nn/layers.h.
 #pragma once
 
 #include <torch/nn/module.h>
@@ -71,8 +71,8 @@ std::shared_ptr<ActorCriticImpl> make_actor_critic(const ModelConfig& cfg, const
 
 /// Weight files: a pickled dict {format, architecture, model_yaml, dims, tensors: {name: tensor}}
 /// holding every named parameter and buffer. Python reads it with torch.load(path).
-/// Save writes atomically (temporary file + rename). Throws hyperrl::CheckpointError on I/O
-/// failure.
+/// Save writes atomically (hyperrl::write_file_atomic: temporary file, fsync, rename). Throws
+/// hyperrl::CheckpointError on I/O failure.
 void save_weights(ActorCriticImpl& model, const std::string& path);
 /// The same as bytes (for embedding in a checkpoint).
 std::vector<char> serialize_weights(ActorCriticImpl& model);
@@ -92,5 +92,10 @@ struct LoadedPolicy {
 };
 LoadedPolicy load_policy(const std::string& path);
 LoadedPolicy load_policy_bytes(const std::vector<char>& bytes, const std::string& what = "<bytes>");
+
+/// Resolves RUN_OR_CHECKPOINT to a weights file (save_weights format): a file is taken as is; a
+/// directory is searched for policy.weights, then the last (by name) checkpoints/*/policy.weights.
+/// Throws hyperrl::CheckpointError when nothing is found.
+std::string find_policy_weights(const std::string& run_or_checkpoint);
 
 }  // namespace hyperrl::nn

@@ -1,7 +1,7 @@
 // The `model:` config section and the architecture facts derived from it without building a
-// network: parameter counts (ours and SB3-equivalent, the paper's Table IV), actor FLOPs, the
-// training λ grid. Reference: paper §III-A (FiLM, LoRA), §IV-A (architectures), Table IV; SPEC §4,
-// §6. No torch here.
+// network: parameter counts (ours and SB3-equivalent, the paper's Table IV), actor FLOPs.
+// Reference: paper §III-A (FiLM, LoRA), §IV-A (architectures), Table IV; docs/model.md §9 Policies
+// and PPO. No torch here.
 #pragma once
 
 #include <cstdint>
@@ -32,12 +32,12 @@ struct ModelConfig {
   void visit(config::Visitor& v);
 };
 
-/// Input/output sizes. The CZ-150 task is {34, 6, 4}; Pendulum uses {3, 0, 1} (lam 0: kind mlp
-/// only).
+/// Input/output sizes, given by the task (the flight task's come from env/task_spec.h; Pendulum is
+/// {3, 0, 1}, lam 0: kind mlp only). No defaults: a zero size is refused by validate().
 struct Dims {
-  int obs = 34;  // observation entries (normalised to [-1, 1])
-  int lam = 6;   // failure-vector entries
-  int act = 4;   // action entries
+  int obs = 0;  // observation entries (normalised to [-1, 1])
+  int lam = 0;  // failure-vector entries
+  int act = 0;  // action entries
 };
 
 /// Parameter counts of one actor-critic.
@@ -62,13 +62,5 @@ int64_t actor_flops(const ModelConfig& cfg, const Dims& dims);
 /// Short architecture name: "mlp", "film", "film_hc", "lora16", "lora16_hc" (+ "_sn" with spectral
 /// norm).
 std::string architecture_name(const ModelConfig& cfg);
-
-/// Failure vectors λ = [fail, val] x (right aileron, left aileron, rudder) of a grid: the nominal
-/// vector (all zeros) followed by each actuator stuck (fail = 1) at each value of `values`.
-/// With Λ_train = {0, ±0.25, ±0.5} this gives 1 + 3·5 = 16 vectors of 6 entries.
-std::vector<std::vector<float>> failure_grid(const std::vector<double>& values);
-
-/// Λ_train of SPEC §3: {0, -0.25, 0.25, -0.5, 0.5}.
-std::vector<double> training_lambda_values();
 
 }  // namespace hyperrl::nn

@@ -74,10 +74,6 @@ struct AircraftParams {
   std::vector<double> kappa_set;  // path curvatures of the primitives, 1/m
   std::vector<double> gamma_set;  // flight-path angles of the primitives, rad
 
-  // failure (paper III-B): stuck value = lambda_val * delta_sat
-  std::vector<double> lambda_train;  // lambda_val set used in training, -
-  std::vector<double> lambda_eval;   // lambda_val set used in evaluation, -
-
   // perturbation_bounds: |Delta_C_i| <= *_max, |dDelta_C_i/dt| <= *_rate (per second)
   double dCX_max = 0, dCY_max = 0, dCZ_max = 0, dCl_max = 0, dCm_max = 0, dCn_max = 0;
   double dCX_rate = 0, dCY_rate = 0, dCZ_rate = 0, dCl_rate = 0, dCm_rate = 0, dCn_rate = 0;

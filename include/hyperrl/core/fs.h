@@ -1,0 +1,27 @@
+// Crash-safe artefact files: every file hyperrl writes (weights, checkpoints, exports, evaluation
+// tables, traces) goes to a temporary file in the same folder, is synced, then renamed over the
+// target and the folder synced, so a reader sees the old or the new content, never a torn or an
+// empty file (POSIX rename(2)).
+#pragma once
+
+#include <string>
+#include <string_view>
+
+namespace hyperrl {
+
+/// Writes `bytes` to `path` atomically: path + ".tmp", every byte written, fsync, close (each
+/// checked), rename over `path`, fsync of the folder. Throws hyperrl::CheckpointError on any I/O
+/// failure (the temporary file is removed), so success always means the whole content is on disk.
+void write_file_atomic(const std::string& path, std::string_view bytes);
+
+/// Reads a whole file. Throws hyperrl::CheckpointError when it is missing or cannot be read.
+std::string read_file(const std::string& path);
+
+/// Test seam of write_file_atomic: when set, it is called with the target path after the first
+/// half of the bytes is in the temporary file and before the rest is written (a crash test makes
+/// the process die there). Null, the default, outside tests. Not thread-safe: set it before
+/// writing starts.
+using WriteHook = void (*)(const std::string& path);
+void set_write_hook_for_testing(WriteHook hook);
+
+}  // namespace hyperrl

@@ -1,0 +1,92 @@
+// Atomic file replacement (temporary file + fsync + rename + folder fsync) and whole-file reads.
+#include "hyperrl/core/fs.h"
+
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "hyperrl/core/error.h"
+
+namespace hyperrl {
+
+namespace {
+
+WriteHook g_write_hook = nullptr;
+
+std::string errno_text() { return std::strerror(errno); }
+
+void write_all(int fd, const char* p, size_t n, const std::string& path) {
+  while (n > 0) {
+    const ssize_t w = ::write(fd, p, n);
+    if (w < 0) {
+      if (errno == EINTR) continue;
+      throw CheckpointError("cannot write " + path + ": " + errno_text());
+    }
+    p += w;
+    n -= static_cast<size_t>(w);
+  }
+}
+
+std::string dir_of(const std::string& path) {
+  const auto slash = path.find_last_of('/');
+  return slash == std::string::npos ? "." : (slash == 0 ? "/" : path.substr(0, slash));
+}
+
+}  // namespace
+
+void set_write_hook_for_testing(WriteHook hook) { g_write_hook = hook; }
+
+void write_file_atomic(const std::string& path, std::string_view bytes) {
+  const std::string tmp = path + ".tmp";
+  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+  if (fd < 0) throw CheckpointError("cannot create " + tmp + ": " + errno_text());
+  try {
+    // In two halves, so a test hook can stop the process with the file half written.
+    const size_t half = bytes.size() / 2;
+    write_all(fd, bytes.data(), half, tmp);
+    if (g_write_hook) g_write_hook(path);
+    write_all(fd, bytes.data() + half, bytes.size() - half, tmp);
+    if (::fsync(fd) != 0) throw CheckpointError("cannot sync " + tmp + ": " + errno_text());
+  } catch (...) {
+    ::close(fd);
+    ::unlink(tmp.c_str());
+    throw;
+  }
+  if (::close(fd) != 0) {
+    const std::string why = errno_text();
+    ::unlink(tmp.c_str());
+    throw CheckpointError("cannot close " + tmp + ": " + why);
+  }
+  if (::rename(tmp.c_str(), path.c_str()) != 0) {
+    const std::string why = errno_text();
+    ::unlink(tmp.c_str());
+    throw CheckpointError("cannot rename " + tmp + " to " + path + ": " + why);
+  }
+  // Make the rename itself durable.
+  const int dfd = ::open(dir_of(path).c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+  if (dfd < 0) throw CheckpointError("cannot open the folder of " + path + ": " + errno_text());
+  // EINVAL: the file system cannot sync folders (the rename is then as durable as it gets).
+  const bool failed = ::fsync(dfd) != 0 && errno != EINVAL;
+  const std::string why = failed ? errno_text() : "";
+  ::close(dfd);
+  if (failed) throw CheckpointError("cannot sync the folder of " + path + ": " + why);
+}
+
+std::string read_file(const std::string& path) {
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(path, ec))
+    throw CheckpointError("cannot read " + path + ": it does not exist or is not a file");
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw CheckpointError("cannot open " + path);
+  std::ostringstream os;
+  os << in.rdbuf();
+  if (in.bad()) throw CheckpointError("cannot read " + path);
+  return os.str();
+}
+
+}  // namespace hyperrl

@@ -1,0 +1,50 @@
+// Atomic artefact files: the content round-trips, a replaced file is whole, a failed write leaves
+// the old file and no temporary file, and the test hook sees the target mid-write.
+#include "hyperrl/core/fs.h"
+
+#include <unistd.h>
+
+#include <catch2/catch.hpp>
+#include <cstdlib>
+#include <filesystem>
+
+#include "hyperrl/core/error.h"
+
+using namespace hyperrl;
+namespace fs = std::filesystem;
+
+namespace {
+std::string g_hooked;
+}  // namespace
+
+TEST_CASE("write_file_atomic replaces a file whole; failures throw and leave the old file",
+          "[unit]") {
+  const fs::path dir =
+      fs::temp_directory_path() / ("hyperrl_fs_test_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  const std::string path = (dir / "a.bin").string();
+  const std::string bytes("ab\0cd\n", 6);
+  write_file_atomic(path, bytes);
+  CHECK(read_file(path) == bytes);
+  write_file_atomic(path, "second");
+  CHECK(read_file(path) == "second");
+  CHECK_FALSE(fs::exists(path + ".tmp"));
+  write_file_atomic(path, "");  // an empty artefact is written, not skipped
+  CHECK(fs::file_size(path) == 0);
+  // The hook runs between the halves with the target path.
+  set_write_hook_for_testing([](const std::string& p) { g_hooked = p; });
+  write_file_atomic(path, "hooked");
+  set_write_hook_for_testing(nullptr);
+  CHECK(g_hooked == path);
+  CHECK(read_file(path) == "hooked");
+  // A folder that does not exist, a target that is a folder, a missing file.
+  CHECK_THROWS_AS(write_file_atomic((dir / "no" / "x").string(), "x"), CheckpointError);
+  fs::create_directories(dir / "d");
+  CHECK_THROWS_AS(write_file_atomic((dir / "d").string(), "x"), CheckpointError);
+  CHECK_FALSE(fs::exists(dir / "d.tmp"));
+  CHECK(fs::is_directory(dir / "d"));
+  CHECK_THROWS_AS(read_file((dir / "missing").string()), CheckpointError);
+  CHECK_THROWS_AS(read_file(dir.string()), CheckpointError);
+  fs::remove_all(dir);
+}

@@ -1,0 +1,70 @@
+// The flight task spec: one name and scale per index constant of observation.h, λ and action
+// names in LamIndex order, the action scales s = (δE_sat, δA_sat, δR_sat, n_max/2), the failure
+// grid of Λ_train, and trace columns with the same names.
+#include "hyperrl/env/task_spec.h"
+
+#include <catch2/catch.hpp>
+#include <set>
+
+#include "hyperrl/env/observation.h"
+#include "hyperrl/env/trace.h"
+
+using namespace hyperrl;
+
+TEST_CASE("the task spec names every observation, λ and action entry once, in index order",
+          "[unit]") {
+  const sim::Aircraft ac = sim::load_aircraft("configs/aircraft/cz150_surrogate.yaml");
+  env::EnvConfig cfg;
+  cfg.obs_scale.pos_body_m = 12.5;
+  const env::TaskSpec t = env::flight_task_spec(cfg, ac);
+  REQUIRE(t.obs_dim() == env::kObsDim);
+  REQUIRE(t.lam_dim() == env::kLamDim);
+  REQUIRE(t.act_dim() == env::kActDim);
+  std::set<std::string> names;
+  for (const auto& e : t.obs) names.insert(e.name);
+  CHECK(names.size() == t.obs.size());
+  // Names at their index constants, scales from the config and the aircraft.
+  CHECK(t.obs[env::kObsVa].name == "err_va");
+  CHECK(t.obs[env::kObsYb].name == "err_yb");
+  CHECK(t.obs[env::kObsYb].scale == 12.5);
+  CHECK(t.obs[env::kObsRefA].name == "ref_dA");
+  CHECK(t.obs[env::kObsPrevN].name == "prev_n");
+  CHECK(t.obs[env::kObsPrevN].scale == ac.p.n_max);
+  CHECK(t.obs[env::kObsMarginR].name == "margin_dR");
+  CHECK(t.obs[env::kObsMarginR].scale == 1.0);
+  CHECK(t.obs[env::kObsKappa].name == "kappa");
+  CHECK(t.obs[env::kObsZn].name == "err_zn");
+  CHECK(t.obs[env::kObsCosChiErr].name == "cos_chi_err");
+  CHECK(t.lam[env::kLamFailAl] == "fail_Al");
+  CHECK(t.lam[env::kLamValR] == "val_R");
+  CHECK(t.act[0].name == "dE");
+  CHECK(t.act[0].scale == ac.p.dE_max);
+  CHECK(t.act[1].scale == ac.p.dA_max);
+  CHECK(t.act[2].scale == ac.p.dR_max);
+  CHECK(t.act[3].scale == 0.5 * ac.p.n_max);
+  // The trace columns carry the same action and λ names.
+  const std::string& h = env::trace_header();
+  CHECK(h.find(",cmd_dE,cmd_dA,cmd_dR,cmd_n,ref_dE,ref_dA,ref_dR,ref_n,") != std::string::npos);
+  CHECK(h.find(",lam_fail_Ar,lam_val_Ar,lam_fail_Al,lam_val_Al,lam_fail_R,lam_val_R,") !=
+        std::string::npos);
+}
+
+TEST_CASE("the failure grid is the nominal λ, then each actuator stuck at each Λ_train value",
+          "[unit]") {
+  env::EnvConfig cfg;
+  cfg.scenario.lambda_train = {-0.5, 0.25};
+  const env::TaskSpec t =
+      env::flight_task_spec(cfg, sim::load_aircraft("configs/aircraft/cz150_surrogate.yaml"));
+  REQUIRE(t.actuators == std::vector<std::string>{"right_aileron", "left_aileron", "rudder"});
+  const auto grid = t.failure_grid();
+  REQUIRE(grid.size() == 1 + 3 * 2);
+  CHECK(grid[0] == std::vector<float>(env::kLamDim, 0.0f));
+  CHECK(grid[1] == std::vector<float>{1.0f, -0.5f, 0, 0, 0, 0});
+  CHECK(grid[2] == std::vector<float>{1.0f, 0.25f, 0, 0, 0, 0});
+  CHECK(grid[3][env::kLamFailAl] == 1.0f);
+  CHECK(grid[6] == std::vector<float>{0, 0, 0, 0, 1.0f, 0.25f});
+  // The default Λ_train gives 16 vectors.
+  CHECK(env::flight_task_spec(env::EnvConfig{}, sim::load_aircraft(cfg.aircraft))
+            .failure_grid()
+            .size() == 16);
+}
