@@ -33,7 +33,7 @@ if(NOT HYPERRL_TORCH_TESTS)
   return()
 endif()
 add_executable(hyperrl_torch_tests main_test.cpp ${HYPERRL_TORCH_TESTS})
-target_link_libraries(hyperrl_torch_tests PRIVATE hyperrl_eval hyperrl_export hyperrl_rl hyperrl_env
+target_link_libraries(hyperrl_torch_tests PRIVATE hyperrl_tasks hyperrl_eval hyperrl_export hyperrl_rl hyperrl_env
                                                   hyperrl_sim hyperrl_nn Catch2::Catch2)
 target_compile_definitions(hyperrl_torch_tests PRIVATE HYPERRL_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                                                        HYPERRL_BINARY="$<TARGET_FILE:hyperrl>")

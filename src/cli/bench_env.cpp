@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "commands.h"
+#include "hyperrl/env/episode_runner.h"
 #include "hyperrl/env/flight_env.h"
 
 namespace hyperrl::cli {
@@ -39,11 +40,8 @@ void add_bench_env_command(CLI::App& app) {
     if (cfg.mode == "eval") opt.episodes = cfg.eval_set(env::Protocol::kStatic, -1);
     env::FlightVecEnv e(cfg, opt);
     const std::size_t n = static_cast<std::size_t>(o->envs);
-    std::vector<float> obs(n * env::kObsDim), lam(n * env::kLamDim), rew(n), fobs(n * env::kObsDim),
-        flam(n * env::kLamDim);
-    std::vector<uint8_t> term(n), trunc(n);
-    const env::StepOutputs out{obs.data(),   lam.data(),  rew.data(), term.data(),
-                               trunc.data(), fobs.data(), flam.data()};
+    env::StepBuffers b(e);
+    const env::StepOutputs out = b.outputs();
     e.reset(out);
     // random actions: a few pre-drawn batches, cycled (drawing is not part of the env's cost)
     Rng r(1, 1);

@@ -1,16 +1,18 @@
 // `hyperrl fly policy.pt --scenario static|flutter|nominal --episode K [--trace out.csv]`: one
-// closed-loop evaluation episode flown by an exported TorchScript file (SPEC §7), printing MPE and
+// closed-loop evaluation episode flown by an exported TorchScript file, printing MPE and
 // MaxPE — the proof that the artefact a user deploys is the one that was trained. Episode K is the
 // same episode `hyperrl eval` flies as number K of that protocol's set (same set seed).
 #include <cstdio>
-#include <filesystem>
+#include <fstream>
 #include <iostream>
 
 #include "commands.h"
 #include "hyperrl/core/error.h"
 #include "hyperrl/env/env_config.h"
+#include "hyperrl/env/episode_runner.h"
 #include "hyperrl/env/flight_env.h"
 #include "hyperrl/env/scenario.h"
+#include "hyperrl/env/trace.h"
 #include "hyperrl/eval/protocol.h"
 
 namespace hyperrl::cli {
@@ -51,30 +53,26 @@ void add_fly_command(CLI::App& app) {
     eo.threads = 1;
     env::FlightVecEnv venv(cfg, eo);
 
-    // Closed loop: observation -> exported policy -> environment, until the episode ends.
-    std::vector<float> obs(env::kObsDim), lam(env::kLamDim), act(env::kActDim), rew(1),
-        fobs(env::kObsDim), flam(env::kLamDim);
-    std::vector<uint8_t> term(1), trunc(1);
-    const env::StepOutputs out{obs.data(),   lam.data(),  rew.data(), term.data(),
-                               trunc.data(), fobs.data(), flam.data()};
-    venv.reset(out);
-    std::vector<env::EpisodeInfo> done;
-    while (done.empty() && !venv.all_done()) {
-      policy->act(obs.data(), lam.data(), 1, act.data());
-      venv.step(act.data(), out);
-      for (auto& e : venv.take_finished()) done.push_back(std::move(e));
+    // Closed loop: observation -> exported policy -> environment, once, tracing as it flies.
+    std::ofstream trace;
+    if (!o->trace.empty()) {
+      trace.open(o->trace);
+      if (!trace) throw Error("cannot write trace '" + o->trace + "'");
     }
-    if (done.empty()) throw Error("fly: the episode did not finish");
-    const env::EpisodeInfo& e = done.front();
+    const auto act = [&](const float* obs, const float* lam, int n, float* actions) {
+      policy->act(obs, lam, n, actions);
+    };
+    const env::EpisodeInfo e =
+        env::run_episodes(venv, episode, act,
+                          o->trace.empty() ? env::StepObserver() : env::trace_writer(venv, trace))
+            .front();
     std::printf("%s: %s episode %lld (%s, %s, lambda %.3f), %lld steps, end: %s\n",
                 policy->label().c_str(), o->scenario.c_str(), static_cast<long long>(e.index),
                 e.scenario.c_str(), e.actuator.c_str(), e.lam_bar, static_cast<long long>(e.length),
                 e.cause.c_str());
     std::printf("  MPE %.3f m, MaxPE %.3f m, return %.2f\n", e.mpe, e.maxpe, e.ep_return);
-    if (!o->trace.empty()) {
-      const int64_t steps = eval::write_trace(*policy, cfg, episode, o->trace);
-      std::printf("  trace: %s (%lld steps)\n", o->trace.c_str(), static_cast<long long>(steps));
-    }
+    if (!o->trace.empty())
+      std::printf("  trace: %s (%lld steps)\n", o->trace.c_str(), static_cast<long long>(e.length));
     return 0;
   });
 }

@@ -1,11 +1,13 @@
 // `hyperrl simulate`: flies one evaluation episode open-loop on the trim command (action 0) and
 // writes the full state, command, reference, disturbance and λ history as CSV.
+#include <algorithm>
 #include <cstdio>
 #include <fstream>
 #include <vector>
 
 #include "commands.h"
 #include "hyperrl/core/error.h"
+#include "hyperrl/env/episode_runner.h"
 #include "hyperrl/env/flight_env.h"
 #include "hyperrl/env/trace.h"
 
@@ -45,25 +47,18 @@ void add_simulate_command(CLI::App& app) {
     opt.num_envs = 1;
     opt.episodes = cfg.eval_set(env::parse_protocol(o->scenario), 1, o->episode);
     env::FlightVecEnv e(cfg, opt);
-    std::vector<float> obs(env::kObsDim), lam(env::kLamDim), rew(1), fobs(env::kObsDim),
-        flam(env::kLamDim), act(env::kActDim, 0.0f);
-    std::vector<uint8_t> term(1), trunc(1);
-    const env::StepOutputs out{obs.data(),   lam.data(),  rew.data(), term.data(),
-                               trunc.data(), fobs.data(), flam.data()};
-    e.reset(out);
     std::ofstream f(o->trace);
     if (!f) throw Error("cannot write " + o->trace);
-    auto row = [&](const env::RowSnapshot& snap) { f << env::trace_row(snap); };
-    f << env::trace_header();
-    const env::ScenarioSpec spec = e.scenario(0);
-    row(e.snapshot(0));
-    std::vector<env::EpisodeInfo> done;
-    e.set_capture_final(true);
-    while (done.empty()) {
-      e.step(act.data(), out);
-      done = e.take_finished();
-      row(done.empty() ? e.snapshot(0) : e.final_snapshot(0));
-    }
+    const env::StepObserver trace = env::trace_writer(e, f);
+    env::ScenarioSpec spec;
+    const auto observe = [&](int64_t step, const std::vector<env::EpisodeInfo>& ended) {
+      if (step == 0) spec = e.scenario(0);
+      trace(step, ended);
+    };
+    const auto trim = [](const float*, const float*, int n, float* actions) {
+      std::fill(actions, actions + static_cast<std::ptrdiff_t>(n) * env::kActDim, 0.0f);
+    };
+    const std::vector<env::EpisodeInfo> done = env::run_episodes(e, opt.episodes, trim, observe);
     const env::EpisodeInfo& d = done.front();
     std::printf(
         "episode %lld (%s, %s, lambda %.3f, onset step %lld): %lld steps, end %s, "

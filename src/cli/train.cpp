@@ -1,5 +1,6 @@
-// `hyperrl train [EXPERIMENT.yaml] [--set k=v]... [--resume runs/NAME]`: PPO training (SPEC §5),
-// then the TorchScript export of the final actor as policy.pt in the run directory (SPEC §7).
+// `hyperrl train [EXPERIMENT.yaml] [--set k=v]... [--resume runs/NAME]`: PPO training on the
+// environments the task registry builds (docs/model.md §9 Policies and PPO), then the TorchScript
+// export of the final actor as policy.pt in the run directory.
 #include <unistd.h>
 
 #include <atomic>
@@ -7,11 +8,12 @@
 #include <iostream>
 
 #include "commands.h"
+#include "embedded.h"
+#include "env_registry.h"
 #include "hyperrl/core/error.h"
 #include "hyperrl/export/metadata.h"
 #include "hyperrl/export/torchscript.h"
 #include "hyperrl/nn/actor_critic.h"
-#include "hyperrl/rl/embedded.h"
 #include "hyperrl/rl/experiment.h"
 #include "hyperrl/rl/trainer.h"
 #include "hyperrl/sim/aircraft.h"
@@ -48,11 +50,11 @@ void add_train_command(CLI::App& app) {
     std::unique_ptr<rl::Trainer> trainer;
     if (!o->resume.empty()) {
       if (!o->file.empty()) throw Error("give either an experiment file or --resume, not both");
-      trainer = rl::Trainer::resume(o->resume, opts, o->sets);
+      trainer = rl::Trainer::resume(o->resume, make_train_envs, opts, o->sets);
     } else {
       rl::ExperimentConfig cfg;
       if (o->file.empty()) {
-        config::Document doc = config::Document::parse(rl::embedded_experiment("quick"),
+        config::Document doc = config::Document::parse(embedded_experiment("quick"),
                                                        "<built-in experiments/quick.yaml>");
         for (const auto& s : o->sets) doc.set(s);
         cfg = config::load<rl::ExperimentConfig>(doc);
@@ -60,7 +62,7 @@ void add_train_command(CLI::App& app) {
         cfg = config::load_file<rl::ExperimentConfig>(o->file, o->sets);
       }
       opts.run_dir = cfg.run.out_dir + "/" + cfg.run.name;
-      trainer = std::make_unique<rl::Trainer>(cfg, nullptr, opts);
+      trainer = std::make_unique<rl::Trainer>(cfg, make_train_envs(cfg), opts);
     }
     // Ctrl-C: finish the current iteration, checkpoint, export, exit.
     std::signal(SIGINT, on_sigint);

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <limits>
 
 #include "hyperrl/config/config.h"
 #include "hyperrl/core/error.h"
@@ -57,36 +58,64 @@ void pendulum_observe(double th, double thdot, float* obs) {
 }
 
 PendulumVecEnv::PendulumVecEnv(int num_envs, uint64_t seed, PendulumConfig cfg)
-    : n_(num_envs), seed_(seed), cfg_(cfg) {
+    : n_(num_envs), set_{Protocol::kTrain, seed, 0, -1}, cfg_(cfg) {
   if (num_envs < 1) throw Error("pendulum: num_envs must be >= 1, got " + std::to_string(num_envs));
   th_.assign(n_, 0.0);
   thdot_.assign(n_, 0.0);
   t_.assign(n_, 0);
   ep_return_.assign(n_, 0.0);
   episode_.assign(n_, 0);
+  started_.assign(n_, 0);
+  active_.assign(n_, 1);
 }
 
 void PendulumVecEnv::start_episode(int row) {
+  const int64_t index = set_.first + row + started_[row] * n_;
+  if (set_.bounded() && index >= set_.first + set_.count) {
+    active_[row] = 0;
+    return;
+  }
+  ++started_[row];
   // gym: state = uniform(low=[-π, -1], high=[π, 1]).
-  episode_[row] = next_episode_++;
-  Rng rng(seed_, static_cast<uint64_t>(episode_[row]));
+  episode_[row] = index;
+  Rng rng(set_.seed, static_cast<uint64_t>(index));
   th_[row] = rng.uniform(-kPi, kPi);
   thdot_[row] = rng.uniform(-1.0, 1.0);
   t_[row] = 0;
   ep_return_[row] = 0.0;
 }
 
+void PendulumVecEnv::write_obs(int row, float* obs) const {
+  if (!obs) return;
+  if (active_[row])
+    pendulum_observe(th_[row], thdot_[row], obs + 3 * row);
+  else
+    std::fill(obs + 3 * row, obs + 3 * row + 3, 0.0f);
+}
+
 void PendulumVecEnv::reset(const StepOutputs& out) {
-  next_episode_ = 0;
   finished_.clear();
+  std::fill(started_.begin(), started_.end(), 0);
+  std::fill(active_.begin(), active_.end(), 1);
   for (int i = 0; i < n_; ++i) {
     start_episode(i);
-    if (out.obs) pendulum_observe(th_[i], thdot_[i], out.obs + 3 * i);
+    write_obs(i, out.obs);
   }
+}
+
+bool PendulumVecEnv::all_done() const {
+  return std::none_of(active_.begin(), active_.end(), [](uint8_t a) { return a != 0; });
 }
 
 void PendulumVecEnv::step(const float* actions, const StepOutputs& out) {
   for (int i = 0; i < n_; ++i) {
+    if (!active_[i]) {
+      if (out.reward) out.reward[i] = 0.0f;
+      if (out.terminated) out.terminated[i] = 0;
+      if (out.truncated) out.truncated[i] = 0;
+      write_obs(i, out.obs);
+      continue;
+    }
     // Advance one step; the time limit truncates (never terminates: Pendulum has no terminal
     // state).
     const float r = pendulum_step(cfg_.g, actions[i], &th_[i], &thdot_[i]);
@@ -104,13 +133,14 @@ void PendulumVecEnv::step(const float* actions, const StepOutputs& out) {
       info.index = episode_[i];
       info.ep_return = ep_return_[i];
       info.length = t_[i];
+      info.mpe = info.maxpe = std::numeric_limits<double>::quiet_NaN();  // no path
       info.cause = "time_limit";
       info.scenario = "nominal";
       info.actuator = "none";
       finished_.push_back(info);
       start_episode(i);
     }
-    if (out.obs) pendulum_observe(th_[i], thdot_[i], out.obs + 3 * i);
+    write_obs(i, out.obs);
   }
 }
 
@@ -132,7 +162,7 @@ void get(const std::string& s, size_t& pos, T* p, size_t n) {
   std::memcpy(p, s.data() + pos, bytes);
   pos += bytes;
 }
-constexpr uint64_t kStateMagic = 0x50454e44554c0001ULL;  // "PENDUL" v1
+constexpr uint64_t kStateMagic = 0x50454e44554c0002ULL;  // "PENDUL" v2
 }  // namespace
 
 std::string PendulumVecEnv::save_state() const {
@@ -142,12 +172,16 @@ std::string PendulumVecEnv::save_state() const {
   const int64_t n = n_;
   put(s, &magic, 1);
   put(s, &n, 1);
-  put(s, &next_episode_, 1);
+  const int64_t set[4] = {static_cast<int64_t>(set_.protocol), static_cast<int64_t>(set_.seed),
+                          set_.first, set_.count};
+  put(s, set, 4);
   put(s, th_.data(), n_);
   put(s, thdot_.data(), n_);
   put(s, t_.data(), n_);
   put(s, ep_return_.data(), n_);
   put(s, episode_.data(), n_);
+  put(s, started_.data(), n_);
+  put(s, active_.data(), n_);
   return s;
 }
 
@@ -161,12 +195,16 @@ void PendulumVecEnv::load_state(const std::string& blob) {
   if (n != n_)
     throw CheckpointError("pendulum: env state holds " + std::to_string(n) +
                           " envs, this env has " + std::to_string(n_));
-  get(blob, pos, &next_episode_, 1);
+  int64_t set[4];
+  get(blob, pos, set, 4);
+  set_ = EpisodeSet{static_cast<Protocol>(set[0]), static_cast<uint64_t>(set[1]), set[2], set[3]};
   get(blob, pos, th_.data(), n_);
   get(blob, pos, thdot_.data(), n_);
   get(blob, pos, t_.data(), n_);
   get(blob, pos, ep_return_.data(), n_);
   get(blob, pos, episode_.data(), n_);
+  get(blob, pos, started_.data(), n_);
+  get(blob, pos, active_.data(), n_);
   finished_.clear();
 }
 

@@ -1,6 +1,7 @@
 // Episode trace CSV: the columns of trace_header(), one line per step.
 #include "hyperrl/env/trace.h"
 
+#include <algorithm>
 #include <cstdio>
 
 namespace hyperrl::env {
@@ -38,6 +39,19 @@ std::string trace_row(const RowSnapshot& s) {
   put(s.reward);
   line += '\n';
   return line;
+}
+
+StepObserver trace_writer(FlightVecEnv& env, std::ostream& out) {
+  return [&env, &out](int64_t step, const std::vector<EpisodeInfo>& ended) {
+    if (step == 0) {
+      out << trace_header() << trace_row(env.snapshot(0));
+      env.set_capture_final(true);
+      return;
+    }
+    const bool row0_ended =
+        std::any_of(ended.begin(), ended.end(), [](const EpisodeInfo& e) { return e.row == 0; });
+    out << trace_row(row0_ended ? env.final_snapshot(0) : env.snapshot(0));
+  };
 }
 
 }  // namespace hyperrl::env

@@ -9,6 +9,7 @@
 #include <fstream>
 
 #include "hyperrl/core/error.h"
+#include "hyperrl/env/episode_runner.h"
 #include "hyperrl/env/flight_env.h"
 #include "hyperrl/env/trace.h"
 #include "hyperrl/export/torchscript.h"
@@ -106,30 +107,16 @@ std::unique_ptr<Policy> trim_policy() {
 
 namespace {
 
-// Buffers of one batched env run.
-struct Buffers {
-  explicit Buffers(int n)
-      : obs(static_cast<std::size_t>(n) * env::kObsDim),
-        lam(static_cast<std::size_t>(n) * env::kLamDim),
-        act(static_cast<std::size_t>(n) * env::kActDim),
-        rew(n),
-        term(n),
-        trunc(n),
-        final_obs(obs.size()),
-        final_lam(lam.size()) {}
-  env::StepOutputs outputs() {
-    return {obs.data(),   lam.data(),       rew.data(),      term.data(),
-            trunc.data(), final_obs.data(), final_lam.data()};
-  }
-  std::vector<float> obs, lam, act, rew;
-  std::vector<uint8_t> term, trunc;
-  std::vector<float> final_obs, final_lam;
-};
-
 env::EnvConfig eval_config(const env::EnvConfig& cfg) {
   env::EnvConfig c = cfg;
   c.mode = "eval";
   return c;
+}
+
+env::PolicyFn act_of(Policy& policy) {
+  return [&policy](const float* obs, const float* lam, int n, float* actions) {
+    policy.act(obs, lam, n, actions);
+  };
 }
 
 }  // namespace
@@ -146,35 +133,26 @@ std::vector<EpisodeRecord> run_protocol(Policy& policy, const env::EnvConfig& cf
   eo.episodes = set;
   eo.threads = opt.threads;
   env::FlightVecEnv venv(eval_config(cfg), eo);
-
-  Buffers b(rows);
-  const env::StepOutputs out = b.outputs();
-  venv.reset(out);
+  int64_t done = 0;
+  const auto count = [&](int64_t step, const std::vector<env::EpisodeInfo>& ended) {
+    done += static_cast<int64_t>(ended.size());
+    if (progress && step > 0) progress(done, set.count);
+  };
   std::vector<EpisodeRecord> records;
   records.reserve(static_cast<std::size_t>(set.count));
-  while (!venv.all_done()) {
-    policy.act(b.obs.data(), b.lam.data(), rows, b.act.data());
-    venv.step(b.act.data(), out);
-    for (const env::EpisodeInfo& info : venv.take_finished()) {
-      EpisodeRecord r;
-      r.policy = policy.label();
-      r.protocol = env::to_string(set.protocol);
-      r.episode = info.index;
-      r.actuator = info.actuator;
-      r.lam_bar = info.lam_bar;
-      r.mpe = info.mpe;
-      r.maxpe = info.maxpe;
-      r.cause = info.cause;
-      r.diverged = info.cause == "nonfinite" || info.cause == "airspeed";
-      records.push_back(r);
-    }
-    if (progress) progress(static_cast<int64_t>(records.size()), set.count);
+  for (const env::EpisodeInfo& info : env::run_episodes(venv, set, act_of(policy), count)) {
+    EpisodeRecord r;
+    r.policy = policy.label();
+    r.protocol = env::to_string(set.protocol);
+    r.episode = info.index;
+    r.actuator = info.actuator;
+    r.lam_bar = info.lam_bar;
+    r.mpe = info.mpe;
+    r.maxpe = info.maxpe;
+    r.cause = info.cause;
+    r.diverged = info.cause == "nonfinite" || info.cause == "airspeed";
+    records.push_back(r);
   }
-  std::sort(records.begin(), records.end(),
-            [](const EpisodeRecord& a, const EpisodeRecord& c) { return a.episode < c.episode; });
-  if (static_cast<int64_t>(records.size()) != set.count)
-    throw Error("eval: expected " + std::to_string(set.count) + " episodes, got " +
-                std::to_string(records.size()));
   return records;
 }
 
@@ -187,28 +165,11 @@ int64_t write_trace(Policy& policy, const env::EnvConfig& cfg, const env::Episod
   eo.episodes = episode;
   eo.threads = 1;
   env::FlightVecEnv venv(eval_config(cfg), eo);
-  Buffers b(1);
-  const env::StepOutputs out = b.outputs();
-  venv.reset(out);
-
   std::ofstream f(path);
   if (!f) throw Error("cannot write trace '" + path + "'");
-  f << env::trace_header();
-  auto row = [&](const env::RowSnapshot& s) { f << env::trace_row(s); };
-  venv.set_capture_final(true);
-  int64_t steps = 0;
-  row(venv.snapshot(0));
-  while (!venv.all_done()) {
-    policy.act(b.obs.data(), b.lam.data(), 1, b.act.data());
-    venv.step(b.act.data(), out);
-    ++steps;
-    if (!venv.take_finished().empty()) {
-      row(venv.final_snapshot(0));  // the episode's last step, before the reset
-      break;
-    }
-    row(venv.snapshot(0));
-  }
-  return steps;
+  return env::run_episodes(venv, episode, act_of(policy), env::trace_writer(venv, f))
+      .front()
+      .length;
 }
 
 }  // namespace hyperrl::eval

@@ -8,6 +8,7 @@
 #include <chrono>
 #include <cstdio>
 
+#include "env_registry.h"
 #include "hyperrl/nn/actor_critic.h"
 #include "hyperrl/nn/fast_actor.h"
 #include "hyperrl/rl/ppo.h"
@@ -127,7 +128,7 @@ TEST_CASE("Pendulum PPO with RLtools' configuration", "[.ppo_bench]") {
   c.ppo.total_timesteps = 300000;
   c.ppo.eval_every = 0;
   const auto t0 = Clock::now();
-  rl::Trainer t(c);
+  rl::Trainer t(c, hyperrl::cli::make_train_envs(c));
   double rollout = 0, inference = 0, gae = 0, update = 0;
   rl::IterationLog l;
   while (!t.finished()) {

@@ -15,10 +15,12 @@
 #include <fstream>
 #include <thread>
 
+#include "embedded.h"
+#include "env_registry.h"
 #include "hyperrl/core/error.h"
 #include "hyperrl/nn/actor_critic.h"
 #include "hyperrl/rl/checkpoint.h"
-#include "hyperrl/rl/embedded.h"
+#include "hyperrl/rl/train_state.h"
 
 namespace rl = hyperrl::rl;
 
@@ -42,6 +44,12 @@ rl::ExperimentConfig tiny_pendulum(int64_t seed = 1) {
   c.pendulum.max_steps = 50;  // several truncations per rollout
   return c;
 }
+
+// A trainer on the environments the task registry builds for `c` (as `hyperrl train` does).
+struct TaskTrainer : rl::Trainer {
+  explicit TaskTrainer(const rl::ExperimentConfig& c, rl::TrainerOptions o = {})
+      : rl::Trainer(c, hyperrl::cli::make_train_envs(c), std::move(o)) {}
+};
 
 std::vector<torch::Tensor> params_of(rl::Trainer& t) {
   std::vector<torch::Tensor> p;
@@ -71,7 +79,7 @@ bool exists(const std::string& p) {
 
 TEST_CASE("same seed gives the same parameters after two iterations; another seed does not",
           "[rl]") {
-  rl::Trainer a(tiny_pendulum(1)), b(tiny_pendulum(1)), c(tiny_pendulum(2));
+  TaskTrainer a(tiny_pendulum(1)), b(tiny_pendulum(1)), c(tiny_pendulum(2));
   for (int i = 0; i < 2; ++i) {
     a.iterate();
     b.iterate();
@@ -87,7 +95,7 @@ TEST_CASE("the worker count does not change the result", "[rl]") {
   c1.run.threads = 1;
   auto c2 = tiny_pendulum(3);
   c2.run.threads = 2;
-  rl::Trainer a(c1), b(c2);
+  TaskTrainer a(c1), b(c2);
   a.iterate();
   b.iterate();
   CHECK(same(params_of(a), params_of(b)));
@@ -96,7 +104,7 @@ TEST_CASE("the worker count does not change the result", "[rl]") {
 TEST_CASE("torch and fast rollout inference train alike", "[rl]") {
   auto cf = tiny_pendulum(4), ct = tiny_pendulum(4);
   ct.ppo.rollout_inference = "torch";
-  rl::Trainer a(cf), b(ct);
+  TaskTrainer a(cf), b(ct);
   const auto la = a.iterate(), lb = b.iterate();
   // The two forwards differ by float rounding only; one update later the weights are still close.
   const auto pa = params_of(a), pb = params_of(b);
@@ -105,17 +113,18 @@ TEST_CASE("torch and fast rollout inference train alike", "[rl]") {
 }
 
 TEST_CASE("resume from a checkpoint equals the uninterrupted run bit for bit", "[rl]") {
-  rl::Trainer full(tiny_pendulum(5));
-  for (int i = 0; i < 4; ++i) full.iterate();
+  TaskTrainer full(tiny_pendulum(5));
+  rl::IterationLog full_last;
+  for (int i = 0; i < 4; ++i) full_last = full.iterate();
 
   std::string bytes;
   {
-    rl::Trainer first(tiny_pendulum(5));
+    TaskTrainer first(tiny_pendulum(5));
     first.iterate();
     first.iterate();
     bytes = first.checkpoint_bytes();
   }
-  rl::Trainer second(tiny_pendulum(5));
+  TaskTrainer second(tiny_pendulum(5));
   second.load_checkpoint_bytes(bytes);
   CHECK(second.iteration() == 2);
   rl::IterationLog last;
@@ -124,14 +133,67 @@ TEST_CASE("resume from a checkpoint equals the uninterrupted run bit for bit", "
   CHECK(second.num_timesteps() == full.num_timesteps());
   CHECK(same(params_of(full), params_of(second)));
   // A resumed run also continues with the same optimiser state and logs the same statistics.
-  rl::Trainer again(tiny_pendulum(5));
+  TaskTrainer again(tiny_pendulum(5));
   again.load_checkpoint_bytes(full.checkpoint_bytes());
   CHECK(same(params_of(again), params_of(full)));
   CHECK(std::isfinite(last.ep_rew_mean));
+  // The episode window came back whole: the rollout statistics match the uninterrupted run's.
+  CHECK(last.ep_rew_mean == full_last.ep_rew_mean);
+  CHECK(last.ep_len_mean == full_last.ep_len_mean);
+  CHECK(last.termination_rate == full_last.termination_rate);
+}
+
+TEST_CASE("the checkpoint keeps every field of the recent episodes", "[rl]") {
+  hyperrl::env::EpisodeInfo a, b;
+  a.row = 3;
+  a.index = 1234567;
+  a.ep_return = -12.5;
+  a.length = 321;
+  a.mpe = 4.25;
+  a.maxpe = 19.5;
+  a.cause = "path_error";
+  a.scenario = "stuck_onset";
+  a.actuator = "rudder";
+  a.lam_bar = -0.375;
+  b.cause = "time_limit";
+  b.mpe = b.maxpe = std::nan("");
+  const std::string bytes = rl::encode_episodes({a, b});
+  const auto back = rl::decode_episodes(bytes, "t");
+  REQUIRE(back.size() == 2);
+  CHECK(back[0].row == a.row);
+  CHECK(back[0].index == a.index);
+  CHECK(back[0].ep_return == a.ep_return);
+  CHECK(back[0].length == a.length);
+  CHECK(back[0].mpe == a.mpe);
+  CHECK(back[0].maxpe == a.maxpe);
+  CHECK(back[0].cause == "path_error");
+  CHECK(back[0].scenario == "stuck_onset");
+  CHECK(back[0].actuator == "rudder");
+  CHECK(back[0].lam_bar == a.lam_bar);
+  CHECK(back[1].cause == "time_limit");
+  CHECK(std::isnan(back[1].mpe));
+  CHECK_THROWS_AS(rl::decode_episodes(bytes.substr(0, bytes.size() - 3), "t"),
+                  hyperrl::CheckpointError);
+}
+
+TEST_CASE("validation flies the fixed set; a task without a path reports NaN path errors", "[rl]") {
+  auto c = tiny_pendulum(8);
+  c.ppo.eval_every = 1;
+  c.eval.episodes = 3;
+  TaskTrainer t(c);
+  const rl::IterationLog l = t.iterate();
+  CHECK(std::isfinite(l.eval_return_mean));
+  CHECK(std::isnan(l.eval_mpe_mean));
+  CHECK(std::isnan(l.eval_maxpe_mean));
+  CHECK(std::isnan(l.mpe_mean));
+  CHECK(l.nonfinite_resets == 0);
+  // The same weights fly the same set to the same mean return.
+  TaskTrainer u(c);
+  CHECK(u.iterate().eval_return_mean == l.eval_return_mean);
 }
 
 TEST_CASE("a truncated or foreign checkpoint is refused with a clear error", "[rl]") {
-  rl::Trainer t(tiny_pendulum(6));
+  TaskTrainer t(tiny_pendulum(6));
   const std::string bytes = t.checkpoint_bytes();
   CHECK_THROWS_AS(t.load_checkpoint_bytes(bytes.substr(0, bytes.size() / 2), "half.pt"),
                   hyperrl::CheckpointError);
@@ -139,7 +201,7 @@ TEST_CASE("a truncated or foreign checkpoint is refused with a clear error", "[r
   auto other = tiny_pendulum(6);
   other.ppo.n_envs = 8;
   other.ppo.batch_size = 64;
-  rl::Trainer u(other);
+  TaskTrainer u(other);
   CHECK_THROWS_AS(u.load_checkpoint_bytes(bytes, "four_envs.pt"), hyperrl::CheckpointError);
 }
 
@@ -153,7 +215,7 @@ TEST_CASE("the run directory holds config, progress.csv with SB3 keys, checkpoin
   rl::TrainerOptions o;
   o.run_dir = dir;
   {
-    rl::Trainer t(c, nullptr, o);
+    TaskTrainer t(c, o);
     t.train();
   }
   for (const char* f :
@@ -174,13 +236,14 @@ TEST_CASE("the run directory holds config, progress.csv with SB3 keys, checkpoin
   // A second fresh run into the same directory is refused (it would overwrite the run).
   CHECK_THROWS_AS(
       [&] {
-        rl::Trainer t(c, nullptr, o);
+        TaskTrainer t(c, o);
         t.iterate();
       }(),
       hyperrl::Error);
   // Resuming continues it: the CSV gets the new rows after the old ones.
   {
-    auto t = rl::Trainer::resume(dir, {}, {"ppo.total_timesteps=1280"});
+    auto t =
+        rl::Trainer::resume(dir, hyperrl::cli::make_train_envs, {}, {"ppo.total_timesteps=1280"});
     CHECK(t->iteration() == 3);
     t->train();
     CHECK(t->iteration() == 5);
@@ -236,7 +299,7 @@ TEST_CASE("SIGKILL in the middle of a checkpoint write leaves the previous check
   CHECK(WIFSIGNALED(status));
   // The old checkpoint is untouched and a run resumes from it.
   CHECK(rl::read_file(dir + "/r/checkpoint.pt") == before);
-  auto t = rl::Trainer::resume(dir + "/r", {});
+  auto t = rl::Trainer::resume(dir + "/r", hyperrl::cli::make_train_envs, {});
   CHECK(t->iteration() == 1);
   t->iterate();
   CHECK(t->iteration() == 2);
@@ -247,15 +310,15 @@ TEST_CASE("the embedded experiments are the files in experiments/", "[rl]") {
   for (const std::string name : {"quick", "pendulum"}) {
     const std::string text =
         rl::read_file(std::string(HYPERRL_SOURCE_DIR) + "/experiments/" + name + ".yaml");
-    REQUIRE(rl::embedded_experiment(name) != nullptr);
-    CHECK(std::string(rl::embedded_experiment(name)) == text);
+    REQUIRE(hyperrl::cli::embedded_experiment(name) != nullptr);
+    CHECK(std::string(hyperrl::cli::embedded_experiment(name)) == text);
   }
 }
 
 TEST_CASE("PPO learns Pendulum-v1: mean return above -250", "[slow]") {
   auto cfg = hyperrl::config::load_file<rl::ExperimentConfig>(std::string(HYPERRL_SOURCE_DIR) +
                                                               "/experiments/pendulum.yaml");
-  rl::Trainer t(cfg);
+  TaskTrainer t(cfg);
   rl::IterationLog log;
   double best = -1e9;
   while (!t.finished()) {

@@ -94,14 +94,17 @@ class FlightVecEnv final : public VecEnv {
   std::string save_state() const override;
   void load_state(const std::string& blob) override;
 
+  void set_episodes(const EpisodeSet& set) override;
+  const EpisodeSet& episodes() const override;
+  bool all_done() const override;
+  /// Rows terminated because their state or outputs went non-finite (sim/nonfinite_resets).
+  int64_t nonfinite_resets() const override;
+  /// −MaxPE: validation keeps the weights that fly the set with the smallest mean MaxPE.
+  double score(const EpisodeInfo& e) const override { return -e.maxpe; }
+
   // ---- evaluation support ------------------------------------------------------------------
-  /// Selects the episode set the next reset() starts (row r runs first + r + jN, j = 0, 1, ...).
-  void set_episodes(const EpisodeSet& set);
-  const EpisodeSet& episodes() const;
   /// False once row `row` has run every episode of its set (its outputs are then zero).
   bool row_active(int row) const;
-  /// True when no row is active.
-  bool all_done() const;
   RowSnapshot snapshot(int row) const;
   /// Keeps, for every row, the snapshot of the last step of the episode that ended there (taken
   /// before the auto-reset), so traces include the final step. Off by default (costs a copy per
@@ -112,8 +115,6 @@ class FlightVecEnv final : public VecEnv {
   const ScenarioSpec& scenario(int row) const;
   const Path& path(int row) const;
   int64_t episode_index(int row) const;
-  /// Rows terminated because their state or outputs went non-finite (sim/nonfinite_resets).
-  int64_t nonfinite_resets() const;
 
   const EnvConfig& config() const;
   const sim::Aircraft& aircraft() const;

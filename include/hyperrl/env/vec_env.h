@@ -7,6 +7,8 @@
 #include <string>
 #include <vector>
 
+#include "hyperrl/env/episode_set.h"
+
 namespace hyperrl::env {
 
 /// Where one reset/step writes. Row-major [num_envs, dim]; any pointer may be null if unused
@@ -27,8 +29,8 @@ struct EpisodeInfo {
   int64_t index = 0;       // episode index (the key of its random stream)
   double ep_return = 0.0;  // undiscounted sum of rewards
   int64_t length = 0;      // steps
-  double mpe = 0.0;        // mean path error, m (0 where the task has no path)
-  double maxpe = 0.0;      // max path error, m
+  double mpe = 0.0;        // mean path error, m (NaN where the task has no path)
+  double maxpe = 0.0;      // max path error, m (NaN where the task has no path)
   std::string cause;       // "time_limit", "path_error", "nonfinite", "airspeed", ...
   std::string scenario;    // "nominal", "stuck_start", "stuck_onset", "flutter", ...
   std::string actuator;    // "none", "right_aileron", "left_aileron", "rudder"
@@ -36,7 +38,9 @@ struct EpisodeInfo {
 };
 
 /// N environments stepped together. step() takes actions [N, act_dim] as sampled (unclipped);
-/// the environment clips them to its action space. Ended rows auto-reset.
+/// the environment clips them to its action space. Ended rows auto-reset: row r runs episodes
+/// first + r + jN (j = 0, 1, ...) of its EpisodeSet; a bounded set's rows stop (write zeros) once
+/// their episodes are done.
 class VecEnv {
  public:
   virtual ~VecEnv() = default;
@@ -50,6 +54,16 @@ class VecEnv {
   virtual void step(const float* actions, const StepOutputs& out) = 0;
   /// Episodes finished since the last call, in the order they ended (row order within a step).
   virtual std::vector<EpisodeInfo> take_finished() = 0;
+  /// The episodes the next reset() starts.
+  virtual void set_episodes(const EpisodeSet& set) = 0;
+  virtual const EpisodeSet& episodes() const = 0;
+  /// True once every row has run all its episodes (never for an unbounded set).
+  virtual bool all_done() const = 0;
+  /// Episodes ended because the state or outputs went non-finite, since the last reset().
+  virtual int64_t nonfinite_resets() const = 0;
+  /// The task's score of a finished episode, higher is better: training keeps the weights with the
+  /// best mean score on its validation set. The return unless the task says otherwise.
+  virtual double score(const EpisodeInfo& e) const { return e.ep_return; }
   /// Everything needed to continue bit-exactly (for checkpoints), as an opaque byte string.
   virtual std::string save_state() const = 0;
   virtual void load_state(const std::string& blob) = 0;

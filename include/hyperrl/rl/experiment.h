@@ -7,7 +7,7 @@
 #include "hyperrl/config/config.h"
 #include "hyperrl/env/env_config.h"
 #include "hyperrl/env/episode_set.h"
-#include "hyperrl/env/pendulum.h"
+#include "hyperrl/env/pendulum_config.h"
 #include "hyperrl/nn/model_config.h"
 #include "hyperrl/rl/ppo_config.h"
 

@@ -1,6 +1,7 @@
-// The PPO training loop in CleanRL's shape (collect, GAE, update, log) with SB3's semantics, the
-// run directory (resolved config, progress.csv, checkpoints, weights) and exact resume. SPEC §5.
-// The header is torch-free: the model is only forward-declared.
+// The PPO training loop in CleanRL's shape (collect, GAE, update, log) with SB3's semantics, on any
+// VecEnv, with its run directory (resolved config, progress.csv, checkpoints, weights) and exact
+// resume (docs/model.md §9 Policies and PPO). The header is torch-free: the model is only
+// forward-declared.
 #pragma once
 
 #include <cstdint>
@@ -11,6 +12,7 @@
 
 #include "hyperrl/env/vec_env.h"
 #include "hyperrl/rl/experiment.h"
+#include "hyperrl/rl/run_dir.h"
 
 namespace hyperrl::nn {
 class ActorCriticImpl;
@@ -25,32 +27,14 @@ struct TrainerOptions {
   bool log_iterations = false;  // one plain log line per iteration (when not a TTY)
 };
 
-/// One iteration's numbers: a progress.csv row. NaN where there is nothing to report yet.
-struct IterationLog {
-  int64_t iteration = 0;          // iterations done (1 after the first)
-  int64_t total_timesteps = 0;    // env steps so far, all envs
-  double fps = 0.0;               // env steps per second of this run segment (SB3 time/fps)
-  double time_elapsed = 0.0;      // s since this process started training
-  double ep_rew_mean = 0.0;       // mean return of the last 100 finished episodes
-  double ep_len_mean = 0.0;       // their mean length, steps
-  double mpe_mean = 0.0;          // their mean path error, m
-  double maxpe_mean = 0.0;        // mean of their max path error, m
-  double termination_rate = 0.0;  // fraction of them that terminated (not time limit)
-  double policy_gradient_loss = 0.0, value_loss = 0.0, entropy_loss = 0.0, approx_kl = 0.0,
-         clip_fraction = 0.0, loss = 0.0, explained_variance = 0.0, std = 0.0, learning_rate = 0.0;
-  int64_t n_updates = 0;   // epochs run so far
-  double rollout_s = 0.0;  // env stepping (incl. episode bookkeeping), s
-  double inference_s =
-      0.0;             // per-step policy forward + sampling, and the batched value/log-prob pass, s
-  double gae_s = 0.0;  // GAE + flattening, s
-  double update_s = 0.0;          // PPO update, s
-  double eval_maxpe_mean = 0.0;   // mean MaxPE on the fixed evaluation set (NaN if not evaluated)
-  double eval_mpe_mean = 0.0;     // mean MPE there (NaN if not evaluated)
-  double eval_return_mean = 0.0;  // mean return there (NaN if not evaluated)
+/// The environments of a run, built from its config by the caller (the CLI's registry): `train`
+/// with ppo.n_envs rows on run.train_set(); `validation` (null: no validation) flies
+/// eval.validation_set() every ppo.eval_every iterations, one episode per row.
+struct TrainEnvs {
+  std::unique_ptr<env::VecEnv> train;
+  std::unique_ptr<env::VecEnv> validation;
 };
-
-/// Builds the VecEnv of run.task (flight or pendulum) with ppo.n_envs rows seeded by run.seed.
-std::unique_ptr<env::VecEnv> make_env(const ExperimentConfig& cfg);
+using EnvFactory = std::function<TrainEnvs(const ExperimentConfig&)>;
 
 /// Sets torch intra-op threads (run.torch_threads) and one inter-op thread, once per process, and
 /// logs both with the worker count; also raises glibc's mmap/trim thresholds so large tensor
@@ -63,16 +47,17 @@ ExperimentConfig checkpoint_config(const std::string& checkpoint_path,
 
 class Trainer {
  public:
-  /// A new run on `env` (null: make_env(cfg)). Seeds torch's generator (network init) with
-  /// run.seed; sampling and shuffling use hyperrl::Rng streams of run.seed.
-  Trainer(ExperimentConfig cfg, std::unique_ptr<env::VecEnv> env = nullptr,
-          TrainerOptions opts = {});
+  /// A new run on `envs`. Seeds torch's generator (network init) with run.seed; sampling and
+  /// shuffling use hyperrl::Rng streams of run.seed.
+  Trainer(ExperimentConfig cfg, TrainEnvs envs, TrainerOptions opts = {});
   ~Trainer();
   Trainer(const Trainer&) = delete;
   Trainer& operator=(const Trainer&) = delete;
 
-  /// Continues the run in `run_dir` from run_dir/checkpoint.pt, with config overrides applied.
-  static std::unique_ptr<Trainer> resume(const std::string& run_dir, TrainerOptions opts,
+  /// Continues the run in `run_dir` from run_dir/checkpoint.pt, with config overrides applied, on
+  /// the environments `make_envs` builds from that config.
+  static std::unique_ptr<Trainer> resume(const std::string& run_dir, const EnvFactory& make_envs,
+                                         TrainerOptions opts,
                                          const std::vector<std::string>& overrides = {});
 
   /// True once total_timesteps env steps have been collected.

@@ -1,0 +1,169 @@
+// The run directory: config.yaml, progress.csv from one column table, resume truncation, and the
+// console progress report.
+#include "hyperrl/rl/run_dir.h"
+
+#include <spdlog/spdlog.h>
+#include <sys/stat.h>
+
+#include <cerrno>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <fstream>
+#include <sstream>
+
+#include "hyperrl/core/error.h"
+#include "hyperrl/rl/checkpoint.h"
+
+namespace hyperrl::rl {
+
+namespace {
+
+// progress.csv, in column order (SB3 keys first, then ours): the one schema of the file.
+struct Column {
+  const char* name;
+  double (*value)(const IterationLog&);
+};
+// clang-format off
+constexpr Column kColumns[] = {
+    {"time/iterations",            [](const IterationLog& l) { return static_cast<double>(l.iteration); }},
+    {"time/total_timesteps",       [](const IterationLog& l) { return static_cast<double>(l.total_timesteps); }},
+    {"time/fps",                   [](const IterationLog& l) { return l.fps; }},
+    {"time/time_elapsed",          [](const IterationLog& l) { return l.time_elapsed; }},
+    {"rollout/ep_rew_mean",        [](const IterationLog& l) { return l.ep_rew_mean; }},
+    {"rollout/ep_len_mean",        [](const IterationLog& l) { return l.ep_len_mean; }},
+    {"rollout/mpe_mean",           [](const IterationLog& l) { return l.mpe_mean; }},
+    {"rollout/maxpe_mean",         [](const IterationLog& l) { return l.maxpe_mean; }},
+    {"rollout/termination_rate",   [](const IterationLog& l) { return l.termination_rate; }},
+    {"train/policy_gradient_loss", [](const IterationLog& l) { return l.policy_gradient_loss; }},
+    {"train/value_loss",           [](const IterationLog& l) { return l.value_loss; }},
+    {"train/entropy_loss",         [](const IterationLog& l) { return l.entropy_loss; }},
+    {"train/approx_kl",            [](const IterationLog& l) { return l.approx_kl; }},
+    {"train/clip_fraction",        [](const IterationLog& l) { return l.clip_fraction; }},
+    {"train/loss",                 [](const IterationLog& l) { return l.loss; }},
+    {"train/explained_variance",   [](const IterationLog& l) { return l.explained_variance; }},
+    {"train/std",                  [](const IterationLog& l) { return l.std; }},
+    {"train/learning_rate",        [](const IterationLog& l) { return l.learning_rate; }},
+    {"train/n_updates",            [](const IterationLog& l) { return static_cast<double>(l.n_updates); }},
+    {"timing/rollout_s",           [](const IterationLog& l) { return l.rollout_s; }},
+    {"timing/inference_s",         [](const IterationLog& l) { return l.inference_s; }},
+    {"timing/gae_s",               [](const IterationLog& l) { return l.gae_s; }},
+    {"timing/update_s",            [](const IterationLog& l) { return l.update_s; }},
+    {"eval/return_mean",           [](const IterationLog& l) { return l.eval_return_mean; }},
+    {"eval/mpe_mean",              [](const IterationLog& l) { return l.eval_mpe_mean; }},
+    {"eval/maxpe_mean",            [](const IterationLog& l) { return l.eval_maxpe_mean; }},
+};
+// clang-format on
+
+std::string fmt_num(double v) {
+  if (std::isnan(v)) return "";
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.9g", v);
+  return buf;
+}
+
+std::string hms(double s) {
+  if (!std::isfinite(s) || s < 0) return "--:--";
+  const long t = static_cast<long>(s + 0.5);
+  char buf[32];
+  if (t >= 3600)
+    std::snprintf(buf, sizeof buf, "%ld:%02ld:%02ld", t / 3600, (t / 60) % 60, t % 60);
+  else
+    std::snprintf(buf, sizeof buf, "%02ld:%02ld", t / 60, t % 60);
+  return buf;
+}
+
+void make_dirs(const std::string& path) {
+  std::string cur;
+  std::stringstream ss(path);
+  std::string part;
+  if (!path.empty() && path[0] == '/') cur = "/";
+  while (std::getline(ss, part, '/')) {
+    if (part.empty()) continue;
+    cur += part + "/";
+    if (::mkdir(cur.c_str(), 0755) != 0 && errno != EEXIST)
+      throw Error("cannot create folder " + cur + ": " + std::strerror(errno));
+  }
+}
+
+}  // namespace
+
+std::string progress_header() {
+  std::string s;
+  for (const Column& c : kColumns) s += (s.empty() ? "" : ",") + std::string(c.name);
+  return s;
+}
+
+std::string progress_row(const IterationLog& l) {
+  std::string s;
+  for (const Column& c : kColumns) {
+    if (&c != kColumns) s += ',';
+    s += fmt_num(c.value(l));
+  }
+  return s;
+}
+
+bool RunDir::has(const std::string& name) const {
+  struct stat st;
+  return ::stat(file(name).c_str(), &st) == 0;
+}
+
+void RunDir::create(const std::string& config_yaml) const {
+  if (!enabled()) return;
+  make_dirs(path_);
+  if (has("checkpoint.pt"))
+    throw Error("run directory " + path_ + " already holds a run; continue it with --resume " +
+                path_ + " or choose another name with --set run.name=NAME");
+  write_file_atomic(file("config.yaml"), config_yaml);
+  write_file_atomic(file("progress.csv"), progress_header() + "\n");
+}
+
+void RunDir::truncate_progress(int64_t iteration) const {
+  if (!enabled()) return;
+  make_dirs(path_);
+  std::string kept;
+  std::ifstream in(file("progress.csv"));
+  std::string line;
+  bool first = true;
+  while (std::getline(in, line)) {
+    if (first || std::atoll(line.c_str()) <= iteration) kept += line + "\n";
+    first = false;
+  }
+  write_file_atomic(file("progress.csv"), kept);
+}
+
+void RunDir::append_progress(const IterationLog& l) const {
+  if (!enabled()) return;
+  std::ofstream out(file("progress.csv"), std::ios::app);
+  out << progress_row(l) << "\n";
+}
+
+void report_progress(const IterationLog& l, int64_t total_timesteps, int64_t nonfinite_before,
+                     const ProgressStyle& style) {
+  const double remaining = static_cast<double>(total_timesteps - l.total_timesteps);
+  const double eta = l.fps > 0 ? remaining / l.fps : std::nan("");
+  char buf[256];
+  std::snprintf(buf, sizeof buf,
+                "iter %lld  %lld/%lld steps  %.0f steps/s  ETA %s  reward %.3g  MPE %s",
+                static_cast<long long>(l.iteration), static_cast<long long>(l.total_timesteps),
+                static_cast<long long>(total_timesteps), l.fps, hms(eta).c_str(), l.ep_rew_mean,
+                std::isnan(l.mpe_mean) ? "-" : (fmt_num(l.mpe_mean) + " m").c_str());
+  std::string line = buf;
+  if (l.nonfinite_resets != nonfinite_before)
+    line += "  non-finite resets " + std::to_string(l.nonfinite_resets) + " (+" +
+            std::to_string(l.nonfinite_resets - nonfinite_before) + ")";
+  if (style.progress_line) {
+    std::printf("\r\033[K%s", line.c_str());
+    std::fflush(stdout);
+  } else if (style.log_iterations) {
+    spdlog::info("{}  kl {:.4f}  clip {:.3f}  ev {:.3f}{}", line, l.approx_kl, l.clip_fraction,
+                 l.explained_variance,
+                 std::isnan(l.eval_maxpe_mean) && std::isnan(l.eval_return_mean)
+                     ? std::string()
+                     : "  eval return " + fmt_num(l.eval_return_mean) + " MaxPE " +
+                           fmt_num(l.eval_maxpe_mean));
+  }
+}
+
+}  // namespace hyperrl::rl
