@@ -1,4 +1,4 @@
-// Observation layout names and scales (SPEC §3).
+// Observation layout names and scales (docs/model.md §6 Observation).
 #include "hyperrl/env/observation.h"
 
 namespace hyperrl::env {

@@ -1,9 +1,9 @@
-// Batched SoA stepping of cz150_surrogate.md §2 with the vectorisation recipe of performance.md:
-// blocks of kLanes rows copied into aligned locals, one `omp simd` loop whose body is branch-free
-// (commands clipped in a separate pass, stuck actuators as a 0/1 multiply), and glibc maths called
-// through simd-declared aliases (distinct names, so GCC neither fuses sin/cos into sincos nor
-// misses libmvec). Built with -fopenmp-simd -fno-math-errno -ffp-contract=off (never -ffast-math:
-// the non-finite flag needs NaN semantics).
+// Batched SoA stepping of docs/model.md §1 (equations of motion) and §3 (control delay),
+// vectorised: blocks of kLanes rows copied into aligned locals, one `omp simd` loop whose body is
+// branch-free (commands clipped in a separate pass, stuck actuators as a 0/1 multiply), and glibc
+// maths called through simd-declared aliases (distinct names, so GCC neither fuses sin/cos into
+// sincos nor misses libmvec). Built with -fopenmp-simd -fno-math-errno -ffp-contract=off (never
+// -ffast-math: the non-finite flag needs NaN semantics).
 #include "hyperrl/sim/batch.h"
 
 #include <cstdlib>
@@ -73,7 +73,7 @@ HYPERRL_SIM_INLINE void row_outputs(const Aircraft& ac, Block& b, std::size_t j,
   const double ct = VectorMath::cos(X[kTheta]), st = VectorMath::sin(X[kTheta]);
   const double cps = VectorMath::cos(X[kPsi]), sps = VectorMath::sin(X[kPsi]);
   double R[9], F[3], Mo[3];
-  detail::rot_Ib(cf, sf, ct, st, cps, sps, R);
+  rot_ned_from_body(cf, sf, ct, st, cps, sps, R);
   detail::Aux aux;
   detail::forces_moments<VectorMath>(ac, X, wind, dC, R, F, Mo, aux);
   b.out[0][j] = aux.Va;
@@ -82,9 +82,11 @@ HYPERRL_SIM_INLINE void row_outputs(const Aircraft& ac, Block& b, std::size_t j,
   b.out[3][j] = F[0] / ac.p.mass;
   b.out[4][j] = F[1] / ac.p.mass;
   b.out[5][j] = F[2] / ac.p.mass;
-  b.out[6][j] = R[0] * X[kU] + R[1] * X[kV] + R[2] * X[kW];
-  b.out[7][j] = R[3] * X[kU] + R[4] * X[kV] + R[5] * X[kW];
-  b.out[8][j] = R[6] * X[kU] + R[7] * X[kV] + R[8] * X[kW];
+  double vn[3];
+  ned_from_body(R, X + kU, vn);
+  b.out[6][j] = vn[0];
+  b.out[7][j] = vn[1];
+  b.out[8][j] = vn[2];
 }
 
 /// One row of the step. Kept out of the simd loop's own scope so that its local arrays are plain
@@ -324,6 +326,29 @@ void BatchSim::update_outputs(std::size_t begin, std::size_t end) {
       std::memcpy(f_body[k] + base, b.out[3 + k], sizeof(b.out[0]));
       std::memcpy(v_ned[k] + base, b.out[6 + k], sizeof(b.out[0]));
     }
+  }
+}
+
+void BatchSim::update_row_outputs(std::size_t begin, std::size_t end) {
+  if (end > padded_) end = padded_;
+  for (std::size_t i = begin; i < end; ++i) {
+    const StateVector X = state(i);
+    const Vec3 w = {wind[0][i], wind[1][i], wind[2][i]};
+    CoeffVector dc;
+    for (int j = 0; j < 6; ++j) dc[j] = delta_C[j][i];
+    AirData air;
+    const ForcesMoments fm = forces_moments(ac_, X, w, dc, &air);
+    airspeed[i] = air.airspeed;
+    alpha[i] = air.alpha;
+    beta[i] = air.beta;
+    const Vec3 vn = velocity_ned(X);
+    for (int j = 0; j < 3; ++j) {
+      f_body[j][i] = fm.force[j] / ac_.p.mass;
+      v_ned[j][i] = vn[j];
+    }
+    double s = 0.0;  // x - x is NaN exactly when x is NaN or inf
+    for (int k = 0; k < kStateSize; ++k) s += X[k] - X[k];
+    nonfinite[i] = (s != s) ? 1 : 0;
   }
 }
 

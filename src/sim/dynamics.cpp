@@ -1,4 +1,5 @@
-// Scalar single-aircraft dynamics (cz150_surrogate.md §2) on top of the shared inline equations.
+// Scalar single-aircraft dynamics (docs/model.md §1 Airframe and equations of motion) on top of the
+// shared inline equations.
 #include "hyperrl/sim/dynamics.h"
 
 #include <cmath>
@@ -15,8 +16,8 @@ void keep_factors(const StuckSet& s, double* keep) {
 }
 
 void rotation(const StateVector& X, double* R) {
-  detail::rot_Ib(std::cos(X[kPhi]), std::sin(X[kPhi]), std::cos(X[kTheta]), std::sin(X[kTheta]),
-                 std::cos(X[kPsi]), std::sin(X[kPsi]), R);
+  rot_ned_from_body(std::cos(X[kPhi]), std::sin(X[kPhi]), std::cos(X[kTheta]), std::sin(X[kTheta]),
+                    std::cos(X[kPsi]), std::sin(X[kPsi]), R);
 }
 
 void fill_air(const detail::Aux& a, AirData* air) {
@@ -97,8 +98,8 @@ StateVector rk4_step_delayed(const Aircraft& ac, const StateVector& X0, const Co
 
 std::array<Vec3, 3> rotation_ned_from_body(double phi, double theta, double psi) {
   double R[9];
-  detail::rot_Ib(std::cos(phi), std::sin(phi), std::cos(theta), std::sin(theta), std::cos(psi),
-                 std::sin(psi), R);
+  rot_ned_from_body(std::cos(phi), std::sin(phi), std::cos(theta), std::sin(theta), std::cos(psi),
+                    std::sin(psi), R);
   return {{{R[0], R[1], R[2]}, {R[3], R[4], R[5]}, {R[6], R[7], R[8]}}};
 }
 
@@ -111,9 +112,9 @@ Vec3 specific_force(const Aircraft& ac, const StateVector& X, const Vec3& wind_n
 Vec3 velocity_ned(const StateVector& X) {
   double R[9];
   rotation(X, R);
-  const double u = X[kU], v = X[kV], w = X[kW];
-  return {R[0] * u + R[1] * v + R[2] * w, R[3] * u + R[4] * v + R[5] * w,
-          R[6] * u + R[7] * v + R[8] * w};
+  Vec3 v;
+  ned_from_body(R, &X[kU], v.data());
+  return v;
 }
 
 }  // namespace hyperrl::sim

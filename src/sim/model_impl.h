@@ -1,12 +1,13 @@
-// The model equations of cz150_surrogate.md §2, written once as inline templates over a maths
-// policy so that the scalar API (std:: maths) and the vectorised batch kernel (libmvec through
-// simd-declared aliases) run the same operations in the same order as the Python reference
-// (Appendix A). Private to src/sim.
+// The model equations of docs/model.md §1 Airframe and equations of motion, written once as inline
+// templates over a maths policy so that the scalar API (std:: maths) and the vectorised batch
+// kernel (libmvec through simd-declared aliases) run the same operations in the same order as the
+// Python reference. Private to src/sim.
 #pragma once
 
 #include <cmath>
 
 #include "hyperrl/sim/aircraft.h"
+#include "hyperrl/sim/rotation.h"
 
 #define HYPERRL_SIM_INLINE inline __attribute__((always_inline))
 
@@ -29,22 +30,8 @@ struct Aux {
   double C[6];  // aero coefficients incl. Δ_C, excl. propeller
 };
 
-/// Rotation R_Ib (body -> NED) from the six trig values; R[3*row + col], rows = NED axes.
-HYPERRL_SIM_INLINE void rot_Ib(double cf, double sf, double ct, double st, double cp, double sp,
-                               double* R) {
-  R[0] = ct * cp;
-  R[1] = sf * st * cp - cf * sp;
-  R[2] = cf * st * cp + sf * sp;
-  R[3] = ct * sp;
-  R[4] = sf * st * sp + cf * cp;
-  R[5] = cf * st * sp - sf * cp;
-  R[6] = -st;
-  R[7] = sf * ct;
-  R[8] = cf * ct;
-}
-
-/// Forces (gravity excluded) and moments, body axes (§2.2-2.5). X: 17-state (actuator outputs in
-/// X[12..16]); wind: NED; dC: Δ_C; R: R_Ib of X's Euler angles.
+/// Forces (gravity excluded) and moments, body axes (docs/model.md §1). X: 17-state (actuator
+/// outputs in X[12..16]); wind: NED; dC: Δ_C; R: R_Ib of X's Euler angles.
 template <class M>
 HYPERRL_SIM_INLINE void forces_moments(const Aircraft& ac, const double* X, const double* wind,
                                        const double* dC, const double* R, double* F, double* Mo,
@@ -121,8 +108,8 @@ HYPERRL_SIM_INLINE void forces_moments(const Aircraft& ac, const double* X, cons
   aux.C[5] = Cn;
 }
 
-/// The 17-state derivative (§2.6-2.7). cmdc: the command ALREADY clipped to the limits;
-/// keep[a] = 0 for a stuck actuator a (its derivative becomes 0), 1 otherwise.
+/// The 17-state derivative (docs/model.md §1, actuator lags §2). cmdc: the command ALREADY clipped
+/// to the limits; keep[a] = 0 for a stuck actuator a (its derivative becomes 0), 1 otherwise.
 template <class M>
 HYPERRL_SIM_INLINE void derivs(const Aircraft& ac, const double* X, const double* cmdc,
                                const double* wind, const double* dC, const double* keep, double* Xd,
@@ -134,14 +121,12 @@ HYPERRL_SIM_INLINE void derivs(const Aircraft& ac, const double* X, const double
   const double cf = M::cos(phi), sf = M::sin(phi), ct = M::cos(th), st = M::sin(th);
   const double cp = M::cos(psi), sp = M::sin(psi);
   double R[9];
-  rot_Ib(cf, sf, ct, st, cp, sp, R);
+  rot_ned_from_body(cf, sf, ct, st, cp, sp, R);
   double F[3], Mo[3];
   forces_moments<M>(ac, X, wind, dC, R, F, Mo, aux);
   const double m = P.mass, g = P.g;
   // kinematics and rigid body (B&M Γ form)
-  Xd[0] = R[0] * u + R[1] * v + R[2] * w;
-  Xd[1] = R[3] * u + R[4] * v + R[5] * w;
-  Xd[2] = R[6] * u + R[7] * v + R[8] * w;
+  ned_from_body(R, X + 3, Xd);  // ṗ = R_Ib [u v w]
   Xd[3] = r * v - q * w - g * st + F[0] / m;
   Xd[4] = p * w - r * u + g * ct * sf + F[1] / m;
   Xd[5] = q * u - p * v + g * ct * cf + F[2] / m;
@@ -194,7 +179,7 @@ HYPERRL_SIM_INLINE void rk4(const Aircraft& ac, double* X, const double* cmdc, c
   for (int i = 0; i < n; ++i) X[i] = X[i] + h6 * (sum[i] + k[i]);
 }
 
-/// Clipping as in §2.7 (lo if v < lo, hi if v > hi, else v); NaN passes through.
+/// Clipping as in docs/model.md §2 (lo if v < lo, hi if v > hi, else v); NaN passes through.
 HYPERRL_SIM_INLINE double sat(double v, double lo, double hi) {
   return v < lo ? lo : (v > hi ? hi : v);
 }

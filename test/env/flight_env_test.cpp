@@ -1,6 +1,6 @@
-// The path-following environment (SPEC §2–3): observation layout and bounds, reward at trim, the
-// control margin, scenarios and flutter statistics, the virtual vehicle, determinism across thread
-// counts and actions, and divergence handling.
+// The path-following environment (docs/model.md §4–§8): observation layout and bounds, reward at
+// trim, the control margin, scenarios and flutter statistics, the virtual vehicle, determinism
+// across thread counts and actions, and divergence handling.
 #include "hyperrl/env/flight_env.h"
 
 #include <catch2/catch.hpp>
@@ -9,6 +9,8 @@
 #include <vector>
 
 #include "hyperrl/core/error.h"
+#include "hyperrl/core/rng.h"
+#include "hyperrl/env/path_error_stats.h"
 #include "hyperrl/sim/aircraft.h"
 
 using namespace hyperrl;
@@ -78,6 +80,74 @@ TEST_CASE("Control margin is 1 at trim and 0 at saturation", "[unit]") {
   // the throttle's lower limit is 0
   CHECK(control_margin(0.0, 96.0, 0.0, 150.0) == 0.0);
   CHECK(control_margin(48.0, 96.0, 0.0, 150.0) == Approx(0.5));
+}
+
+TEST_CASE("The observed control margins are control_margin() of the applied commands", "[unit]") {
+  EnvConfig c = quiet_config();
+  c.noise.enabled = true;  // margins are not measured: noise must not touch them
+  const int n = 8;
+  FlightVecEnv env(c, aircraft(), options(n, 1));
+  Buffers b(n);
+  env.reset(b.out());
+  const sim::AircraftParams& p = aircraft().p;
+  const double lo[4] = {-p.dE_max, -p.dA_max, -p.dR_max, p.n_min};
+  const double hi[4] = {p.dE_max, p.dA_max, p.dR_max, p.n_max};
+  Rng rng(11, 0);
+  std::vector<float> act(n * kActDim);
+  for (int k = 0; k < 20; ++k) {
+    std::vector<RowSnapshot> before;
+    for (int r = 0; r < n; ++r) before.push_back(env.snapshot(r));
+    for (float& a : act) a = static_cast<float>(rng.uniform(-1.5, 1.5));
+    env.step(act.data(), b.out());
+    for (int r = 0; r < n; ++r) {
+      const RowSnapshot s = env.snapshot(r);
+      REQUIRE(s.step == before[r].step + 1);
+      for (int j = 0; j < 4; ++j) {
+        const double m = control_margin(s.cmd[j], before[r].cmd_ref[j], lo[j], hi[j]);
+        CHECK(s.obs[kObsMarginE + j] == static_cast<float>(m));
+      }
+    }
+  }
+  CHECK(std::isnan(control_margin(std::nan(""), 0.1, -0.4, 0.4)));
+}
+
+TEST_CASE("PathErrorStats: MPE and MaxPE of a hand-computed path-error series", "[unit]") {
+  PathErrorStats s;
+  CHECK(s.mean() == 0.0);
+  for (double e : {1.0, 4.0, 2.5, 0.5}) s.add(e);
+  CHECK(s.mean() == Approx(2.0).epsilon(1e-15));
+  CHECK(s.max() == 4.0);
+  CHECK(s.count() == 4);
+}
+
+TEST_CASE("An episode's MPE and MaxPE are the PathErrorStats of its path errors", "[unit]") {
+  EnvConfig c = quiet_config();
+  c.episode_s = 1.0;
+  const int n = 3;
+  FlightVecEnv env(c, aircraft(), options(n, 1));
+  env.set_capture_final(true);
+  Buffers b(n);
+  env.reset(b.out());
+  std::map<int64_t, PathErrorStats> stats;  // by episode index
+  std::vector<float> act(n * kActDim, 0.1f);
+  std::vector<EpisodeInfo> done;
+  while (done.size() < static_cast<std::size_t>(n)) {
+    std::vector<int64_t> index(n);
+    for (int r = 0; r < n; ++r) index[r] = env.episode_index(r);
+    env.step(act.data(), b.out());
+    for (int r = 0; r < n; ++r) {
+      const bool ended = b.term[r] || b.trunc[r];
+      stats[index[r]].add((ended ? env.final_snapshot(r) : env.snapshot(r)).path_error);
+    }
+    for (const EpisodeInfo& e : env.take_finished()) done.push_back(e);
+  }
+  for (const EpisodeInfo& e : done) {
+    const PathErrorStats& s = stats.at(e.index);
+    CHECK(e.length == s.count());
+    CHECK(e.mpe == s.mean());
+    CHECK(e.maxpe == s.max());
+    CHECK(e.maxpe > 0.0);
+  }
 }
 
 TEST_CASE("Observation layout at a known state (trim on the path, no disturbances)", "[unit]") {

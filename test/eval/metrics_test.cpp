@@ -20,14 +20,6 @@ std::vector<EpisodeRecord> fixture() {
 }
 }  // namespace
 
-TEST_CASE("eval: MPE and MaxPE of a hand-computed path-error series", "[eval]") {
-  PathErrorStats s;
-  for (double e : {1.0, 4.0, 2.5, 0.5}) s.add(e);
-  CHECK(s.mean() == Approx(2.0).epsilon(1e-15));
-  CHECK(s.max() == 4.0);
-  CHECK(s.count() == 4);
-}
-
 TEST_CASE("eval: Table I numbers from the fixture", "[eval]") {
   const auto recs = fixture();
   REQUIRE(recs.size() == 12);

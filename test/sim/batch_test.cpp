@@ -9,6 +9,7 @@
 
 #include "hyperrl/core/rng.h"
 #include "hyperrl/core/thread_pool.h"
+#include "hyperrl/sim/rotation.h"
 #include "sim_test_util.h"
 
 using namespace hyperrl::sim;
@@ -197,4 +198,55 @@ TEST_CASE("batch state round-trips through save_state/load_state", "[unit][sim]"
     for (int k = 0; k < kStateSize; ++k) CHECK(a.x[k][i] == b.x[k][i]);
   BatchSim c(simtest::cz150(), 3);
   CHECK_THROWS_AS(c.load_state(blob), hyperrl::CheckpointError);
+}
+
+TEST_CASE("update_row_outputs sets exactly its rows to the scalar model's outputs", "[unit][sim]") {
+  const Aircraft& ac = simtest::cz150();
+  BatchSim sim = make_batch(11, true);
+  sim.step();
+  // move rows 3 and 4 to new states: only they are recomputed, with the scalar maths bit for bit
+  const double before = sim.airspeed[5];
+  for (std::size_t i : {3u, 4u}) sim.set_state(i, row_setup(i + 20).X);
+  sim.x[kU][6] = std::numeric_limits<double>::quiet_NaN();
+  sim.update_row_outputs(3, 5);
+  CHECK(sim.airspeed[5] == before);
+  for (std::size_t i : {3u, 4u}) {
+    const RowSetup s = row_setup(i);
+    const StateVector X = row_setup(i + 20).X;
+    AirData air;
+    const ForcesMoments fm = forces_moments(ac, X, s.in.wind_ned, s.in.delta_C, &air);
+    const Vec3 vn = velocity_ned(X);
+    CHECK(sim.airspeed[i] == air.airspeed);
+    CHECK(sim.alpha[i] == air.alpha);
+    CHECK(sim.beta[i] == air.beta);
+    for (int k = 0; k < 3; ++k) {
+      CHECK(sim.f_body[k][i] == fm.force[k] / ac.p.mass);
+      CHECK(sim.v_ned[k][i] == vn[k]);
+    }
+    CHECK(sim.nonfinite[i] == 0);
+  }
+  // the non-finite flag follows the state
+  CHECK(sim.nonfinite[6] == 0);
+  sim.update_row_outputs(6, 7);
+  CHECK(sim.nonfinite[6] == 1);
+}
+
+TEST_CASE("the published rotation helper is R_Ib, its transpose and base + R v", "[unit][sim]") {
+  const double phi = 0.3, th = -0.2, psi = 2.1;
+  double R[9];
+  rot_ned_from_body(std::cos(phi), std::sin(phi), std::cos(th), std::sin(th), std::cos(psi),
+                    std::sin(psi), R);
+  const auto Rs = rotation_ned_from_body(phi, th, psi);
+  for (int a = 0; a < 3; ++a)
+    for (int b = 0; b < 3; ++b) CHECK(R[3 * a + b] == Rs[a][b]);
+  const double v[3] = {1.5, -2.0, 0.25}, base[3] = {10.0, -3.0, 0.5};
+  double n[3], back[3], nb[3];
+  ned_from_body(R, v, n);
+  body_from_ned(R, n, back);
+  ned_from_body_plus(base, R, v, nb);
+  for (int k = 0; k < 3; ++k) {
+    CHECK(n[k] == Rs[k][0] * v[0] + Rs[k][1] * v[1] + Rs[k][2] * v[2]);
+    CHECK(back[k] == Approx(v[k]).margin(1e-14));  // Rᵀ R = I
+    CHECK(nb[k] == base[k] + Rs[k][0] * v[0] + Rs[k][1] * v[1] + Rs[k][2] * v[2]);
+  }
 }

@@ -1,15 +1,20 @@
-// The batched path-following environment (SPEC §1–3): N CZ-150 aircraft on seeded lemniscate-like
-// paths with wind, Dryden gusts, measurement noise, Δ_C perturbations, control delay and actuator
-// failures; observation [N,34], λ [N,6], reward and done flags written straight into the caller's
-// float buffers. Worker threads own kLanes-aligned row slices; a step allocates nothing.
+// The batched path-following environment (docs/model.md §4–§8): N CZ-150 aircraft on seeded
+// lemniscate-like paths with wind, Dryden gusts, measurement noise, Δ_C perturbations, control
+// delay and actuator failures; observation [N,34], λ [N,6], reward and done flags written straight
+// into the caller's float buffers. Worker threads own kLanes-aligned row slices; a step allocates
+// nothing. The stages live in src/env/flight/, one file each.
 //
 // Step k of a row (the order every row follows):
-//   1. a = clip(action, −1, 1); δ_cmd = clip(δ_ref(τ_k) + a ⊙ s, limits); barrier and rate terms;
-//      τ_{k+1} = τ_k + Δt clip(1 + k_s e_along,k / V_nom, r_min, r_max); wind = steady + R_Ib gust;
-//   2. RK4 over Δt (previous command for the delay d, then δ_cmd), failure λ(k) applied;
-//   3. Dryden and Δ_C advance (fixed draws), the reference moves to τ_{k+1};
-//   4. tracking reward on the true state, noisy measurements, observation; termination checks;
-//   5. ended rows write final_obs, report an EpisodeInfo and start their next episode.
+//   1. actuation: a = clip(action, −1, 1); δ_cmd = clip(δ_ref(τ_k) + a ⊙ s, limits); control
+//      margins, barrier and rate terms (docs/model.md §2, §7);
+//   2. disturbances: wind = steady + R_Ib gust (docs/model.md §3);
+//   3. RK4 over Δt (previous command for the delay d, then δ_cmd), failure λ(k) applied;
+//   4. disturbances: Dryden and Δ_C advance (fixed draws);
+//   5. reference: τ_{k+1} = τ_k + Δt clip(1 + k_s e_along,k / V_nom, r_min, r_max), segment
+//      change, the reference at τ_{k+1} (docs/model.md §4);
+//   6. reward on the true state (§7), then noisy measurements and the observation (§6);
+//   7. termination checks; ended rows write final_obs, report an EpisodeInfo and start their next
+//      episode (§8, §5).
 #pragma once
 
 #include <array>

@@ -1,5 +1,6 @@
-// The 34-entry observation of SPEC §3 (paper §III-D) and the failure vector λ: the index of each
-// entry, its name and its fixed scale (entry / scale, clipped to [-1, 1]), plus the control margin.
+// The 34-entry observation of docs/model.md §6 Observation and the failure vector λ (§2): the index
+// of each entry, its name and its fixed scale (entry / scale, clipped to [-1, 1]), plus the control
+// margin.
 #pragma once
 
 #include <array>
@@ -14,7 +15,7 @@ constexpr int kObsDim = 34;
 constexpr int kLamDim = 6;
 constexpr int kActDim = 4;
 
-/// Observation layout (SPEC §3 order). Errors are measured − reference.
+/// Observation layout (docs/model.md §6 order). Errors are measured − reference.
 // clang-format off
 enum ObsIndex : int {
   kObsP = 0, kObsQ, kObsR,             // body-rate error, / obs_scale.omega_radps
@@ -32,7 +33,7 @@ enum ObsIndex : int {
 };
 // clang-format on
 
-/// Failure-vector layout (paper §III-B).
+/// Failure-vector layout (docs/model.md §2 Actuators, failures and trim).
 enum LamIndex : int { kLamFailAr = 0, kLamValAr, kLamFailAl, kLamValAl, kLamFailR, kLamValR };
 
 /// Short names of the 34 entries, in order (for traces and documentation).
@@ -43,9 +44,12 @@ std::array<double, kObsDim> obs_scales(const ObsScaleConfig& s, const sim::Aircr
 
 /// Control margin of one channel with limits [lo, hi] and reference u_ref ∈ (lo, hi):
 /// min(max(0, (hi − u)/(hi − u_ref)), max(0, (u − lo)/(u_ref − lo))): 1 at u = u_ref, 0 at a limit.
-inline double control_margin(double u, double u_ref, double lo, double hi) {
+/// The env's actuation kernel calls it inside an `omp simd` loop (always inlined, branch-free);
+/// a NaN command gives a NaN margin.
+inline __attribute__((always_inline)) double control_margin(double u, double u_ref, double lo,
+                                                            double hi) {
   const double a = (hi - u) / (hi - u_ref), b = (u - lo) / (u_ref - lo);
-  const double pa = a > 0.0 ? a : 0.0, pb = b > 0.0 ? b : 0.0;
+  const double pa = 0.0 > a ? 0.0 : a, pb = 0.0 > b ? 0.0 : b;
   return pa < pb ? pa : pb;
 }
 

@@ -23,23 +23,6 @@ struct EpisodeRecord {
   std::string cause;      // termination cause ("time_limit", "nonfinite", "airspeed", ...)
 };
 
-/// Running mean and maximum of a path-error series (MPE, MaxPE).
-class PathErrorStats {
- public:
-  void add(double e) {
-    sum_ += e;
-    max_ = (n_ == 0 || e > max_) ? e : max_;
-    ++n_;
-  }
-  double mean() const { return n_ ? sum_ / static_cast<double>(n_) : 0.0; }
-  double max() const { return max_; }
-  int64_t count() const { return n_; }
-
- private:
-  double sum_ = 0.0, max_ = 0.0;
-  int64_t n_ = 0;
-};
-
 /// Table I cell group: one policy × protocol × actuator.
 struct Summary {
   int64_t episodes = 0;

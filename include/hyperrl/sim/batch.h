@@ -1,5 +1,5 @@
 // Batched structure-of-arrays simulator: N aircraft of one airframe stepped together with RK4
-// (cz150_surrogate.md §2.8, optional two-piece control-delay step of SPEC §1). Rows are aircraft;
+// (docs/model.md §1; the optional two-piece control-delay step of §3). Rows are aircraft;
 // every array below holds padded_rows() doubles (N rounded up to a multiple of kLanes), 64-byte
 // aligned. Padding rows are dummies that keep every real row on the same vector code path, so a
 // row's result is bit-identical for any N and any thread count. step() allocates nothing.
@@ -81,6 +81,12 @@ class BatchSim {
   /// Recomputes the outputs from the current state, wind and Δ_C (e.g. after a reset) for the
   /// whole kLanes-row blocks that contain [begin, end) (neighbours in a block are recomputed too).
   void update_outputs(std::size_t begin, std::size_t end);
+  /// Recomputes the outputs and the non-finite flag of exactly the rows [begin, end) from their
+  /// state, wind and Δ_C, row by row with the scalar model (forces_moments, velocity_ned): for rows
+  /// a caller has just set (a reset, a restored checkpoint). Its libm maths may differ from the
+  /// vector outputs of step() and update_outputs() in the last bits; the flight env's results are
+  /// defined with these.
+  void update_row_outputs(std::size_t begin, std::size_t end);
 
   // ---- Row helpers (not for the hot loop) ---------------------------------------------------
   void set_state(std::size_t row, const StateVector& X);

@@ -1,0 +1,117 @@
+// The per-row data of the flight env (the mjData of the task): named structure-of-arrays rows,
+// grouped by the stage that writes them. Every array holds P = padded rows (a multiple of
+// sim::BatchSim::kLanes) entries, starts on a 64-byte boundary and lives in one buffer allocated
+// at construction; a step allocates nothing. The simulator's own arrays (state, commands, wind,
+// Δ_C values, failures, outputs) live in sim::BatchSim, not here. Private to src/env.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <memory>
+#include <vector>
+
+#include "hyperrl/env/batch_rng.h"
+#include "hyperrl/env/dryden.h"
+#include "hyperrl/env/episode_set.h"
+#include "hyperrl/env/flight_env.h"
+#include "hyperrl/env/path.h"
+#include "hyperrl/env/path_error_stats.h"
+#include "hyperrl/env/scenario.h"
+
+namespace hyperrl::env::flight {
+
+/// Why a row's last episode ended.
+enum Cause : int32_t { kRunning = 0, kTimeLimit, kPathError, kNonfinite, kAirspeed };
+
+/// Per-row scalar bookkeeping of the episode (plain data, checkpointed as bytes).
+struct RowMeta {
+  int64_t step = 0;       // steps taken in the episode
+  int64_t index = 0;      // episode index in the set
+  int64_t started = 0;    // episodes started in this row
+  int64_t nonfinite = 0;  // non-finite terminations in this row
+  int32_t seg = 0;        // current segment of the row's path
+  int32_t cursor = 0;     // flutter hold cursor
+  int32_t active = 1;     // 0: the row's set is exhausted (or a padding row)
+  int32_t cause = 0;      // Cause of the last ended episode
+  PathErrorStats err;     // path errors of the episode's finite steps (MPE, MaxPE)
+  double ret = 0;         // episode return
+  double delay = 0;       // control delay, s
+  ScenarioSpec spec;      // the episode's failure history
+};
+
+struct FlightData {
+  // ---- actuation (actuation.cpp) ---------------------------------------------------------------
+  double* act[4];     // action of this step as given (unclipped), -
+  double* cmd[4];     // last applied clipped command [rad, rad, rad, rev/s]
+  double* margin[4];  // control margin of cmd, [0, 1]
+  double* r_input;    // barrier + rate part of the step's reward, -
+  double* lam[6];     // λ of the next step (set at events by termination.cpp and reset.cpp), -
+  // ---- disturbances (disturbances.cpp; the episode's constants drawn by reset.cpp) ------------
+  double* wind_steady[3];  // steady wind, NED, m/s
+  DrydenLanes dryden;      // Dryden filter states and body-axis gusts, m/s
+  double* dc_target[6];    // Δ_C walk target, - (the value itself lives in sim.delta_C)
+  double* dc_step[6];      // Δ_C walk step per Δt, -
+  RngLanes rng_dryden;     // Dryden stream, 4 words
+  RngLanes rng_dc;         // Δ_C stream, 4 words
+  // ---- reference: virtual vehicle and current segment (reference.cpp) -------------------------
+  double* tau;            // virtual-vehicle path time τ, s
+  double* seg_t0;         // segment start time, s
+  double* seg_end;        // segment end time, s
+  double* seg_p0[3];      // segment start point, NED, m
+  double* seg_chi0;       // course at the segment start, rad
+  double* seg_sin0;       // sin of it, -
+  double* seg_cos0;       // cos of it, -
+  double* seg_kappa;      // curvature κ, 1/m
+  double* seg_inv_kappa;  // 1/κ (0 on a straight), m
+  double* seg_turn;       // 1 on a turn, 0 on a straight
+  double* seg_vh;         // horizontal speed V cos γ, m/s
+  double* seg_vz;         // down speed −V sin γ, m/s
+  double* seg_cos_gamma;  // cos γ, -
+  double* seg_sin_gamma;  // sin γ, -
+  double* ref_phi;        // trim roll of the segment, rad
+  double* ref_theta;      // trim pitch, rad
+  double* ref_omega[3];   // trim body rates [p, q, r], rad/s
+  double* ref_cmd[4];     // trim command [rad, rad, rad, rev/s]
+  double* ref_f[3];       // trim specific force, body axes, m/s^2
+  double* ref_chi_psi;    // trim course minus heading χ − ψ, rad
+  double* p_ref[3];       // reference point at τ, NED, m
+  double* chi_ref;        // reference course at τ, rad
+  double* tangent[3];     // unit path tangent at τ, NED, -
+  // ---- reward (reward.cpp) --------------------------------------------------------------------
+  double* path_error;  // ‖p − p_ref‖, m
+  double* e_along;     // t̂ᵀ(p − p_ref), m
+  double* course;      // true course χ = atan2(v_E, v_N), rad
+  double* reward;      // reward of the last step, -
+  // ---- observation (observe.cpp) --------------------------------------------------------------
+  float* obs[kObsDim];  // current observation entry j, scaled and clipped, -
+  RngLanes rng_noise;   // measurement-noise stream, 4 words
+
+  // ---- per-row records (reset.cpp, termination.cpp) -------------------------------------------
+  EpisodeSet set;                        // the episodes reset() starts
+  std::vector<RowMeta> meta;             // [P]
+  std::vector<Path> paths;               // [P] the rows' reference paths
+  std::vector<EpisodeInfo> pending;      // [N] summary of the episode that just ended
+  std::vector<uint8_t> has_pending;      // [N] 1: pending[i] is new
+  std::vector<RowSnapshot> final_snaps;  // [N] last step of that episode (when captured)
+
+  /// Binds every array into one zeroed buffer of P rows.
+  explicit FlightData(std::size_t P);
+  FlightData(const FlightData&) = delete;
+  FlightData& operator=(const FlightData&) = delete;
+
+  /// The buffer that holds every array above (for checkpoints).
+  char* bytes() { return buf_.get(); }
+  const char* bytes() const { return buf_.get(); }
+  std::size_t size_bytes() const { return size_; }
+
+ private:
+  template <class Take>
+  void bind(Take&& take);
+  struct Free {
+    void operator()(char* p) const;
+  };
+  std::unique_ptr<char, Free> buf_;
+  std::size_t size_ = 0;
+};
+
+}  // namespace hyperrl::env::flight

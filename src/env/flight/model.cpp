@@ -1,0 +1,58 @@
+// The constant task model of the flight env, built once (docs/model.md §2 actuator limits, §3
+// noise and Δ_C bounds, §4 virtual vehicle, §6 observation scales, §7 reward weights).
+#include "model.h"
+
+#include <cmath>
+
+namespace hyperrl::env::flight {
+
+FlightModel::FlightModel(const EnvConfig& c, const sim::Aircraft& a, std::size_t rows,
+                         std::size_t padded_rows, std::shared_ptr<const PrimitiveTable> p)
+    : cfg(c), ac(a), prims(std::move(p)), N(rows), P(padded_rows) {
+  if (!prims) prims = std::make_shared<const PrimitiveTable>(ac, cfg.path);
+  dryden = DrydenDiscrete::make(cfg.dryden, cfg.path.airspeed_mps, cfg.dt);
+  steps_per_episode = cfg.episode_steps();
+  train = cfg.mode == "train";
+  sparse = cfg.reward.mode == "sparse";
+  path_limit = train ? cfg.termination.path_error_m : HUGE_VAL;
+
+  const sim::AircraftParams& q = ac.p;
+  const double lo[4] = {-q.dE_max, -q.dA_max, -q.dR_max, q.n_min};
+  const double hi[4] = {q.dE_max, q.dA_max, q.dR_max, q.n_max};
+  const double s[4] = {q.dE_max, q.dA_max, q.dR_max, 0.5 * q.n_max};
+  for (int j = 0; j < 4; ++j) {
+    k.lo[j] = lo[j];
+    k.hi[j] = hi[j];
+    k.s[j] = s[j];
+    k.inv_s[j] = 1.0 / s[j];
+    k.inv_cmd[j] = 1.0 / hi[j];
+  }
+  const RewardConfig& r = cfg.reward;
+  k.k3 = r.k3;
+  k.k4 = r.k4;
+  k.eps = r.margin_eps;
+  for (int j = 0; j < 9; ++j) {
+    k.k1[j] = r.k1[j];
+    k.k2[j] = r.k2[j];
+    k.tight[j] = r.tight[j];
+    k.loose[j] = r.loose[j];
+  }
+  k.loose_value = r.loose_value;
+  k.input_weight = (r.mode == "dense" || r.sparse_input_terms) ? 1.0 : 0.0;
+  k.dt = cfg.dt;
+  k.V = cfg.path.airspeed_mps;
+  k.ks = cfg.virtual_vehicle.k_s;
+  k.rmin = cfg.virtual_vehicle.rate_min;
+  k.rmax = cfg.virtual_vehicle.rate_max;
+  const std::array<double, kObsDim> sc = obs_scales(cfg.obs_scale, ac);
+  for (int j = 0; j < kObsDim; ++j) k.inv_obs[j] = 1.0 / sc[j];
+  const NoiseConfig& n = cfg.noise;
+  const double sig[14] = {n.omega_radps, n.omega_radps, n.omega_radps, n.airspeed_mps, n.phi_rad,
+                          n.theta_rad,   n.psi_rad,     n.chi_rad,     n.xy_m,         n.xy_m,
+                          n.z_m,         n.f_mps2,      n.f_mps2,      n.f_mps2};
+  for (int j = 0; j < 14; ++j) k.sig[j] = n.enabled ? sig[j] : 0.0;
+  const double dcm[6] = {q.dCX_max, q.dCY_max, q.dCZ_max, q.dCl_max, q.dCm_max, q.dCn_max};
+  for (int j = 0; j < 6; ++j) k.dc_max[j] = cfg.delta_c.enabled ? dcm[j] : 0.0;
+}
+
+}  // namespace hyperrl::env::flight

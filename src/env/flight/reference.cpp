@@ -1,0 +1,106 @@
+// Reference stage (docs/model.md §4 Paths and the virtual vehicle): the virtual vehicle's path
+// time τ_{k+1} = τ_k + Δt clip(1 + k_s e_along / V, r_min, r_max), segment changes, and the
+// closed-form reference point, course and tangent at τ.
+#include <cmath>
+
+#include "../vmath.h"
+#include "stages.h"
+
+namespace hyperrl::env::flight {
+namespace {
+
+/// The reference at τ (closed-form helix; a straight when turn = 0), one row per call.
+struct SampleKernel {
+  const double *tau, *t0, *x0, *y0, *z0, *chi0, *sin0, *cos0, *kap, *invk, *turn, *Vh, *Vz, *cg,
+      *sg;
+  double *pref0, *pref1, *pref2, *chiref, *tan0, *tan1, *tan2;
+
+  explicit SampleKernel(FlightData& d)
+      : tau(d.tau),
+        t0(d.seg_t0),
+        x0(d.seg_p0[0]),
+        y0(d.seg_p0[1]),
+        z0(d.seg_p0[2]),
+        chi0(d.seg_chi0),
+        sin0(d.seg_sin0),
+        cos0(d.seg_cos0),
+        kap(d.seg_kappa),
+        invk(d.seg_inv_kappa),
+        turn(d.seg_turn),
+        Vh(d.seg_vh),
+        Vz(d.seg_vz),
+        cg(d.seg_cos_gamma),
+        sg(d.seg_sin_gamma),
+        pref0(d.p_ref[0]),
+        pref1(d.p_ref[1]),
+        pref2(d.p_ref[2]),
+        chiref(d.chi_ref),
+        tan0(d.tangent[0]),
+        tan1(d.tangent[1]),
+        tan2(d.tangent[2]) {}
+
+  HYPERRL_ENV_INLINE void row(std::size_t i) const {
+    const double s = tau[i] - t0[i];
+    const double chr = chi0[i] + kap[i] * Vh[i] * s;
+    const double sc = vm::sin(chr), cc = vm::cos(chr);
+    const double xs = x0[i] + Vh[i] * s * cos0[i], ys = y0[i] + Vh[i] * s * sin0[i];
+    const double xt = x0[i] + (sc - sin0[i]) * invk[i], yt = y0[i] - (cc - cos0[i]) * invk[i];
+    const double px = xs + turn[i] * (xt - xs), py = ys + turn[i] * (yt - ys);
+    const double pz = z0[i] + Vz[i] * s;
+    pref0[i] = px, pref1[i] = py, pref2[i] = pz, chiref[i] = chr;
+    tan0[i] = cg[i] * cc, tan1[i] = cg[i] * sc, tan2[i] = -sg[i];
+  }
+};
+
+}  // namespace
+
+void load_segment(const FlightModel& m, FlightData& d, std::size_t i, int s) {
+  const Segment& g = d.paths[i].seg[s];
+  const Primitive& pr = (*m.prims)[g.prim];
+  const double V = m.k.V;
+  d.seg_t0[i] = g.t0_s;
+  d.seg_end[i] = g.t0_s + g.duration_s;
+  for (int j = 0; j < 3; ++j) d.seg_p0[j][i] = g.p0[j];
+  d.seg_chi0[i] = g.chi0_rad;
+  d.seg_sin0[i] = std::sin(g.chi0_rad);
+  d.seg_cos0[i] = std::cos(g.chi0_rad);
+  d.seg_kappa[i] = g.kappa;
+  d.seg_inv_kappa[i] = g.kappa != 0.0 ? 1.0 / g.kappa : 0.0;
+  d.seg_turn[i] = g.kappa != 0.0 ? 1.0 : 0.0;
+  d.seg_cos_gamma[i] = std::cos(g.gamma);
+  d.seg_sin_gamma[i] = std::sin(g.gamma);
+  d.seg_vh[i] = V * std::cos(g.gamma);
+  d.seg_vz[i] = -V * std::sin(g.gamma);
+  const sim::TrimResult& t = pr.trim;
+  d.ref_phi[i] = t.phi;
+  d.ref_theta[i] = t.theta;
+  d.ref_omega[0][i] = t.x[sim::kP];
+  d.ref_omega[1][i] = t.x[sim::kQ];
+  d.ref_omega[2][i] = t.x[sim::kR];
+  for (int j = 0; j < 4; ++j) d.ref_cmd[j][i] = t.cmd[j];
+  for (int j = 0; j < 3; ++j) d.ref_f[j][i] = t.specific_force[j];
+  d.ref_chi_psi[i] = t.chi_minus_psi;
+  d.meta[i].seg = s;
+}
+
+void advance_reference(const FlightModel& m, FlightData& d, std::size_t b, std::size_t e) {
+  const Consts c = m.k;
+  double* __restrict tau = d.tau;
+  const double* __restrict eal = d.e_along;
+#pragma omp simd
+  for (std::size_t i = b; i < e; ++i)
+    tau[i] += c.dt * vm::clip(1.0 + c.ks * eal[i] / c.V, c.rmin, c.rmax);
+  // rows whose τ left their segment move to the segment holding τ (scalar, rare)
+  const double* end = d.seg_end;
+  for (std::size_t i = b; i < e; ++i) {
+    if (tau[i] >= end[i]) load_segment(m, d, i, find_segment(d.paths[i], tau[i], d.meta[i].seg));
+  }
+}
+
+void sample_reference(const FlightModel&, FlightData& d, std::size_t b, std::size_t e) {
+  const SampleKernel kern(d);
+#pragma omp simd
+  for (std::size_t i = b; i < e; ++i) kern.row(i);
+}
+
+}  // namespace hyperrl::env::flight
