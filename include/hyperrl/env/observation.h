@@ -32,7 +32,7 @@ enum ObsIndex : int {
 };
 // clang-format on
 
-/// Failure-vector layout (paper §III-B).
+/// Failure-vector layout (docs/model.md §2 Actuators, failures and trim).
 enum LamIndex : int { kLamFailAr = 0, kLamValAr, kLamFailAl, kLamValAl, kLamFailR, kLamValR };
 
 /// The scale each entry is divided by before clipping (commands use the aircraft's limits).
@@ -43,9 +43,12 @@ std::array<double, kActDim> action_scales(const sim::Aircraft& ac);
 
 /// Control margin of one channel with limits [lo, hi] and reference u_ref ∈ (lo, hi):
 /// min(max(0, (hi − u)/(hi − u_ref)), max(0, (u − lo)/(u_ref − lo))): 1 at u = u_ref, 0 at a limit.
-inline double control_margin(double u, double u_ref, double lo, double hi) {
+/// The env's actuation kernel calls it inside an `omp simd` loop (always inlined, branch-free);
+/// a NaN command gives a NaN margin.
+inline __attribute__((always_inline)) double control_margin(double u, double u_ref, double lo,
+                                                            double hi) {
   const double a = (hi - u) / (hi - u_ref), b = (u - lo) / (u_ref - lo);
-  const double pa = a > 0.0 ? a : 0.0, pb = b > 0.0 ? b : 0.0;
+  const double pa = 0.0 > a ? 0.0 : a, pb = 0.0 > b ? 0.0 : b;
   return pa < pb ? pa : pb;
 }
 
