@@ -1,8 +1,8 @@
 # Aerosonde UAV of Beard & McLain, "Small Unmanned Aircraft" (2012), as shipped in the public
 # repository randybeard/mavsim_public, mavsim_python/parameters/aerosonde_parameters.py.
 # It exists to test hyperrl's dynamics against the published numbers of that repository
-# (chap4_check.py forces/moments, chap5_check.py trim; SPEC §8), not for training.
-# Same keys and equations as cz150_surrogate.yaml (cz150_surrogate.md §2). Mapping from mavsim:
+# (chap4_check.py forces/moments, chap5_check.py trim; test/data/sim/README.md), not for training.
+# Same keys and equations as cz150_surrogate.yaml (docs/model.md §1). Mapping from mavsim:
 #   - drag: mavsim's chap4 model uses C_D(alpha) = C_D_p + (C_L_0 + C_L_alpha alpha)^2/(pi e AR),
 #     which is exactly our polar; mavsim's C_D_p = 0 (its C_D_0/C_D_alpha are not used there).
 #   - propulsion: mavsim gets the propeller speed from a voltage motor model

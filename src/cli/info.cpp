@@ -1,6 +1,6 @@
 // `hyperrl info EXPERIMENT.yaml | RUN_DIR | WEIGHTS`: the paper's Table IV columns for a policy —
 // parameter counts (ours and SB3-equivalent), actor FLOPs per forward — and the actor's Lipschitz
-// bound (product of exact spectral norms, paper §V-D) at λ = 0 and the largest over the failure
+// bound (product of exact spectral norms, paper §V-C) at λ = 0 and the largest over the failure
 // grid of Λ_train (docs/model.md §5 Scenarios and episode sets), from the flight task spec.
 #include <torch/torch.h>
 

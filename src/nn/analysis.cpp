@@ -1,5 +1,5 @@
 // Lipschitz upper bound of an actor: product of the spectral norms of its effective weight matrices
-// at a given λ (paper §V-D, Scaman & Virmaux 2018; tanh is 1-Lipschitz). Everything in double; the
+// at a given λ (paper §V-C, Scaman & Virmaux 2018; tanh is 1-Lipschitz). Everything in double; the
 // norms are exact (LAPACK SVD through ATen).
 #include "hyperrl/nn/analysis.h"
 

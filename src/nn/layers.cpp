@@ -1,6 +1,6 @@
 // Policy building blocks: spectral-normalised Linear (Miyato et al. 2018, as
 // torch.nn.utils.spectral_norm), hypernetwork trunk, and the plain / FiLM / LoRA main network.
-// Paper §III-A; SPEC §4.
+// Paper §III-A; docs/model.md §9.
 #include "hyperrl/nn/layers.h"
 
 #include <torch/torch.h>

@@ -1,4 +1,4 @@
-// The `ppo:` section (rules and cross-field checks). SB3 PPO semantics: SPEC §5.
+// The `ppo:` section (rules and cross-field checks). SB3 PPO semantics: docs/model.md §9.
 #include "hyperrl/rl/ppo_config.h"
 
 #include "hyperrl/config/config.h"

@@ -1,5 +1,5 @@
 // `hyperrl report`: the paper's Tables II (HC vs non-HC), III (LoRA rank), IV (complexity) and the
-// Lipschitz bounds (§V-D) from run directories and `hyperrl eval` outputs, as Markdown and CSV.
+// Lipschitz bounds (§V-C) from run directories and `hyperrl eval` outputs, as Markdown and CSV.
 #pragma once
 
 #include <cstdint>

@@ -1,4 +1,4 @@
-// Sensitivity analysis of an actor (paper §V-D, after Scaman & Virmaux 2018): the Lipschitz upper
+// Sensitivity analysis of an actor (paper §V-C, after Scaman & Virmaux 2018): the Lipschitz upper
 // bound as the product of the spectral norms of the (conditioned) weight matrices; tanh is
 // 1-Lipschitz. Exact SVD in double; the header is torch-free.
 #pragma once

@@ -1,6 +1,6 @@
 // Building blocks of the policies (Options + Impl + TORCH_MODULE): a Linear layer with optional
 // spectral normalisation (Miyato et al. 2018), the hypernetwork trunk, and the main network in its
-// plain, FiLM (Perez et al. 2018) and LoRA (Hu et al. 2022) forms. Paper §III-A; SPEC §4.
+// plain, FiLM (Perez et al. 2018) and LoRA (Hu et al. 2022) forms. Paper §III-A; docs/model.md §9.
 #pragma once
 
 #include <torch/nn/module.h>

@@ -1,6 +1,6 @@
 // A plain copy of an actor's weights (no torch): the common currency of the fast C++ forward
 // (fast_actor.h), the Lipschitz analysis (analysis.h) and the export (export/torchscript.h).
-// Equations: paper §III-A (main network, FiLM, LoRA); SPEC §4.
+// Equations: paper §III-A (main network, FiLM, LoRA); docs/model.md §9.
 #pragma once
 
 #include <cstdint>

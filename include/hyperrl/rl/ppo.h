@@ -1,7 +1,7 @@
 // The PPO update of Stable-Baselines3 (ppo/ppo.py, PPO.train, SB3 2.x): clipped surrogate, value
 // MSE with optional value clipping, entropy term, per-minibatch advantage normalisation, Adam (eps
 // 1e-5), global gradient-norm clipping (torch.nn.utils.clip_grad_norm_) and the per-minibatch
-// target-KL stop taken before the optimiser step. SPEC §5.
+// target-KL stop taken before the optimiser step. docs/model.md §9.
 #pragma once
 
 #include <torch/types.h>

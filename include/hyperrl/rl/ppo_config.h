@@ -1,6 +1,6 @@
 // The `ppo:` config section: PPO hyperparameters with Stable-Baselines3's meaning (SB3 PPO, 2.x;
-// SPEC §5). Defaults are SB3's where SPEC fixes them; rollout size, minibatch and epochs are our
-// choices (docs/assumptions.md, "PPO (issue 6)"). Plain C++, no torch.
+// docs/model.md §9). Defaults are SB3's where the paper gives none; rollout size, minibatch and
+// epochs are our choices (docs/assumptions.md, "PPO (issue 6)"). Plain C++, no torch.
 #pragma once
 
 #include <cstdint>

@@ -1,6 +1,6 @@
 // Aircraft parameters (a const model, MuJoCo's mjModel in spirit) for the Beard & McLain fixed-wing
 // structure with propeller speed as throttle state and split ailerons. Equations and parameter
-// meanings: ../shared/design/cz150_surrogate.md §2; files: configs/aircraft/*.yaml.
+// meanings: docs/model.md §1; files: configs/aircraft/*.yaml.
 // Conventions: SI units, angles in rad, propeller speed in rev/s, body axes x fwd / y right / z
 // down.
 #pragma once
