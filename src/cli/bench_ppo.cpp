@@ -8,6 +8,7 @@
 #include <cstdio>
 
 #include "commands.h"
+#include "env_registry.h"
 #include "hyperrl/core/error.h"
 #include "hyperrl/core/rng.h"
 #include "hyperrl/env/task_spec.h"
@@ -99,7 +100,7 @@ void bench_pendulum() {
   c.ppo.total_timesteps = 300000;
   c.ppo.eval_every = 0;
   const auto t0 = Clock::now();
-  rl::Trainer t(c);
+  rl::Trainer t(c, make_train_envs(c));
   double rollout = 0, inference = 0, gae = 0, update = 0;
   rl::IterationLog l;
   while (!t.finished()) {
