@@ -1,5 +1,6 @@
-# The `hyperrl` executable: one file per subcommand, on hyperrl_tasks (the task registry that
-# builds a run's environments, and the experiment files compiled into the binary).
+# The `hyperrl` executable: one file per subcommand, on hyperrl_tasks (the experiment config, the
+# task registry that builds a run's environments and Trainer from it, and the experiment files
+# compiled into the binary).
 add_library(hyperrl_tasks STATIC env_registry.cpp ${CMAKE_CURRENT_BINARY_DIR}/embedded_experiments.cpp)
 target_include_directories(hyperrl_tasks PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(hyperrl_tasks PUBLIC hyperrl_rl hyperrl_env)

@@ -87,7 +87,7 @@ void bench_learner(const std::vector<std::string>& archs, const std::vector<int>
 // Pendulum PPO with RLtools' configuration: 300k steps, 4 envs x 1024 steps, 64-64 tanh actor and
 // critic, batch 256, 2 epochs; wall time split into rollout, inference, GAE and update.
 void bench_pendulum() {
-  rl::ExperimentConfig c;
+  ExperimentConfig c;
   c.run.task = "pendulum";
   c.run.threads = 1;
   c.run.torch_threads = 1;
@@ -100,11 +100,11 @@ void bench_pendulum() {
   c.ppo.total_timesteps = 300000;
   c.ppo.eval_every = 0;
   const auto t0 = Clock::now();
-  rl::Trainer t(c, make_train_envs(c));
+  const auto t = make_trainer(c);
   double rollout = 0, inference = 0, gae = 0, update = 0;
   rl::IterationLog l;
-  while (!t.finished()) {
-    l = t.iterate();
+  while (!t->finished()) {
+    l = t->iterate();
     rollout += l.rollout_s;
     inference += l.inference_s;
     gae += l.gae_s;
@@ -113,7 +113,7 @@ void bench_pendulum() {
   std::printf(
       "pendulum rltools-config: %lld steps in %.2f s (rollout %.2f, inference %.2f, gae %.3f, "
       "update %.2f); final ep_rew_mean %.1f\n",
-      static_cast<long long>(t.num_timesteps()), since(t0), rollout, inference, gae, update,
+      static_cast<long long>(t->num_timesteps()), since(t0), rollout, inference, gae, update,
       l.ep_rew_mean);
 }
 

@@ -2,7 +2,7 @@
 #include <iostream>
 
 #include "commands.h"
-#include "hyperrl/rl/experiment.h"
+#include "experiment.h"
 
 namespace hyperrl::cli {
 
@@ -17,7 +17,7 @@ void add_config_command(CLI::App& app) {
   sub->add_option("file", o->file, "experiment YAML")->required();
   sub->add_option("--set", o->sets, "override a key: --set ppo.gamma=0.98 (repeatable)");
   on_run(sub, [o] {
-    const auto cfg = config::load_file<rl::ExperimentConfig>(o->file, o->sets);
+    const auto cfg = config::load_file<ExperimentConfig>(o->file, o->sets);
     std::cout << config::to_yaml(cfg);
     return 0;
   });

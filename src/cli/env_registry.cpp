@@ -1,14 +1,17 @@
-// run.task -> environments: the flight task (FlightVecEnv) or the Pendulum-v1 sanity task.
+// run.task -> environments: the flight task (FlightVecEnv) or the Pendulum-v1 sanity task; new
+// and resumed Trainers on them.
 #include "env_registry.h"
 
+#include "hyperrl/core/error.h"
 #include "hyperrl/env/flight_env.h"
 #include "hyperrl/env/pendulum.h"
+#include "hyperrl/rl/run_dir.h"
 
 namespace hyperrl::cli {
 
 namespace {
 
-rl::TrainEnvs flight_envs(const rl::ExperimentConfig& cfg) {
+rl::TrainEnvs flight_envs(const ExperimentConfig& cfg) {
   rl::TrainEnvs envs;
   env::FlightEnvOptions o;
   o.num_envs = cfg.ppo.n_envs;
@@ -30,7 +33,7 @@ rl::TrainEnvs flight_envs(const rl::ExperimentConfig& cfg) {
   return envs;
 }
 
-rl::TrainEnvs pendulum_envs(const rl::ExperimentConfig& cfg) {
+rl::TrainEnvs pendulum_envs(const ExperimentConfig& cfg) {
   rl::TrainEnvs envs;
   envs.train = std::make_unique<env::PendulumVecEnv>(
       cfg.ppo.n_envs, static_cast<uint64_t>(cfg.run.seed), cfg.pendulum);
@@ -42,8 +45,33 @@ rl::TrainEnvs pendulum_envs(const rl::ExperimentConfig& cfg) {
 
 }  // namespace
 
-rl::TrainEnvs make_train_envs(const rl::ExperimentConfig& cfg) {
+rl::TrainEnvs make_train_envs(const ExperimentConfig& cfg) {
   return cfg.run.task == "pendulum" ? pendulum_envs(cfg) : flight_envs(cfg);
+}
+
+std::unique_ptr<rl::Trainer> make_trainer(const ExperimentConfig& cfg, rl::TrainerOptions opts) {
+  rl::TrainEnvs envs = make_train_envs(cfg);
+  return std::make_unique<rl::Trainer>(cfg, config::to_yaml(cfg), std::move(envs), std::move(opts));
+}
+
+ExperimentConfig run_experiment(const std::string& run_dir,
+                                const std::vector<std::string>& overrides) {
+  const rl::RunDir dir(run_dir);
+  const std::string path = dir.file("checkpoint.pt");
+  if (!dir.has("checkpoint.pt"))
+    throw CheckpointError("no checkpoint to resume from: " + path + " does not exist");
+  config::Document doc =
+      config::Document::parse(rl::checkpoint_config_yaml(path), path + " (stored config)");
+  for (const auto& o : overrides) doc.set(o);
+  return config::load<ExperimentConfig>(doc);
+}
+
+std::unique_ptr<rl::Trainer> resume_trainer(const std::string& run_dir, const ExperimentConfig& cfg,
+                                            rl::TrainerOptions opts) {
+  opts.run_dir = run_dir;
+  auto t = make_trainer(cfg, std::move(opts));
+  t->load_checkpoint(rl::RunDir(run_dir).file("checkpoint.pt"));
+  return t;
 }
 
 }  // namespace hyperrl::cli

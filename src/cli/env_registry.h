@@ -1,8 +1,13 @@
-// The task registry: builds a run's environments from its experiment config (run.task), so the
-// learner sees only the VecEnv interface. Plain C++.
+// The task registry: builds a run's environments from its experiment config (run.task), and the
+// Trainer of a new or resumed run, so the learner sees only the VecEnv interface and its own
+// config sections. Plain C++.
 #pragma once
 
-#include "hyperrl/rl/experiment.h"
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "experiment.h"
 #include "hyperrl/rl/trainer.h"
 
 namespace hyperrl::cli {
@@ -10,6 +15,21 @@ namespace hyperrl::cli {
 /// The training env (ppo.n_envs rows on run.train_set()) and, when ppo.eval_every > 0, the
 /// validation env (eval.episodes rows on eval.validation_set(); flight: mode "eval", sharing the
 /// training env's solved trims).
-rl::TrainEnvs make_train_envs(const rl::ExperimentConfig& cfg);
+rl::TrainEnvs make_train_envs(const ExperimentConfig& cfg);
+
+/// A new run of `cfg` on the environments it names; config.yaml and the checkpoints hold
+/// config::to_yaml(cfg).
+std::unique_ptr<rl::Trainer> make_trainer(const ExperimentConfig& cfg,
+                                          rl::TrainerOptions opts = {});
+
+/// The experiment of the run in `run_dir`: the config its checkpoint.pt stores, with `overrides`
+/// ("ppo.total_timesteps=2e6") applied. Throws hyperrl::CheckpointError when there is none.
+ExperimentConfig run_experiment(const std::string& run_dir,
+                                const std::vector<std::string>& overrides = {});
+
+/// Continues the run in `run_dir` as `cfg` (its run_experiment): a Trainer writing there, loaded
+/// from its checkpoint.pt.
+std::unique_ptr<rl::Trainer> resume_trainer(const std::string& run_dir, const ExperimentConfig& cfg,
+                                            rl::TrainerOptions opts = {});
 
 }  // namespace hyperrl::cli

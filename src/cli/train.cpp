@@ -14,7 +14,6 @@
 #include "hyperrl/export/metadata.h"
 #include "hyperrl/export/torchscript.h"
 #include "hyperrl/nn/actor_critic.h"
-#include "hyperrl/rl/experiment.h"
 #include "hyperrl/rl/trainer.h"
 #include "hyperrl/sim/aircraft.h"
 
@@ -47,22 +46,23 @@ void add_train_command(CLI::App& app) {
     const bool tty = ::isatty(STDOUT_FILENO) != 0;
     opts.progress_line = tty;
     opts.log_iterations = !tty;
+    ExperimentConfig cfg;
     std::unique_ptr<rl::Trainer> trainer;
     if (!o->resume.empty()) {
       if (!o->file.empty()) throw Error("give either an experiment file or --resume, not both");
-      trainer = rl::Trainer::resume(o->resume, make_train_envs, opts, o->sets);
+      cfg = run_experiment(o->resume, o->sets);
+      trainer = resume_trainer(o->resume, cfg, opts);
     } else {
-      rl::ExperimentConfig cfg;
       if (o->file.empty()) {
         config::Document doc = config::Document::parse(embedded_experiment("quick"),
                                                        "<built-in experiments/quick.yaml>");
         for (const auto& s : o->sets) doc.set(s);
-        cfg = config::load<rl::ExperimentConfig>(doc);
+        cfg = config::load<ExperimentConfig>(doc);
       } else {
-        cfg = config::load_file<rl::ExperimentConfig>(o->file, o->sets);
+        cfg = config::load_file<ExperimentConfig>(o->file, o->sets);
       }
       opts.run_dir = cfg.run.out_dir + "/" + cfg.run.name;
-      trainer = std::make_unique<rl::Trainer>(cfg, make_train_envs(cfg), opts);
+      trainer = make_trainer(cfg, opts);
     }
     // Ctrl-C: finish the current iteration, checkpoint, export, exit.
     std::signal(SIGINT, on_sigint);
@@ -70,10 +70,9 @@ void add_train_command(CLI::App& app) {
     std::signal(SIGINT, SIG_DFL);
     const auto& dims = trainer->model()->dims();
     // The flight task records its observation layout, scales and action scaling in the module.
-    const auto& ecfg = trainer->config();
     exporter::ExportMetadata meta =
-        ecfg.run.task == "flight"
-            ? exporter::flight_metadata(ecfg.env, sim::load_aircraft(ecfg.env.aircraft))
+        cfg.run.task == "flight"
+            ? exporter::flight_metadata(cfg.env, sim::load_aircraft(cfg.env.aircraft))
             : exporter::default_metadata(dims);
     meta.source = trainer->run_dir() + "/checkpoint.pt";
     const auto paths =

@@ -1,5 +1,6 @@
 # rl: rollout collection, GAE, the PPO update, the training loop, checkpoints. SB3 PPO semantics.
-# Task-agnostic: it sees environments only through env/vec_env.h.
+# Task-agnostic: it sees environments only through env/vec_env.h and reads only the learner's
+# config sections (rl/learner_config.h).
 add_library(hyperrl_rl STATIC
   ppo_config.cpp   # plain: the ppo: section
   gae.cpp          # plain: GAE and explained variance (float32, SB3's order)

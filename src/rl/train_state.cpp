@@ -7,6 +7,7 @@
 #include "hyperrl/core/error.h"
 #include "hyperrl/core/fs.h"
 #include "hyperrl/rl/ppo.h"
+#include "hyperrl/rl/trainer.h"
 
 namespace hyperrl::rl {
 

@@ -64,16 +64,9 @@ void configure_threads(const RunConfig& run) {
         run.threads, run.torch_threads, hw);
 }
 
-ExperimentConfig checkpoint_config(const std::string& checkpoint_path,
-                                   const std::vector<std::string>& overrides) {
-  config::Document doc = config::Document::parse(checkpoint_config_yaml(checkpoint_path),
-                                                 checkpoint_path + " (stored config)");
-  for (const auto& o : overrides) doc.set(o);
-  return config::load<ExperimentConfig>(doc);
-}
-
 struct Trainer::Impl {
-  ExperimentConfig cfg;
+  LearnerConfig cfg;
+  std::string config_yaml;  // the whole experiment, resolved
   TrainerOptions opts;
   RunDir dir;
   TrainEnvs envs;
@@ -98,7 +91,7 @@ struct Trainer::Impl {
     if (resumed)
       dir.truncate_progress(st.iteration);
     else
-      dir.create(config::to_yaml(cfg));
+      dir.create(config_yaml);
   }
 
   // Deterministic episodes on the validation set; the means are summed in the order episodes
@@ -128,10 +121,11 @@ struct Trainer::Impl {
   }
 };
 
-Trainer::Trainer(ExperimentConfig cfg, TrainEnvs envs, TrainerOptions opts)
+Trainer::Trainer(LearnerConfig cfg, std::string config_yaml, TrainEnvs envs, TrainerOptions opts)
     : impl_(std::make_unique<Impl>()) {
   Impl& m = *impl_;
   m.cfg = std::move(cfg);
+  m.config_yaml = std::move(config_yaml);
   m.opts = std::move(opts);
   m.dir = RunDir(m.opts.run_dir);
   configure_threads(m.cfg.run);
@@ -160,20 +154,6 @@ Trainer::Trainer(ExperimentConfig cfg, TrainEnvs envs, TrainerOptions opts)
 }
 
 Trainer::~Trainer() = default;
-
-std::unique_ptr<Trainer> Trainer::resume(const std::string& run_dir, const EnvFactory& make_envs,
-                                         TrainerOptions opts,
-                                         const std::vector<std::string>& overrides) {
-  const RunDir dir(run_dir);
-  if (!dir.has("checkpoint.pt"))
-    throw CheckpointError("no checkpoint to resume from: " + dir.file("checkpoint.pt") +
-                          " does not exist");
-  ExperimentConfig cfg = checkpoint_config(dir.file("checkpoint.pt"), overrides);
-  opts.run_dir = run_dir;
-  auto t = std::make_unique<Trainer>(cfg, make_envs(cfg), opts);
-  t->load_checkpoint_bytes(read_file(dir.file("checkpoint.pt")), dir.file("checkpoint.pt"));
-  return t;
-}
 
 bool Trainer::finished() const { return impl_->st.num_timesteps >= impl_->cfg.ppo.total_timesteps; }
 
@@ -271,11 +251,11 @@ void Trainer::train(int64_t max_iterations, const std::function<bool()>& should_
 }
 
 std::string Trainer::checkpoint_bytes() const {
-  return rl::checkpoint_bytes(config::to_yaml(impl_->cfg), impl_->st, impl_->parts());
+  return rl::checkpoint_bytes(impl_->config_yaml, impl_->st, impl_->parts());
 }
 
 void Trainer::load_checkpoint_bytes(const std::string& bytes, const std::string& what) {
-  load_checkpoint(bytes, what, &impl_->st, impl_->parts());
+  rl::load_checkpoint(bytes, what, &impl_->st, impl_->parts());
   impl_->resumed = true;
   impl_->nonfinite_logged = impl_->envs.train->nonfinite_resets();
 }
@@ -284,8 +264,12 @@ void Trainer::save_checkpoint(const std::string& path) const {
   write_file_atomic(path, checkpoint_bytes());
 }
 
+void Trainer::load_checkpoint(const std::string& path) {
+  load_checkpoint_bytes(read_file(path), path);
+}
+
 std::shared_ptr<nn::ActorCriticImpl> Trainer::model() const { return impl_->model; }
-const ExperimentConfig& Trainer::config() const { return impl_->cfg; }
+const LearnerConfig& Trainer::config() const { return impl_->cfg; }
 int64_t Trainer::num_timesteps() const { return impl_->st.num_timesteps; }
 int64_t Trainer::iteration() const { return impl_->st.iteration; }
 const std::string& Trainer::run_dir() const { return impl_->opts.run_dir; }

@@ -21,12 +21,13 @@
 #include "hyperrl/rl/train_state.h"
 
 namespace rl = hyperrl::rl;
+namespace cli = hyperrl::cli;
 
 namespace {
 
 // A tiny Pendulum run: 4 envs × 64 steps, 2 epochs of 4 minibatches.
-rl::ExperimentConfig tiny_pendulum(int64_t seed = 1) {
-  rl::ExperimentConfig c;
+cli::ExperimentConfig tiny_pendulum(int64_t seed = 1) {
+  cli::ExperimentConfig c;
   c.run.task = "pendulum";
   c.run.seed = seed;
   c.run.threads = 2;
@@ -43,10 +44,11 @@ rl::ExperimentConfig tiny_pendulum(int64_t seed = 1) {
   return c;
 }
 
-// A trainer on the environments the task registry builds for `c` (as `hyperrl train` does).
+// A trainer on the environments the task registry builds for `c`, holding the resolved experiment
+// (as cli::make_trainer builds it for `hyperrl train`).
 struct TaskTrainer : rl::Trainer {
-  explicit TaskTrainer(const rl::ExperimentConfig& c, rl::TrainerOptions o = {})
-      : rl::Trainer(c, hyperrl::cli::make_train_envs(c), std::move(o)) {}
+  explicit TaskTrainer(const cli::ExperimentConfig& c, rl::TrainerOptions o = {})
+      : rl::Trainer(c, hyperrl::config::to_yaml(c), cli::make_train_envs(c), std::move(o)) {}
 };
 
 std::vector<torch::Tensor> params_of(rl::Trainer& t) {
@@ -219,6 +221,13 @@ TEST_CASE("the run directory holds config, progress.csv with SB3 keys, checkpoin
   for (const char* f :
        {"config.yaml", "progress.csv", "checkpoint.pt", "policy.weights", "best.weights"})
     CHECK(exists(dir + "/" + f));
+  // config.yaml and the checkpoint hold the whole experiment, task sections included, verbatim.
+  const std::string yaml = hyperrl::config::to_yaml(c);
+  CHECK(yaml.find("pendulum:") != std::string::npos);
+  CHECK(hyperrl::read_file(dir + "/config.yaml") == yaml);
+  CHECK(rl::checkpoint_config_yaml(dir + "/checkpoint.pt") == yaml);
+  CHECK(cli::run_experiment(dir, {"pendulum.max_steps=60"}).pendulum.max_steps == 60);
+  CHECK_THROWS_AS(cli::run_experiment(dir + "/no_run"), hyperrl::CheckpointError);
   std::ifstream csv(dir + "/progress.csv");
   std::string header, line;
   std::getline(csv, header);
@@ -240,8 +249,7 @@ TEST_CASE("the run directory holds config, progress.csv with SB3 keys, checkpoin
       hyperrl::Error);
   // Resuming continues it: the CSV gets the new rows after the old ones.
   {
-    auto t =
-        rl::Trainer::resume(dir, hyperrl::cli::make_train_envs, {}, {"ppo.total_timesteps=1280"});
+    auto t = cli::resume_trainer(dir, cli::run_experiment(dir, {"ppo.total_timesteps=1280"}));
     CHECK(t->iteration() == 3);
     t->train();
     CHECK(t->iteration() == 5);
@@ -280,7 +288,7 @@ TEST_CASE("SIGKILL in the middle of a checkpoint write leaves the previous check
         ::raise(SIGKILL);
     });
     try {
-      auto t = rl::Trainer::resume(dir + "/r", hyperrl::cli::make_train_envs, {});
+      auto t = cli::resume_trainer(dir + "/r", cli::run_experiment(dir + "/r"));
       t->iterate();
     } catch (...) {
     }
@@ -296,7 +304,7 @@ TEST_CASE("SIGKILL in the middle of a checkpoint write leaves the previous check
   CHECK(st.st_size > 0);
   // The old checkpoint is untouched and a run resumes from it.
   CHECK(hyperrl::read_file(dir + "/r/checkpoint.pt") == before);
-  auto t = rl::Trainer::resume(dir + "/r", hyperrl::cli::make_train_envs, {});
+  auto t = cli::resume_trainer(dir + "/r", cli::run_experiment(dir + "/r"));
   CHECK(t->iteration() == 1);
   t->iterate();
   CHECK(t->iteration() == 2);
@@ -313,8 +321,8 @@ TEST_CASE("the embedded experiments are the files in experiments/", "[rl]") {
 }
 
 TEST_CASE("PPO learns Pendulum-v1: mean return above -250", "[slow]") {
-  auto cfg = hyperrl::config::load_file<rl::ExperimentConfig>(std::string(HYPERRL_SOURCE_DIR) +
-                                                              "/experiments/pendulum.yaml");
+  auto cfg = hyperrl::config::load_file<cli::ExperimentConfig>(std::string(HYPERRL_SOURCE_DIR) +
+                                                               "/experiments/pendulum.yaml");
   TaskTrainer t(cfg);
   rl::IterationLog log;
   double best = -1e9;

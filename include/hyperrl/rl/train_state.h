@@ -35,15 +35,14 @@ struct RunParts {
   RolloutBuffer& rollout;  // its obs[0] / lam[0] start the next rollout
 };
 
-/// The checkpoint of a run (a torch archive; `config_yaml` is stored for resume).
+/// The checkpoint of a run (a torch archive; `config_yaml` is stored for resume and read back by
+/// checkpoint_config_yaml, declared in trainer.h).
 std::string checkpoint_bytes(const std::string& config_yaml, const TrainState& s,
                              const RunParts& run);
 /// Restores a run from checkpoint bytes. Throws hyperrl::CheckpointError, naming `what`, on bytes
 /// that are not a checkpoint of this format or do not fit the run (row count, shapes).
 void load_checkpoint(const std::string& bytes, const std::string& what, TrainState* s,
                      const RunParts& run);
-/// The config YAML stored in the checkpoint file `path`.
-std::string checkpoint_config_yaml(const std::string& path);
 
 /// The episode records as bytes and back (every field, `cause` and the labels included).
 std::string encode_episodes(const std::deque<env::EpisodeInfo>& episodes);

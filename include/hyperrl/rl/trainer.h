@@ -1,17 +1,17 @@
 // The PPO training loop in CleanRL's shape (collect, GAE, update, log) with SB3's semantics, on any
 // VecEnv, with its run directory (resolved config, progress.csv, checkpoints, weights) and exact
-// resume (docs/model.md §9 Policies and PPO). The header is torch-free: the model is only
-// forward-declared.
+// resume (docs/model.md §9 Policies and PPO). It reads the learner's sections of the config only;
+// the task side builds the environments and hands over the resolved YAML of the whole experiment.
+// The header is torch-free: the model is only forward-declared.
 #pragma once
 
 #include <cstdint>
 #include <functional>
 #include <memory>
 #include <string>
-#include <vector>
 
 #include "hyperrl/env/vec_env.h"
-#include "hyperrl/rl/experiment.h"
+#include "hyperrl/rl/learner_config.h"
 #include "hyperrl/rl/run_dir.h"
 
 namespace hyperrl::nn {
@@ -34,31 +34,26 @@ struct TrainEnvs {
   std::unique_ptr<env::VecEnv> train;
   std::unique_ptr<env::VecEnv> validation;
 };
-using EnvFactory = std::function<TrainEnvs(const ExperimentConfig&)>;
 
 /// Sets torch intra-op threads (run.torch_threads) and one inter-op thread, once per process, and
 /// logs both with the worker count; also raises glibc's mmap/trim thresholds so large tensor
 /// buffers are reused instead of re-mapped. Call before any torch work.
 void configure_threads(const RunConfig& run);
 
-/// The config stored in a checkpoint, with `overrides` ("ppo.total_timesteps=2e6") applied.
-ExperimentConfig checkpoint_config(const std::string& checkpoint_path,
-                                   const std::vector<std::string>& overrides = {});
+/// The config YAML stored in the checkpoint file `path` (the run's `config_yaml`). Throws
+/// hyperrl::CheckpointError on a file that is not a checkpoint.
+std::string checkpoint_config_yaml(const std::string& path);
 
 class Trainer {
  public:
-  /// A new run on `envs`. Seeds torch's generator (network init) with run.seed; sampling and
-  /// shuffling use hyperrl::Rng streams of run.seed.
-  Trainer(ExperimentConfig cfg, TrainEnvs envs, TrainerOptions opts = {});
+  /// A new run of `cfg` on `envs`. `config_yaml` is the resolved config of the whole experiment:
+  /// written verbatim to config.yaml and into every checkpoint. Seeds torch's generator (network
+  /// init) with run.seed; sampling and shuffling use hyperrl::Rng streams of run.seed. To resume,
+  /// build the Trainer from the stored config (checkpoint_config_yaml), then load_checkpoint.
+  Trainer(LearnerConfig cfg, std::string config_yaml, TrainEnvs envs, TrainerOptions opts = {});
   ~Trainer();
   Trainer(const Trainer&) = delete;
   Trainer& operator=(const Trainer&) = delete;
-
-  /// Continues the run in `run_dir` from run_dir/checkpoint.pt, with config overrides applied, on
-  /// the environments `make_envs` builds from that config.
-  static std::unique_ptr<Trainer> resume(const std::string& run_dir, const EnvFactory& make_envs,
-                                         TrainerOptions opts,
-                                         const std::vector<std::string>& overrides = {});
 
   /// True once total_timesteps env steps have been collected.
   bool finished() const;
@@ -73,11 +68,12 @@ class Trainer {
   /// The complete training state (weights, optimiser, every RNG, counters, env state, config).
   std::string checkpoint_bytes() const;
   void load_checkpoint_bytes(const std::string& bytes, const std::string& what = "<bytes>");
-  /// Atomic save to a file.
+  /// Atomic save to a file, and the load of one.
   void save_checkpoint(const std::string& path) const;
+  void load_checkpoint(const std::string& path);
 
   std::shared_ptr<nn::ActorCriticImpl> model() const;
-  const ExperimentConfig& config() const;
+  const LearnerConfig& config() const;
   int64_t num_timesteps() const;
   int64_t iteration() const;
   const std::string& run_dir() const;

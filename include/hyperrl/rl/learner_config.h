@@ -1,13 +1,12 @@
-// An experiment file: the sections a `hyperrl train` run reads, composed into one typed struct.
-// Plain C++ (no torch), so the CLI can validate a file without building a model.
+// The learner's sections of an experiment file (run:, model:, ppo:, eval:): what the Trainer reads.
+// The task's sections and the whole file are the task side's (src/cli/experiment.h). Plain C++
+// (no torch).
 #pragma once
 
 #include <string>
 
 #include "hyperrl/config/config.h"
-#include "hyperrl/env/env_config.h"
 #include "hyperrl/env/episode_set.h"
-#include "hyperrl/env/pendulum_config.h"
 #include "hyperrl/nn/model_config.h"
 #include "hyperrl/rl/ppo_config.h"
 
@@ -20,7 +19,7 @@ struct RunConfig {
   int64_t seed = 1;              // run seed: env episodes, network init and sampling derive from it
   int threads = 2;               // environment worker threads (1..64)
   int torch_threads = 1;         // torch intra-op threads (1..64); never oversubscribe with workers
-  std::string task = "flight";   // flight (the CZ-150 path-following env) | pendulum (sanity task)
+  std::string task = "flight";   // the task registry builds its envs: flight (CZ-150) | pendulum
 
   void visit(config::Visitor& v) {
     v.field("name", name, config::non_empty());
@@ -56,27 +55,12 @@ struct TrainEvalConfig {
   }
 };
 
-/// The whole experiment file.
-struct ExperimentConfig {
+/// The learner's sections; an experiment file adds the task's (and orders all of them).
+struct LearnerConfig {
   RunConfig run;
-  env::EnvConfig env;
   nn::ModelConfig model;
   PpoConfig ppo;
-  env::PendulumConfig pendulum;
   TrainEvalConfig eval;
-
-  void visit(config::Visitor& v) {
-    v.section("run", run);
-    v.section("env", env);
-    v.section("model", model);
-    v.section("ppo", ppo);
-    v.section("pendulum", pendulum);
-    v.section("eval", eval);
-    if (v.reading() && eval.seed == env.eval_seed)
-      v.fail("eval.seed", "must differ from env.eval_seed (" + std::to_string(env.eval_seed) +
-                              "): the validation set would be the reported set, got " +
-                              std::to_string(eval.seed));
-  }
 };
 
 }  // namespace hyperrl::rl
