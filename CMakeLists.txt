@@ -17,7 +17,7 @@ option(HYPERRL_BUILD_TESTS "Build the Catch2 test binaries" ON)
 
 find_program(CCACHE_PROGRAM ccache)
 if(CCACHE_PROGRAM AND NOT HYPERRL_PCH)
-  set(CMAKE_CXX_COMPILER_LAUNCHER ${CCACHE_PROGRAM})   # ccache and GCC PCH do not combine well (docs/toolchain.md §2)
+  set(CMAKE_CXX_COMPILER_LAUNCHER ${CCACHE_PROGRAM})   # ccache and GCC PCH do not combine well (docs/build_and_speed.md §2)
 endif()
 
 find_package(Torch 1.13 REQUIRED)
@@ -33,13 +33,13 @@ if(HYPERRL_SANITIZE)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
-# Flags for the vectorised simulator kernels (docs/toolchain.md §1): omp simd + libmvec, no errno; never -ffast-math.
+# Flags for the vectorised simulator kernels (docs/build_and_speed.md §1): omp simd + libmvec, no errno; never -ffast-math.
 set(HYPERRL_SIMD_FLAGS -fopenmp-simd -fno-math-errno -ffp-contract=off)
 if(HYPERRL_NATIVE)
   list(APPEND HYPERRL_SIMD_FLAGS -march=native)
 endif()
 
-# One precompiled <torch/torch.h>, shared by every torch target (docs/toolchain.md §2).
+# One precompiled <torch/torch.h>, shared by every torch target (docs/build_and_speed.md §2).
 add_library(hyperrl_pch OBJECT src/core/empty.cpp)
 target_link_libraries(hyperrl_pch PUBLIC torch)
 if(HYPERRL_PCH)

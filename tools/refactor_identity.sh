@@ -8,7 +8,7 @@
 set -euo pipefail
 B=${1:-build}
 bin=$B/src/cli/hyperrl
-out=$(mktemp -d /tmp/ident.XXXXXX)
+out=$(mktemp -d -t hyperrl_ident.XXXXXX)
 "$bin" train experiments/quick.yaml --set ppo.total_timesteps=200000 --set run.out_dir=$out --set run.name=q > $out/train.log 2>&1 || { cat $out/train.log; exit 1; }
 "$bin" eval $out/q --protocol static,flutter --episodes 100 --rows 100 --out $out/eval > $out/eval.log 2>&1 || { cat $out/eval.log; exit 1; }
 /usr/bin/python3 - "$out/q/progress.csv" > $out/progress_notime.csv <<'PY'

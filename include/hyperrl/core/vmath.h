@@ -1,7 +1,7 @@
 // glibc's scalar maths under distinct names, declared with their libmvec vector variants, for the
-// batched kernels of sim and env (docs/toolchain.md §1): distinct names stop GCC fusing sin and cos
-// into one sincos call (which it cannot vectorise); the simd attribute lets it call libmvec inside
-// `omp simd` loops. Include only in translation units compiled with HYPERRL_SIMD_FLAGS
+// batched kernels of sim and env (docs/build_and_speed.md §1): distinct names stop GCC fusing sin
+// and cos into one sincos call (which it cannot vectorise); the simd attribute lets it call libmvec
+// inside `omp simd` loops. Include only in translation units compiled with HYPERRL_SIMD_FLAGS
 // (-fopenmp-simd -fno-math-errno; never -ffast-math, which breaks NaN detection).
 #pragma once
 
