@@ -5,13 +5,11 @@
 #include <spdlog/spdlog.h>
 #include <sys/stat.h>
 
-#include <cerrno>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
-#include <cstring>
+#include <filesystem>
 #include <fstream>
-#include <sstream>
 
 #include "hyperrl/core/error.h"
 #include "hyperrl/core/fs.h"
@@ -75,16 +73,9 @@ std::string hms(double s) {
 }
 
 void make_dirs(const std::string& path) {
-  std::string cur;
-  std::stringstream ss(path);
-  std::string part;
-  if (!path.empty() && path[0] == '/') cur = "/";
-  while (std::getline(ss, part, '/')) {
-    if (part.empty()) continue;
-    cur += part + "/";
-    if (::mkdir(cur.c_str(), 0755) != 0 && errno != EEXIST)
-      throw Error("cannot create folder " + cur + ": " + std::strerror(errno));
-  }
+  std::error_code ec;
+  std::filesystem::create_directories(path, ec);
+  if (ec) throw Error("cannot create folder " + path + ": " + ec.message());
 }
 
 }  // namespace
@@ -137,6 +128,8 @@ void RunDir::append_progress(const IterationLog& l) const {
   if (!enabled()) return;
   std::ofstream out(file("progress.csv"), std::ios::app);
   out << progress_row(l) << "\n";
+  out.close();  // a row that did not reach the file is an error, not a silent gap
+  if (!out) throw Error("cannot append to " + file("progress.csv"));
 }
 
 void report_progress(const IterationLog& l, int64_t total_timesteps, int64_t nonfinite_before,

@@ -11,6 +11,7 @@
 
 #include <catch2/catch.hpp>
 #include <cstdlib>
+#include <filesystem>
 #include <fstream>
 
 #include "embedded.h"
@@ -333,4 +334,20 @@ TEST_CASE("PPO learns Pendulum-v1: mean return above -250", "[slow]") {
   WARN("Pendulum: final rollout/ep_rew_mean " << log.ep_rew_mean << " (best " << best << ") after "
                                               << t.num_timesteps() << " steps");
   CHECK(log.ep_rew_mean > -250.0);
+}
+
+TEST_CASE("progress.csv rows that do not reach the disk are an error, not a silent gap", "[rl]") {
+  const std::string dir = temp_dir("fullprogress");
+  rl::RunDir rd(dir + "/r");
+  rd.create("run: {}\n");
+  rl::IterationLog l;
+  l.iteration = 1;
+  rd.append_progress(l);  // a writable file takes the row
+  CHECK(hyperrl::read_file(rd.file("progress.csv")).find("\n1,") != std::string::npos);
+  // /dev/full accepts the open and fails every write with ENOSPC, as a full disk does.
+  std::filesystem::remove(rd.file("progress.csv"));
+  std::filesystem::create_symlink("/dev/full", rd.file("progress.csv"));
+  l.iteration = 2;
+  CHECK_THROWS_AS(rd.append_progress(l), hyperrl::Error);
+  std::filesystem::remove_all(dir);
 }
