@@ -83,6 +83,8 @@ propulsion:
   spin: 1.0                    # -       mavsim: Mx gets -Q_prop
   eps_T: 0.0                   # rad     thrust along x_b
   x_p: 0.0                     # m       no thrust-line yaw term
+  brake_CDA: 0.0               # m^2     no thrust floor (mavsim's model as published)
+  n_valid_min: 0.0             # rev/s   the whole range (mavsim's model as published)
 
 actuators:                     # not in mavsim's dynamics [assump]; only used if the Aerosonde is stepped
   tau_surface: 0.05            # s       [assump]

@@ -5,6 +5,8 @@
 #include <cmath>
 #include <filesystem>
 
+#include "model_impl.h"
+
 namespace hyperrl::sim {
 namespace {
 
@@ -103,6 +105,8 @@ void AircraftParams::visit(config::Visitor& v) {
     s.field("spin", spin, range(-1.0, 1.0));
     s.field("eps_T", eps_T, range(-0.5, 0.5));
     s.field("x_p", x_p);
+    s.field("brake_CDA", brake_CDA, non_negative());
+    s.field("n_valid_min", n_valid_min, non_negative());
   });
   v.section("propulsion", prop);
   auto act = flat([&](config::Visitor& s) {
@@ -155,6 +159,7 @@ Aircraft::Aircraft(const AircraftParams& params) : p(params) {
   inv_Jyy = 1.0 / Jy;
   cos_eps_T = std::cos(p.eps_T);
   sin_eps_T = std::sin(p.eps_T);
+  thrust_floor = p.brake_CDA > 0.0;
 }
 
 double Aircraft::actuator_max(int a) const {
@@ -169,6 +174,20 @@ double Aircraft::actuator_max(int a) const {
     default:
       return p.n_max;
   }
+}
+
+StallPoint stall_point(const Aircraft& ac) {
+  StallPoint best;
+  best.CL_max = -HUGE_VAL;
+  for (int k = 0; k <= 80000; ++k) {
+    const double a = 1e-5 * k;
+    double sigma;
+    const double cl =
+        detail::blended_lift<detail::ScalarMath>(ac.p, a, std::sin(a), std::cos(a), sigma);
+    if (cl > best.CL_max) best.CL_max = cl, best.alpha = a;
+  }
+  best.V_stall = std::sqrt(2.0 * ac.p.mass * ac.p.g / (ac.p.rho * ac.p.S * best.CL_max));
+  return best;
 }
 
 std::string find_aircraft_file(const std::string& path) {

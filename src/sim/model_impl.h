@@ -30,6 +30,18 @@ struct Aux {
   double C[6];  // aero coefficients incl. Δ_C, excl. propeller
 };
 
+/// The static lift coefficient C_L(α) of B&M eq. 4.9: the linear curve blended into flat-plate lift
+/// by the sigmoid σ(α) (written to `sigma`); sa, ca = sin α, cos α.
+template <class M>
+HYPERRL_SIM_INLINE double blended_lift(const AircraftParams& P, double alpha, double sa, double ca,
+                                       double& sigma) {
+  const double e1 = M::exp(-P.M_blend * (alpha - P.alpha0));
+  const double e2 = M::exp(P.M_blend * (alpha + P.alpha0));
+  sigma = (1.0 + e1 + e2) / ((1.0 + e1) * (1.0 + e2));
+  const double CL_lin = P.CL_0 + P.CL_alpha * alpha;
+  return (1.0 - sigma) * CL_lin + sigma * (2.0 * std::copysign(1.0, alpha) * sa * sa * ca);
+}
+
 /// Forces (gravity excluded) and moments, body axes (docs/model.md §1). X: 17-state (actuator
 /// outputs in X[12..16]); wind: NED; dC: Δ_C; R: R_Ib of X's Euler angles.
 template <class M>
@@ -55,13 +67,10 @@ HYPERRL_SIM_INLINE void forces_moments(const Aircraft& ac, const double* X, cons
   const double dA = 0.5 * (dAl + dAr);  // effective aileron
   const double dAd = dAr - dAl;         // differential aileron
   // longitudinal, stability axes (B&M eqs. 4.9-4.11) with the sigmoid stall blend
-  const double e1 = M::exp(-P.M_blend * (alpha - P.alpha0));
-  const double e2 = M::exp(P.M_blend * (alpha + P.alpha0));
-  const double sigma = (1.0 + e1 + e2) / ((1.0 + e1) * (1.0 + e2));
   const double CL_lin = P.CL_0 + P.CL_alpha * alpha;
   const double sa = M::sin(alpha), ca = M::cos(alpha);
-  const double CL_a =
-      (1.0 - sigma) * CL_lin + sigma * (2.0 * std::copysign(1.0, alpha) * sa * sa * ca);
+  double sigma;
+  const double CL_a = blended_lift<M>(P, alpha, sa, ca, sigma);
   const double CD_a = P.CD_p + CL_lin * CL_lin / (M_PI * P.e_oswald * ac.AR);
   const double CLift = CL_a + P.CL_q * qh + P.CL_dE * dE;
   const double CDrag = CD_a + P.CD_q * qh + P.CD_dE * dE;
@@ -81,7 +90,11 @@ HYPERRL_SIM_INLINE void forces_moments(const Aircraft& ac, const double* X, cons
   // propeller in the division-free dimensional form (safe at n -> 0 and V -> 0)
   const double Dp = P.D_prop;
   const double nD = n * Dp;
-  const double T = P.rho * Dp * Dp * (P.C_T0 * nD * nD + P.C_T1 * nD * Va + P.C_T2 * Va * Va);
+  const double T_fit = P.rho * Dp * Dp * (P.C_T0 * nD * nD + P.C_T1 * nD * Va + P.C_T2 * Va * Va);
+  // braking floor of a windmilling/stopped propeller (docs/model.md §1): the fit is not trusted
+  // below n_valid_min, where its quadratic gives far more drag than a stopped propeller
+  const double T_floor = -qbar * P.brake_CDA;
+  const double T = ac.thrust_floor && T_fit < T_floor ? T_floor : T_fit;
   const double Q = P.rho * Dp * Dp * Dp * (P.C_Q0 * nD * nD + P.C_Q1 * nD * Va + P.C_Q2 * Va * Va);
   const double ce = ac.cos_eps_T, se = ac.sin_eps_T;
   // total force and moment; thrust acts at [x_p, 0, 0] along [cos eps, sin eps, 0]

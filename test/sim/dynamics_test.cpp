@@ -3,6 +3,7 @@
 #include "hyperrl/sim/dynamics.h"
 
 #include <Eigen/Dense>
+#include <algorithm>
 #include <catch2/catch.hpp>
 #include <cmath>
 
@@ -67,6 +68,70 @@ TEST_CASE("forces, moments and derivatives match the surrogate report's vectors 
       CHECK(close12(xd[i], v.at("xdot")[i]));
     }
   }
+}
+
+TEST_CASE("the propeller's braking floor: T = max(T_fit, -q̄ brake_CDA), nothing else changes",
+          "[sim]") {
+  const Aircraft& fit = simtest::cz150();
+  const Aircraft& floored = simtest::cz150_file();
+  REQUIRE(floored.p.brake_CDA == 0.015);
+  REQUIRE(fit.p.brake_CDA == 0.0);
+  // level flight at 21 m/s along x_b, calm air; propeller speed n (state 16)
+  auto air_at = [](const Aircraft& ac, double n, double u, ForcesMoments* fm) {
+    StateVector X{};
+    X[3] = u;
+    X[16] = n;
+    AirData air;
+    *fm = forces_moments(ac, X, Vec3{}, CoeffVector{}, &air);
+    return air;
+  };
+  const double rho = fit.p.rho, D = fit.p.D_prop;
+  for (double u : {15.0, 21.0, 30.0}) {
+    const double qbar = 0.5 * rho * u * u;
+    for (double n : {0.0, 10.0, 20.0, 40.0, 96.0, 150.0}) {
+      INFO("u " << u << " n " << n);
+      ForcesMoments a, b;
+      const AirData fa = air_at(fit, n, u, &a), fb = air_at(floored, n, u, &b);
+      // the fit, written out: T = ρ D² (C_T0 (nD)² + C_T1 nD V + C_T2 V²)
+      const double nD = n * D;
+      const double T_fit =
+          rho * D * D * (fit.p.C_T0 * nD * nD + fit.p.C_T1 * nD * u + fit.p.C_T2 * u * u);
+      CHECK(fa.thrust == Approx(T_fit).epsilon(1e-12));
+      const double T_want = std::max(T_fit, -qbar * 0.015);
+      CHECK(fb.thrust == Approx(T_want).epsilon(1e-12));
+      CHECK(fb.torque == fa.torque);  // the torque keeps its fit
+      // the floor moves the force along the thrust line only
+      const double dT = fb.thrust - fa.thrust;
+      CHECK(b.force[0] - a.force[0] == Approx(dT * floored.cos_eps_T).margin(1e-12));
+      CHECK(b.force[1] - a.force[1] == Approx(dT * floored.sin_eps_T).margin(1e-12));
+      CHECK(b.force[2] == a.force[2]);
+    }
+  }
+  // at 21 m/s the fit gives -9.6 N with the propeller stopped; the floor -4.05 N
+  ForcesMoments fm;
+  CHECK(air_at(fit, 0.0, 21.0, &fm).thrust == Approx(-9.63).margin(0.01));
+  CHECK(air_at(floored, 0.0, 21.0, &fm).thrust == Approx(-0.5 * 1.225 * 441.0 * 0.015));
+  // trims are above the floor: the level trim's n gives the same thrust with and without it
+  CHECK(air_at(floored, 96.2, 21.0, &fm).thrust == air_at(fit, 96.2, 21.0, &fm).thrust);
+}
+
+TEST_CASE("stall point of the blended lift curve", "[sim]") {
+  const Aircraft& ac = simtest::cz150();
+  const StallPoint s = stall_point(ac);
+  // an independent evaluation of B&M eq. 4.9 around the peak: C_L(α ± 1e-4) < C_L(α)
+  auto cl = [&](double a) {
+    const AircraftParams& p = ac.p;
+    const double e1 = std::exp(-p.M_blend * (a - p.alpha0)),
+                 e2 = std::exp(p.M_blend * (a + p.alpha0));
+    const double sg = (1 + e1 + e2) / ((1 + e1) * (1 + e2));
+    return (1 - sg) * (p.CL_0 + p.CL_alpha * a) + sg * 2 * std::sin(a) * std::sin(a) * std::cos(a);
+  };
+  CHECK(s.alpha == Approx(0.2304).margin(1e-4));
+  CHECK(s.CL_max == Approx(cl(s.alpha)).epsilon(1e-12));
+  CHECK(cl(s.alpha - 1e-4) < s.CL_max);
+  CHECK(cl(s.alpha + 1e-4) < s.CL_max);
+  CHECK(s.V_stall == Approx(std::sqrt(2 * 5.5 * ac.p.g / (1.225 * 0.6794 * s.CL_max))));
+  CHECK(s.V_stall == Approx(10.415).margin(0.01));
 }
 
 TEST_CASE("RK4 trajectories match the surrogate report (§5.3)", "[golden][sim]") {

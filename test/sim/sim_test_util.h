@@ -17,8 +17,15 @@ inline std::string source_path(const std::string& rel) {
   return std::string(HYPERRL_SOURCE_DIR) + "/" + rel;
 }
 
-/// The surrogate and Aerosonde airframes, loaded once.
+/// The surrogate and Aerosonde airframes, loaded once. cz150() is the surrogate report's model,
+/// whose propeller has no braking floor (the goldens are of it): the file with brake_CDA = 0.
 inline const hyperrl::sim::Aircraft& cz150() {
+  static const hyperrl::sim::Aircraft ac = hyperrl::sim::load_aircraft(
+      source_path("configs/aircraft/cz150_surrogate.yaml"), {"propulsion.brake_CDA=0"});
+  return ac;
+}
+/// The surrogate file as shipped (with its thrust floor).
+inline const hyperrl::sim::Aircraft& cz150_file() {
   static const hyperrl::sim::Aircraft ac =
       hyperrl::sim::load_aircraft(source_path("configs/aircraft/cz150_surrogate.yaml"));
   return ac;

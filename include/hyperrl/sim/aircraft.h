@@ -59,6 +59,9 @@ struct AircraftParams {
   double spin = 0;                      // +1 clockwise from behind: roll reaction -spin*Q
   double eps_T = 0;                     // thrust-line yaw angle, rad (thrust along [cos, sin, 0])
   double x_p = 0;                       // propeller ahead of CG along x_b, m
+  double brake_CDA =
+      0;  // stopped-propeller drag area: thrust floor T >= -q̄ brake_CDA, m^2 (0: none)
+  double n_valid_min = 0;  // lowest propeller speed the thrust fit is trusted at, rev/s
 
   // actuators: first-order lags on clipped commands; surfaces limited to [-max, max]
   double tau_surface = 0;  // s
@@ -88,12 +91,23 @@ struct Aircraft {
   double G = 0, G1 = 0, G2 = 0, G3 = 0, G4 = 0, G5 = 0, G6 = 0, G7 = 0, G8 = 0;  // B&M Γ terms
   double inv_Jyy = 0;                   // 1/Jyy, 1/(kg m^2)
   double cos_eps_T = 0, sin_eps_T = 0;  // thrust-line direction, -
+  bool thrust_floor = false;            // brake_CDA > 0: T = max(T_poly, -q̄ brake_CDA)
 
   Aircraft() = default;
   explicit Aircraft(const AircraftParams& params);
   /// Saturation limit of actuator a (0 dE, 1 dA_l, 2 dA_r, 3 dR: rad; 4 n: upper limit, rev/s).
   double actuator_max(int a) const;
 };
+
+/// Where the static lift curve (α only, no rates or elevator) peaks, and the 1-g stall speed there.
+struct StallPoint {
+  double alpha = 0;    // angle of attack of maximum static C_L, rad
+  double CL_max = 0;   // that C_L, -
+  double V_stall = 0;  // sqrt(2 m g / (ρ S C_L,max)), m/s
+};
+/// The stall point of the blended lift curve (docs/model.md §1), found by a 1e-5 rad scan of
+/// α ∈ [0, 0.8] rad.
+StallPoint stall_point(const Aircraft& ac);
 
 /// Loads an aircraft file through the config layer (strict: every parameter required; unknown,
 /// missing or out-of-range keys raise config::ConfigError with file and line).
