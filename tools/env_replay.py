@@ -113,11 +113,15 @@ class Replay:
             seg["prim"] = int(r["prim"])
             self.paths.setdefault(key, []).append(seg)
         self.steps = load_csv(f"{d}/steps.csv")
-        # limits and action scales (§6): surfaces ±max, propeller speed [n_min, n_max]
+        # limits and action scales (§2): surfaces ±max, propeller speed in the thrust fit's valid
+        # band [max(n_min, n_valid_min), n_max], the throttle's scale half that band
         sat = [m["dE_max"], m["dA_max"], m["dR_max"]]
-        self.lo = np.array([-sat[0], -sat[1], -sat[2], m["n_min"]])
+        n_lo = max(m["n_min"], m["n_valid_min"])
+        self.lo = np.array([-sat[0], -sat[1], -sat[2], n_lo])
         self.hi = np.array([sat[0], sat[1], sat[2], m["n_max"]])
-        self.s = np.array([sat[0], sat[1], sat[2], 0.5 * m["n_max"]])
+        self.s = np.array([sat[0], sat[1], sat[2], 0.5 * (m["n_max"] - n_lo)])
+        # §7: the rate penalty in action units (Δδ / s) or raw (rad, rev/s)
+        self.rate_units = np.ones(4) if m["rate_raw"] else self.s
         self.cmd_scale = np.array([sat[0], sat[1], sat[2], m["n_max"]])
         self.act_max = [m["dE_max"], m["dA_max"], m["dA_max"], m["dR_max"], m["n_max"]]
         self.errors = {}  # quantity -> max error
@@ -252,12 +256,19 @@ class Replay:
             barrier = sum(math.log(mj + m["margin_eps"]) for mj in mar)
             self.cover["saturated commands"] += int(np.any(mar == 0.0))
             self.cover["clipped actions"] += int(np.any(np.abs(vec32(rec, "a", 4)) > 1.0))
-            rate = float(np.sum(((cmd - vec(prev, "cmd", 4)) / self.s) ** 2))
-            # §4: the virtual vehicle advances on the along-track error at step k
+            rate = float(np.sum(((cmd - vec(prev, "cmd", 4)) / self.rate_units) ** 2))
+            # §4: the virtual vehicle advances with a weighted sum of the aircraft's progress along
+            # the tangent of step k (its inertial velocity after the step, from the state), the
+            # nominal clock and the airspeed of the last observation (noise is off: the true one
+            # of step k), plus the along-track error at step k
             e_along = float(ref_prev["tangent"] @ (x_prev[0:3] - ref_prev["p_ref"]))
             self.check("e_along (previous step)", float(prev["e_along"]), e_along, rec)
-            tau = tau_prev + m["dt"] * clip(1.0 + m["k_s"] * e_along / m["airspeed_nom"],
-                                            m["rate_min"], m["rate_max"])
+            v_ned_now = rot_ib(x[6], x[7], x[8]) @ x[3:6]
+            V = m["airspeed_nom"]
+            progress = float(ref_prev["tangent"] @ v_ned_now) / V
+            tau_rate = (m["w_progress"] * progress + m["w_clock"]
+                        + m["w_air"] * (float(prev["airspeed"]) / V) + m["k_s"] * e_along / V)
+            tau = tau_prev + m["dt"] * clip(tau_rate, m["rate_min"], m["rate_max"])
             ref = self.reference(rec, tau)
             wind = self.wind_of(prev)
             # §2: a stuck actuator holds λ_val · δ_max exactly over the step
@@ -302,8 +313,11 @@ class Replay:
             self.check("reward", float(rec["reward"]), r, rec)
             self.check("reward output (float32)", float(np.float32(rec["out_reward"])), float(np.float32(r)),
                        rec, tol=0.5 * float(np.spacing(np.float32(abs(r)))) + TOL)
-            # §8: no row diverged here; airspeed limits, then (training) path error, then time
-            ended = Va < m["airspeed_min"] or Va > m["airspeed_max"] or path_error > m["path_limit"]
+            # §8: no row diverged here; airspeed limits, ground contact, then (training) path
+            # error, then time
+            ground = m["ground"] != 0.0 and x[2] >= 0.0
+            ended = (Va < m["airspeed_min"] or Va > m["airspeed_max"] or ground
+                     or path_error > m["path_limit"])
             timeout = not ended and int(float(rec["ep_step"])) >= int(m["episode_steps"])
             self.check("terminated, truncated",
                        [float(rec["terminated"]), float(rec["truncated"])],

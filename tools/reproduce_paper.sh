@@ -1,22 +1,28 @@
 #!/usr/bin/env bash
-# Trains all nine paper variants, evaluates them on the identical 1000-episode static and flutter
-# sets, writes Tables I–IV and the figures.
+# Trains the nine paper variants (or --variants a,b,...), evaluates them on the identical
+# 1000-episode static and flutter sets (or --protocols ...), writes Tables I–IV and the figures.
 #   tools/reproduce_paper.sh [--seeds K] [--episodes E] [--jobs J] [--out DIR] [--set k=v]...
+#                            [--variants mlp,film_hc] [--protocols static,flutter,nominal]
+# Every --set goes to training; the env.* ones also go to the evaluation (through
+# configs/env/default.yaml), so an A/B row is evaluated in the environment it was trained in.
 # --jobs J trains J runs at once, each with one env worker (run.threads=1; results are identical at
 # any thread count). On 2 cores --jobs 2 is ~1.6x faster: PPO's update is single-threaded.
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 bin=${HYPERRL:-$root/build/src/cli/hyperrl}
-seeds=1 episodes=1000 jobs=1 out=reproduction
-sets=()
+seeds=1 episodes=1000 jobs=1 out=reproduction protocols=static,flutter
+variants=(mlp film film_hc lora8 lora16 lora16_hc lora32 lora48 lora64)
+sets=() env_sets=()
 while [ $# -gt 0 ]; do
   case "$1" in
     --seeds) seeds=$2; shift 2 ;;
     --episodes) episodes=$2; shift 2 ;;
     --jobs) jobs=$2; shift 2 ;;
     --out) out=$2; shift 2 ;;
-    --set) sets+=(--set "$2"); shift 2 ;;
-    -h|--help) sed -n '2,6p' "$0"; exit 0 ;;
+    --set) sets+=(--set "$2"); [[ "$2" == env.* ]] && env_sets+=(--set "$2"); shift 2 ;;
+    --variants) IFS=, read -r -a variants <<<"$2"; shift 2 ;;
+    --protocols) protocols=$2; shift 2 ;;
+    -h|--help) sed -n '2,9p' "$0"; exit 0 ;;
     *) echo "reproduce_paper: unknown option $1" >&2; exit 2 ;;
   esac
 done
@@ -25,7 +31,6 @@ mkdir -p "$out"
 [ -x "$bin" ] || { echo "reproduce_paper: $bin not found; build first" >&2; exit 2; }
 [ "$jobs" -gt 1 ] && sets=(--set run.threads=1 "${sets[@]}")
 mkdir -p "$out/runs"
-variants=(mlp film film_hc lora8 lora16 lora16_hc lora32 lora48 lora64)
 runs=() pids=() failed=0
 trap 'kill $(jobs -rp) 2>/dev/null || true' INT TERM
 for v in "${variants[@]}"; do
@@ -42,7 +47,9 @@ for v in "${variants[@]}"; do
 done
 for p in "${pids[@]}"; do wait "$p" || failed=1; done  # every run's status, even one that ended early
 [ "$failed" -eq 0 ] || { echo "reproduce_paper: a training run failed; see $out/runs/*.log" >&2; exit 1; }
-"$bin" eval "${runs[@]}" --protocol static,flutter --episodes "$episodes" --out "$out/eval"
+env_args=()
+[ ${#env_sets[@]} -gt 0 ] && env_args=(--env "$root/configs/env/default.yaml" "${env_sets[@]}")
+"$bin" eval "${runs[@]}" --protocol "$protocols" --episodes "$episodes" --out "$out/eval" "${env_args[@]}"
 "$bin" report "${runs[@]}" --eval "$out/eval" --out "$out/report"
 /usr/bin/python3 "$root/tools/plot_fig2.py" "$out/report/maxpe_by_deflection.csv" "$out/report/fig2_maxpe.png"
 echo "reproduce_paper: tables in $out/report, figures beside them"

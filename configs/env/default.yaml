@@ -4,6 +4,7 @@
 # docs/assumptions.md ("Environment (issue 4)").
 env:
   aircraft: configs/aircraft/cz150_surrogate.yaml
+  aircraft_set: []            # overrides of the airframe file, e.g. ["propulsion.brake_CDA=0"]
   mode: train                 # train: mixture + 25 m termination | eval: fixed sets, no 25 m stop
   dt: 0.04                    # s
   episode_s: 60.0             # s (1500 steps)
@@ -17,7 +18,7 @@ env:
   dryden:                     # MIL-F-8785C low altitude, exact discretisation, body-axis gusts
     enabled: true
     w20_kt: 30.0
-    altitude_m: 50.0
+    altitude_m: 100.0         # the paths' start altitude (σ_u = 2.13 m/s, L_u = 262 m)
     v_model: second_order     # second_order (MIL-F-8785C) | first_order
   noise:                      # Gaussian measurement noise, σ per channel
     enabled: true
@@ -52,7 +53,9 @@ env:
     start_offset_m: 2.0
     start_offset_z_m: 1.0
     start_heading_offset_rad: 0.05
-  virtual_vehicle:
+  virtual_vehicle:           # dτ/dt from the aircraft's progress and the nominal clock (docs/model.md §4)
+    law: blend                # blend | clock (the first reproduction's) | progress | airspeed
+    blend: 0.5                # progress weight w of the blend law
     k_s: 0.5
     rate_min: 0.0
     rate_max: 2.0
@@ -86,6 +89,7 @@ env:
     k2: [1.0, 1.0, 1.0, 5.0, 5.0, 5.0, 0.37, 0.37, 0.37]
     k3: 0.02
     k4: 0.2
+    rate_units: scaled        # scaled: Δδ_cmd / s | raw: rad and rev/s
     margin_eps: 1.0e-6
     tight: [0.05, 0.05, 0.05, 0.05, 0.05, 0.05, 1.0, 1.0, 1.0]
     loose: [0.2, 0.2, 0.2, 0.2, 0.2, 0.2, 5.0, 5.0, 5.0]
@@ -95,3 +99,5 @@ env:
     path_error_m: 25.0
     airspeed_min_mps: 5.0
     airspeed_max_mps: 60.0
+    ground: true              # altitude 0 ends the episode (cause ground)
+    departure_hold_s: 1.0     # departure flag: α above the stall angle this long (or V_r < V_stall)

@@ -83,7 +83,7 @@ void add_info_command(CLI::App& app) {
     for (const auto& s : o->sets)
       if (s.rfind("env.", 0) == 0) env_sets.push_back(s);
     const env::EnvConfig env_cfg = env::load_env_config(env_file, env_sets);
-    const env::TaskSpec spec = env::flight_task_spec(env_cfg, sim::load_aircraft(env_cfg.aircraft));
+    const env::TaskSpec spec = env::flight_task_spec(env_cfg, env::load_aircraft(env_cfg));
     if (yaml) {
       config::Document doc = config::Document::load_file(o->target);
       for (const auto& s : o->sets) doc.set(s);

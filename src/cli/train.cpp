@@ -71,9 +71,8 @@ void add_train_command(CLI::App& app) {
     const auto& dims = trainer->model()->dims();
     // The flight task records its observation layout, scales and action scaling in the module.
     exporter::ExportMetadata meta =
-        cfg.run.task == "flight"
-            ? exporter::flight_metadata(cfg.env, sim::load_aircraft(cfg.env.aircraft))
-            : exporter::default_metadata(dims);
+        cfg.run.task == "flight" ? exporter::flight_metadata(cfg.env, env::load_aircraft(cfg.env))
+                                 : exporter::default_metadata(dims);
     meta.source = trainer->run_dir() + "/checkpoint.pt";
     const auto paths =
         exporter::export_policy(*trainer->model(), meta, trainer->run_dir() + "/policy.pt");

@@ -101,6 +101,8 @@ void PathConfig::visit(config::Visitor& v) {
 }
 
 void VirtualVehicleConfig::visit(config::Visitor& v) {
+  v.field("law", law, one_of({"airspeed", "progress", "clock", "blend"}));
+  v.field("blend", blend, range(0, 1));
   v.field("k_s", k_s, non_negative());
   v.field("rate_min", rate_min, range(0, 1));
   v.field("rate_max", rate_max, range(1, 10));
@@ -161,6 +163,7 @@ void RewardConfig::visit(config::Visitor& v) {
   v.field("k2", k2, nine);
   v.field("k3", k3, non_negative());
   v.field("k4", k4, non_negative());
+  v.field("rate_units", rate_units, one_of({"scaled", "raw"}));
   v.field("margin_eps", margin_eps, positive());
   v.field("tight", tight, nine);
   v.field("loose", loose, nine);
@@ -182,6 +185,8 @@ void TerminationConfig::visit(config::Visitor& v) {
   v.field("airspeed_min_mps", airspeed_min_mps, non_negative());
   v.field("airspeed_max_mps", airspeed_max_mps, positive());
   check_order(v, "airspeed_max_mps", airspeed_min_mps, airspeed_max_mps);
+  v.field("ground", ground);
+  v.field("departure_hold_s", departure_hold_s, non_negative());
 }
 
 EpisodeSet EnvConfig::eval_set(Protocol protocol, int64_t count, int64_t first) const {
@@ -195,6 +200,7 @@ int64_t EnvConfig::episode_steps() const {
 
 void EnvConfig::visit(config::Visitor& v) {
   v.field("aircraft", aircraft, non_empty());
+  v.field("aircraft_set", aircraft_set);
   v.field("mode", mode, one_of({"train", "eval"}));
   v.field("dt", dt, config::open_closed(0, 0.5));
   v.field("episode_s", episode_s, config::open_closed(0, 3600));
@@ -212,6 +218,10 @@ void EnvConfig::visit(config::Visitor& v) {
   v.section("termination", termination);
   if (v.reading() && episode_s / dt < 1.0)
     v.fail("episode_s", "must be at least one step (dt = " + std::to_string(dt) + " s)");
+}
+
+sim::Aircraft load_aircraft(const EnvConfig& cfg) {
+  return sim::load_aircraft(cfg.aircraft, cfg.aircraft_set);
 }
 
 EnvConfig load_env_config(const std::string& path, const std::vector<std::string>& overrides) {

@@ -74,7 +74,7 @@ struct FlightVecEnv::Impl {
       lap(1);
       flight::advance_disturbances(model, data, sim, cb, ce);
       lap(2);
-      flight::advance_reference(model, data, cb, ce);
+      flight::advance_reference(model, data, sim, cb, ce);
       flight::sample_reference(model, data, cb, ce);
       lap(3);
       flight::reward(model, data, sim, cb, ce);
@@ -101,7 +101,7 @@ FlightVecEnv::FlightVecEnv(const EnvConfig& cfg, const sim::Aircraft& aircraft,
     : impl_(std::make_unique<Impl>(cfg, aircraft, opt)) {}
 
 FlightVecEnv::FlightVecEnv(const EnvConfig& cfg, const FlightEnvOptions& opt)
-    : FlightVecEnv(cfg, sim::load_aircraft(cfg.aircraft), opt) {}
+    : FlightVecEnv(cfg, load_aircraft(cfg), opt) {}
 
 FlightVecEnv::~FlightVecEnv() = default;
 

@@ -64,8 +64,9 @@ TaskSpec flight_task_spec(const EnvConfig& cfg, const sim::Aircraft& aircraft) {
 TaskSpec flight_task_spec(const std::string& env_file, const std::string& aircraft_file) {
   EnvConfig cfg;
   if (!env_file.empty()) cfg = load_env_config(env_file);
-  return flight_task_spec(cfg,
-                          sim::load_aircraft(aircraft_file.empty() ? cfg.aircraft : aircraft_file));
+  return flight_task_spec(cfg, aircraft_file.empty()
+                                   ? load_aircraft(cfg)
+                                   : sim::load_aircraft(aircraft_file, cfg.aircraft_set));
 }
 
 }  // namespace hyperrl::env

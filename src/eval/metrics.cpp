@@ -25,6 +25,8 @@ std::map<SummaryKey, Summary> summarise(const std::vector<EpisodeRecord>& record
       sum_max += r->maxpe;
       s.maxpe_worst = std::max(s.maxpe_worst, r->maxpe);
       s.divergences += r->diverged ? 1 : 0;
+      s.departures += r->departed ? 1 : 0;
+      s.ground += r->ground() ? 1 : 0;
     }
     const double n = static_cast<double>(rs.size());
     s.mpe_mean = sum_mpe / n;
@@ -64,13 +66,26 @@ static std::string num(double v) {
   return buf;
 }
 
+namespace {
+constexpr const char* kCsvHeader =
+    "policy,protocol,episode,actuator,lam_bar,mpe,maxpe,diverged,cause,departed,length,"
+    "min_airspeed,max_alpha,max_along,max_cross,max_vertical,peak_tailwind,min_throttle,"
+    "along_slope,mean_excess,mean_along";
+constexpr std::size_t kCsvFields = 21, kCsvFieldsV1 = 9;
+}  // namespace
+
 std::string episodes_csv(const std::vector<EpisodeRecord>& records) {
   std::ostringstream o;
-  o << "policy,protocol,episode,actuator,lam_bar,mpe,maxpe,diverged,cause\n";
-  for (const auto& r : records)
+  o << kCsvHeader << '\n';
+  for (const auto& r : records) {
     o << r.policy << ',' << r.protocol << ',' << r.episode << ',' << r.actuator << ','
       << num(r.lam_bar) << ',' << num(r.mpe) << ',' << num(r.maxpe) << ',' << (r.diverged ? 1 : 0)
-      << ',' << r.cause << '\n';
+      << ',' << r.cause << ',' << (r.departed ? 1 : 0) << ',' << r.length;
+    for (double v : {r.min_airspeed, r.max_alpha, r.max_along, r.max_cross, r.max_vertical,
+                     r.peak_tailwind, r.min_throttle, r.along_slope, r.mean_excess, r.mean_along})
+      o << ',' << num(v);
+    o << '\n';
+  }
   return o.str();
 }
 
@@ -79,20 +94,27 @@ std::vector<EpisodeRecord> parse_episodes_csv(const std::string& text, const std
   std::string line;
   std::vector<EpisodeRecord> out;
   int lineno = 0;
+  std::size_t fields = kCsvFields;
   while (std::getline(in, line)) {
     ++lineno;
     if (lineno == 1) {
       if (line.rfind("policy,protocol,episode", 0) != 0)
         throw Error(name + ": line 1: not a hyperrl episodes CSV (unexpected header)");
+      if (line == kCsvHeader)
+        fields = kCsvFields;
+      else if (line == "policy,protocol,episode,actuator,lam_bar,mpe,maxpe,diverged,cause")
+        fields = kCsvFieldsV1;
+      else
+        throw Error(name + ": line 1: unknown episodes CSV header '" + line + "'");
       continue;
     }
     if (line.empty()) continue;
     std::vector<std::string> f;
     std::stringstream ss(line);
     for (std::string x; std::getline(ss, x, ',');) f.push_back(x);
-    if (f.size() != 9)
-      throw Error(name + ": line " + std::to_string(lineno) + ": expected 9 fields, got " +
-                  std::to_string(f.size()));
+    if (f.size() != fields)
+      throw Error(name + ": line " + std::to_string(lineno) + ": expected " +
+                  std::to_string(fields) + " fields, got " + std::to_string(f.size()));
     try {
       EpisodeRecord r;
       r.policy = f[0];
@@ -104,6 +126,14 @@ std::vector<EpisodeRecord> parse_episodes_csv(const std::string& text, const std
       r.maxpe = std::stod(f[6]);
       r.diverged = f[7] == "1";
       r.cause = f[8];
+      if (fields == kCsvFields) {
+        r.departed = f[9] == "1";
+        r.length = std::stoll(f[10]);
+        double* d[10] = {&r.min_airspeed, &r.max_alpha,     &r.max_along,    &r.max_cross,
+                         &r.max_vertical, &r.peak_tailwind, &r.min_throttle, &r.along_slope,
+                         &r.mean_excess,  &r.mean_along};
+        for (int j = 0; j < 10; ++j) *d[j] = std::stod(f[11 + static_cast<std::size_t>(j)]);
+      }
       out.push_back(r);
     } catch (const std::exception&) {
       throw Error(name + ": line " + std::to_string(lineno) + ": malformed number");
@@ -143,8 +173,9 @@ std::string table1_markdown(const std::map<SummaryKey, Summary>& s) {
   for (const auto& [k, v] : s) failures = failures || std::get<1>(k) != "nominal";
   if (failures)
     o << "| policy | actuator | static MPE | static MaxPE | static WC | static SD | static div. "
-         "| flutter MPE | flutter MaxPE | flutter WC | flutter SD | flutter div. |\n"
-         "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
+         "| static dep. | static gnd | flutter MPE | flutter MaxPE | flutter WC | flutter SD "
+         "| flutter div. | flutter dep. | flutter gnd |\n"
+         "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
   for (const auto& p : policies_of(s)) {
     for (const auto& a : actuators_of(s)) {
       const Summary* st = find(s, p, "static", a);
@@ -153,10 +184,11 @@ std::string table1_markdown(const std::map<SummaryKey, Summary>& s) {
       o << "| " << p << " | " << a;
       for (const Summary* x : {st, fl}) {
         if (!x)
-          o << " | – | – | – | – | –";
+          o << " | – | – | – | – | – | – | –";
         else
           o << " | " << fmt(x->mpe_mean) << " | " << fmt(x->maxpe_mean) << " | "
-            << fmt(x->maxpe_worst) << " | " << fmt(x->maxpe_sd) << " | " << x->divergences;
+            << fmt(x->maxpe_worst) << " | " << fmt(x->maxpe_sd) << " | " << x->divergences << " | "
+            << x->departures << " | " << x->ground;
       }
       o << " |\n";
     }
@@ -166,23 +198,26 @@ std::string table1_markdown(const std::map<SummaryKey, Summary>& s) {
   for (const auto& [k, v] : s) nominal = nominal || std::get<1>(k) == "nominal";
   if (nominal) {
     o << (failures ? "\n" : "")
-      << "| policy | nominal MPE | nominal MaxPE | nominal WC | nominal SD | nominal div. |\n"
-      << "|---|---:|---:|---:|---:|---:|\n";
+      << "| policy | nominal MPE | nominal MaxPE | nominal WC | nominal SD | nominal div. "
+         "| nominal dep. | nominal gnd |\n"
+      << "|---|---:|---:|---:|---:|---:|---:|---:|\n";
     for (const auto& p : policies_of(s))
       if (const Summary* x = find(s, p, "nominal", "none"))
         o << "| " << p << " | " << fmt(x->mpe_mean) << " | " << fmt(x->maxpe_mean) << " | "
-          << fmt(x->maxpe_worst) << " | " << fmt(x->maxpe_sd) << " | " << x->divergences << " |\n";
+          << fmt(x->maxpe_worst) << " | " << fmt(x->maxpe_sd) << " | " << x->divergences << " | "
+          << x->departures << " | " << x->ground << " |\n";
   }
   return o.str();
 }
 
 std::string table1_csv(const std::map<SummaryKey, Summary>& s) {
   std::ostringstream o;
-  o << "policy,protocol,actuator,episodes,mpe_mean,maxpe_mean,maxpe_worst,maxpe_sd,divergences\n";
+  o << "policy,protocol,actuator,episodes,mpe_mean,maxpe_mean,maxpe_worst,maxpe_sd,divergences,"
+       "departures,ground\n";
   for (const auto& [k, v] : s)
     o << std::get<0>(k) << ',' << std::get<1>(k) << ',' << std::get<2>(k) << ',' << v.episodes
       << ',' << num(v.mpe_mean) << ',' << num(v.maxpe_mean) << ',' << num(v.maxpe_worst) << ','
-      << num(v.maxpe_sd) << ',' << v.divergences << '\n';
+      << num(v.maxpe_sd) << ',' << v.divergences << ',' << v.departures << ',' << v.ground << '\n';
   return o.str();
 }
 

@@ -152,6 +152,18 @@ std::vector<EpisodeRecord> run_protocol(Policy& policy, const env::EnvConfig& cf
     r.maxpe = info.maxpe;
     r.cause = info.cause;
     r.diverged = info.cause == "nonfinite" || info.cause == "airspeed";
+    r.departed = info.departed != 0;
+    r.length = info.length;
+    r.min_airspeed = info.min_airspeed;
+    r.max_alpha = info.max_alpha;
+    r.max_along = info.max_along;
+    r.max_cross = info.max_cross;
+    r.max_vertical = info.max_vertical;
+    r.peak_tailwind = info.peak_tailwind;
+    r.min_throttle = info.min_throttle;
+    r.along_slope = info.along_slope;
+    r.mean_excess = info.mean_excess;
+    r.mean_along = info.mean_along;
     records.push_back(r);
   }
   return records;

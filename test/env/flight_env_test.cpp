@@ -90,7 +90,9 @@ TEST_CASE("The observed control margins are control_margin() of the applied comm
   Buffers b(n);
   env.reset(b.out());
   const sim::AircraftParams& p = aircraft().p;
-  const double lo[4] = {-p.dE_max, -p.dA_max, -p.dR_max, p.n_min};
+  // the throttle is limited to the propeller fit's valid band [n_valid_min, n_max] (40–150 rev/s)
+  REQUIRE(p.n_valid_min == 40.0);
+  const double lo[4] = {-p.dE_max, -p.dA_max, -p.dR_max, p.n_valid_min};
   const double hi[4] = {p.dE_max, p.dA_max, p.dR_max, p.n_max};
   Rng rng(11, 0);
   std::vector<float> act(n * kActDim);
@@ -105,6 +107,8 @@ TEST_CASE("The observed control margins are control_margin() of the applied comm
       for (int j = 0; j < 4; ++j) {
         const double m = control_margin(s.cmd[j], before[r].cmd_ref[j], lo[j], hi[j]);
         CHECK(s.obs[kObsMarginE + j] == static_cast<float>(m));
+        CHECK(s.cmd[j] >= lo[j]);
+        CHECK(s.cmd[j] <= hi[j]);
       }
     }
   }
@@ -341,6 +345,9 @@ TEST_CASE("Disturbance streams are identical under two different action sequence
 
 TEST_CASE("The virtual vehicle regulates the along-track error", "[property]") {
   EnvConfig c = quiet_config();
+  const std::string law = GENERATE(as<std::string>{}, "blend", "clock", "progress", "airspeed");
+  INFO("law " << law);
+  c.virtual_vehicle.law = law;
   c.path.start_offset_m = 5.0;
   c.path.straight_min_s = 8.0;  // stay on the first straight
   FlightVecEnv env(c, aircraft(), options(16, 1));
@@ -355,6 +362,114 @@ TEST_CASE("The virtual vehicle regulates the along-track error", "[property]") {
     const double e = env.snapshot(i).e_along;
     INFO("row " << i << ": e_along " << e0[i] << " -> " << e);
     CHECK(std::fabs(e) <= 0.3 * std::fabs(e0[i]) + 0.05);
+  }
+}
+
+TEST_CASE("A steady tailwind leaves the lag of docs/model.md §4 under each virtual-vehicle law",
+          "[property]") {
+  // trim flight with zero actions in a steady wind keeps its airspeed, so the aircraft's speed
+  // along the path is V + t̂ᵀw and d e_along/dt = (1 − w_p) t̂ᵀw − k_s e_along (clock, blend,
+  // progress) or −k_s e_along (airspeed: the reference moves at V through the air mass)
+  EnvConfig c = quiet_config();
+  c.mode = "eval";  // no 25 m stop: the crosswind part drifts the open-loop aircraft off the line
+  c.wind.enabled = true;
+  c.wind.speed_min_mps = c.wind.speed_max_mps = 4.0;
+  c.path.straight_min_s = c.path.straight_max_s = 12.0;  // stay on the first straight
+  struct Law {
+    const char* name;
+    double w_p;  // weight of the aircraft's progress
+    bool air;    // the airspeed law
+  };
+  for (const Law& l : {Law{"clock", 0.0, false}, Law{"blend", 0.5, false},
+                       Law{"progress", 1.0, false}, Law{"airspeed", 1.0, true}}) {
+    INFO("law " << l.name);
+    c.virtual_vehicle.law = l.name;
+    const int n = 8;
+    FlightVecEnv env(c, aircraft(), options(n, 1));
+    Buffers b(n);
+    env.reset(b.out());
+    std::vector<float> zero(n * kActDim, 0.0f);
+    for (int k = 0; k < 250; ++k) env.step(zero.data(), b.out());  // 10 s = 5 / k_s
+    for (int i = 0; i < n; ++i) {
+      const RowSnapshot s = env.snapshot(i);
+      REQUIRE(s.segment == 0);
+      REQUIRE(s.step == 250);  // still the first episode
+      const double chi = env.path(i).seg[0].chi0_rad;
+      const double tw = std::cos(chi) * s.wind_steady[0] + std::sin(chi) * s.wind_steady[1];
+      const double want = l.air ? 0.0 : (1.0 - l.w_p) * tw / c.virtual_vehicle.k_s;
+      INFO("row " << i << ": tailwind " << tw << " m/s, e_along " << s.e_along << ", want "
+                  << want);
+      CHECK(s.airspeed == Approx(c.path.airspeed_mps).margin(0.05));
+      CHECK(s.e_along == Approx(want).margin(0.1));
+    }
+  }
+}
+
+TEST_CASE("Ground contact ends the episode; departures are flagged", "[property]") {
+  EnvConfig c = quiet_config();
+  c.mode = "eval";
+  c.path.altitude_m = 4.0;  // start 4 m above the ground
+  const int n = 4;
+  std::vector<float> dive(n * kActDim, 0.0f);
+  for (int i = 0; i < n; ++i) dive[i * kActDim + 0] = 1.0f;  // full down elevator (δE > 0)
+  SECTION("ground on: cause ground, terminated, MaxPE up to the impact") {
+    FlightVecEnv env(c, aircraft(), options(n, 1));
+    Buffers b(n);
+    env.reset(b.out());
+    int ended = 0;
+    for (int k = 0; k < 200 && ended < n; ++k) {
+      env.step(dive.data(), b.out());
+      for (int i = 0; i < n; ++i)
+        if (b.term[i]) ++ended;
+    }
+    const auto fin = env.take_finished();
+    REQUIRE(fin.size() == static_cast<std::size_t>(n));
+    for (const auto& f : fin) {
+      CHECK(f.cause == "ground");
+      CHECK(f.length < 200);
+      CHECK(f.maxpe >= 3.0);  // it left the path by at least its height
+      CHECK(f.maxpe < 30.0);
+      CHECK(f.max_vertical >= 3.0);
+    }
+  }
+  SECTION("ground off: the episode flies on below altitude 0") {
+    c.termination.ground = false;
+    FlightVecEnv env(c, aircraft(), options(n, 1));
+    Buffers b(n);
+    env.reset(b.out());
+    for (int k = 0; k < 150; ++k) env.step(dive.data(), b.out());
+    CHECK(env.take_finished().empty());
+    CHECK(env.snapshot(0).x[sim::kPd] > 0.0);
+  }
+  SECTION("trim flight does not depart; a full-up stall does") {
+    c.path.altitude_m = 100.0;
+    c.episode_s = 8.0;
+    c.path.straight_min_s = c.path.straight_max_s = 12.0;  // level flight on the first straight
+    std::vector<float> zero(n * kActDim, 0.0f), stall(n * kActDim, 0.0f);
+    for (int i = 0; i < n; ++i) {
+      stall[i * kActDim + 0] = -1.0f;  // full up elevator
+      stall[i * kActDim + 3] = -1.0f;  // throttle to the bottom of its band
+    }
+    const sim::StallPoint sp = sim::stall_point(aircraft());
+    for (bool up : {false, true}) {
+      FlightVecEnv env(c, aircraft(), options(n, 1));
+      Buffers b(n);
+      env.reset(b.out());
+      for (int k = 0; k < 200; ++k) env.step(up ? stall.data() : zero.data(), b.out());
+      const auto fin = env.take_finished();
+      REQUIRE(fin.size() == static_cast<std::size_t>(n));
+      for (const auto& f : fin) {
+        INFO((up ? "stall" : "trim")
+             << ": max α " << f.max_alpha << ", min V_r " << f.min_airspeed);
+        CHECK(f.departed == (up ? 1 : 0));
+        if (up)
+          CHECK((f.max_alpha > sp.alpha || f.min_airspeed < sp.V_stall));
+        else
+          CHECK(f.min_airspeed == Approx(21.0).margin(0.5));
+        // the level trim's 96.2 rev/s less the throttle scale of 55 rev/s (inside [40, 150])
+        CHECK(f.min_throttle == Approx(up ? -55.0 : 0.0).margin(1e-9));
+      }
+    }
   }
 }
 

@@ -72,6 +72,15 @@ void write_meta(const std::string& dir, const FlightVecEnv& env) {
   kv("k_s", c.virtual_vehicle.k_s);
   kv("rate_min", c.virtual_vehicle.rate_min);
   kv("rate_max", c.virtual_vehicle.rate_max);
+  // the laws of docs/model.md §4 as weights of (t̂ᵀv_I / V, 1, Ṽ_r / V)
+  const std::string& law = c.virtual_vehicle.law;
+  const double w = c.virtual_vehicle.blend;
+  kv("w_progress", law == "clock" ? 0.0 : law == "blend" ? w : 1.0);
+  kv("w_clock", law == "progress" ? 0.0 : law == "blend" ? 1.0 - w : 1.0);
+  kv("w_air", law == "airspeed" ? -1.0 : 0.0);
+  kv("n_valid_min", p.n_valid_min);
+  kv("rate_raw", c.reward.rate_units == "raw" ? 1.0 : 0.0);
+  kv("ground", c.termination.ground ? 1.0 : 0.0);
   kv("dE_max", p.dE_max);
   kv("dA_max", p.dA_max);
   kv("dR_max", p.dR_max);
@@ -266,9 +275,15 @@ TEST_CASE("Golden replay recorder (run by test/env/replay.sh)", "[.env_replay]")
   c.path.straight_max_s = 2.0;
   c.path.turn_min_deg = 30.0;
   c.path.turn_max_deg = 90.0;
-  // dense reward, training mixture (nominal, stuck from the start, stuck at an onset)
+  // dense reward, training mixture (nominal, stuck from the start, stuck at an onset), the
+  // airspeed-corrected virtual vehicle
+  c.virtual_vehicle.law = "airspeed";
   record(dir + "/dense", c, EpisodeSet{Protocol::kTrain, 11, 0, -1}, 6, 330);
-  // sparse reward, flutter (λ_val changes every few steps)
+  // sparse reward, flutter (λ_val changes every few steps); the other virtual-vehicle law and
+  // rate units
   c.reward.mode = "sparse";
+  c.virtual_vehicle.law = "blend";
+  c.virtual_vehicle.blend = 0.3;
+  c.reward.rate_units = "raw";
   record(dir + "/sparse", c, EpisodeSet{Protocol::kFlutter, 12, 0, -1}, 6, 330);
 }

@@ -1,6 +1,6 @@
 // The flight task spec: one name and scale per index constant of observation.h, λ and action
-// names in LamIndex order, the action scales s = (δE_sat, δA_sat, δR_sat, n_max/2), the failure
-// grid of Λ_train, and trace columns with the same names.
+// names in LamIndex order, the action scales s = (δE_sat, δA_sat, δR_sat, (n_max − n_valid_min)/2),
+// the failure grid of Λ_train, and trace columns with the same names.
 #include "hyperrl/env/task_spec.h"
 
 #include <catch2/catch.hpp>
@@ -41,7 +41,8 @@ TEST_CASE("the task spec names every observation, λ and action entry once, in i
   CHECK(t.act[0].scale == ac.p.dE_max);
   CHECK(t.act[1].scale == ac.p.dA_max);
   CHECK(t.act[2].scale == ac.p.dR_max);
-  CHECK(t.act[3].scale == 0.5 * ac.p.n_max);
+  // the throttle's scale is half the propeller fit's valid band [40, 150] rev/s
+  CHECK(t.act[3].scale == 55.0);
   // The trace columns carry the same action and λ names.
   const std::string& h = env::trace_header();
   CHECK(h.find(",cmd_dE,cmd_dA,cmd_dR,cmd_n,ref_dE,ref_dA,ref_dR,ref_n,") != std::string::npos);

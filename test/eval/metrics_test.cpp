@@ -2,6 +2,7 @@
 #include "hyperrl/eval/metrics.h"
 
 #include <catch2/catch.hpp>
+#include <cmath>
 #include <fstream>
 #include <sstream>
 
@@ -43,10 +44,36 @@ TEST_CASE("eval: Table I Markdown layout", "[eval]") {
   for (std::string l; std::getline(in, l);) lines.push_back(l);
   REQUIRE(lines.size() == 6);  // header, rule, 2 policies × 2 actuators, in the paper's order
   CHECK(lines[4] ==
-        "| film_hc | right_aileron | 0.50 | 4.00 | 4.00 | 0.00 | 0 | 1.25 | 5.50 | 5.50 | 0.00 | 0 "
-        "|");
-  CHECK(lines[3] ==
-        "| mlp | rudder | 2.50 | 12.00 | 14.00 | 2.83 | 0 | 6.50 | 40.00 | 60.00 | 28.28 | 1 |");
+        "| film_hc | right_aileron | 0.50 | 4.00 | 4.00 | 0.00 | 0 | 0 | 0 | 1.25 | 5.50 | 5.50 | "
+        "0.00 | 0 | 0 | 0 |");
+  CHECK(
+      lines[3] ==
+      "| mlp | rudder | 2.50 | 12.00 | 14.00 | 2.83 | 0 | 0 | 0 | 6.50 | 40.00 | 60.00 | 28.28 | 1 "
+      "| 0 | 0 |");
+}
+
+TEST_CASE("eval: departures and ground contacts are counted apart from divergences", "[eval]") {
+  std::vector<EpisodeRecord> recs = fixture();
+  // the fixture (9-column CSV) has no diagnostics: flags false, values NaN
+  CHECK_FALSE(recs[0].departed);
+  CHECK(std::isnan(recs[0].min_airspeed));
+  recs[0].departed = true;  // mlp static right_aileron
+  recs[1].departed = true;
+  recs[1].cause = "ground";
+  const auto s = summarise(recs);
+  const Summary& x = s.at({recs[0].policy, recs[0].protocol, recs[0].actuator});
+  const Summary& y = s.at({recs[1].policy, recs[1].protocol, recs[1].actuator});
+  if (&x == &y) {
+    CHECK(x.departures == 2);
+    CHECK(x.ground == 1);
+  } else {
+    CHECK(x.departures == 1);
+    CHECK(y.departures == 1);
+    CHECK(x.ground + y.ground == 1);
+  }
+  int64_t div = 0;
+  for (const auto& [k, v] : s) div += v.divergences;
+  CHECK(div == 1);  // a ground contact is not a divergence
 }
 
 TEST_CASE("eval: nominal episodes get a table of their own", "[eval]") {
@@ -115,8 +142,42 @@ TEST_CASE("eval: per-episode CSV round trip and malformed input", "[eval]") {
   REQUIRE(back.size() == recs.size());
   CHECK(back[3].maxpe == 60.0);
   CHECK(back[3].diverged);
+  CHECK(std::isnan(back[3].along_slope));
   CHECK_THROWS_WITH(parse_episodes_csv("policy,protocol,episode\nmlp,static\n", "bad.csv"),
-                    "bad.csv: line 2: expected 9 fields, got 2");
+                    "bad.csv: line 1: unknown episodes CSV header 'policy,protocol,episode'");
+  CHECK_THROWS_WITH(
+      parse_episodes_csv(
+          "policy,protocol,episode,actuator,lam_bar,mpe,maxpe,diverged,cause\nmlp,static\n",
+          "old.csv"),
+      "old.csv: line 2: expected 9 fields, got 2");
+  // the flight diagnostics survive the round trip
+  auto d = recs;
+  d[2].departed = true;
+  d[2].length = 812;
+  d[2].min_airspeed = 9.25;
+  d[2].max_alpha = 0.5;
+  d[2].max_along = 1.5;
+  d[2].max_cross = 2.5;
+  d[2].max_vertical = 3.5;
+  d[2].peak_tailwind = 7.125;
+  d[2].min_throttle = -55.0;
+  d[2].along_slope = 2.0;
+  d[2].mean_excess = 3.0;
+  d[2].mean_along = 6.0;
+  const auto e = parse_episodes_csv(episodes_csv(d), "y.csv");
+  CHECK(e[2].departed);
+  CHECK(e[2].length == 812);
+  CHECK(e[2].min_airspeed == 9.25);
+  CHECK(e[2].max_alpha == 0.5);
+  CHECK(e[2].max_along == 1.5);
+  CHECK(e[2].max_cross == 2.5);
+  CHECK(e[2].max_vertical == 3.5);
+  CHECK(e[2].peak_tailwind == 7.125);
+  CHECK(e[2].min_throttle == -55.0);
+  CHECK(e[2].along_slope == 2.0);
+  CHECK(e[2].mean_excess == 3.0);
+  CHECK(e[2].mean_along == 6.0);
+  CHECK_FALSE(e[1].departed);
 }
 
 TEST_CASE("eval: worst-case episode and Fig. 2 points", "[eval]") {

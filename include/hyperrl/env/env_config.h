@@ -9,6 +9,7 @@
 
 #include "hyperrl/config/config.h"
 #include "hyperrl/env/episode_set.h"
+#include "hyperrl/sim/aircraft.h"
 
 namespace hyperrl::env {
 
@@ -25,9 +26,9 @@ struct WindConfig {
 
 /// Dryden turbulence, MIL-F-8785C low altitude, exactly discretised, gusts along body axes.
 struct DrydenConfig {
-  bool enabled = true;       // false: no gusts
-  double w20_kt = 30.0;      // wind speed at 20 ft, kt (30 = "moderate"); σ_w = 0.1 W20
-  double altitude_m = 50.0;  // altitude the scales and lengths are evaluated at, m (10..300)
+  bool enabled = true;        // false: no gusts
+  double w20_kt = 30.0;       // wind speed at 20 ft, kt (30 = "moderate"); σ_w = 0.1 W20
+  double altitude_m = 100.0;  // altitude the scales and lengths are evaluated at, m (10..300)
   std::string v_model = "second_order";  // lateral gust: second_order (MIL-F-8785C) | first_order
 
   void visit(config::Visitor& v);
@@ -87,12 +88,18 @@ struct PathConfig {
   void visit(config::Visitor& v);
 };
 
-/// Virtual vehicle: τ⁺ = τ + Δt · clip(1 + k_s e_along / V_nom, rate_min, rate_max) (docs/model.md
-/// §4).
+/// Virtual vehicle (docs/model.md §4): τ⁺ = τ + Δt · clip(r, rate_min, rate_max) with
+///   progress: r = (t̂ᵀ v_I + k_s e_along) / V_nom  (follows the aircraft's own progress),
+///   clock:    r = 1 + k_s e_along / V_nom          (the nominal clock, the first reproduction's
+///   law), blend:    r = w (t̂ᵀ v_I / V_nom) + (1 − w) + k_s e_along / V_nom, airspeed: r = (t̂ᵀ v_I
+///   − (Ṽ_r − V_nom) + k_s e_along) / V_nom  (the nominal airspeed through the
+///             air mass: wind makes no along-track lag, flying slower or faster than V_nom does).
 struct VirtualVehicleConfig {
-  double k_s = 0.5;       // along-track gain, 1/s
-  double rate_min = 0.0;  // lower clip of dτ/dt, -
-  double rate_max = 2.0;  // upper clip of dτ/dt, -
+  std::string law = "blend";  // blend | clock | progress | airspeed (docs/assumptions.md, v2)
+  double blend = 0.5;         // w of the blend law (1 = progress, 0 = clock), -
+  double k_s = 0.5;           // along-track gain, 1/s
+  double rate_min = 0.0;      // lower clip of dτ/dt, -
+  double rate_max = 2.0;      // upper clip of dτ/dt, -
 
   void visit(config::Visitor& v);
 };
@@ -145,9 +152,10 @@ struct RewardConfig {
   // tracking terms in order (p, q, r, φ, θ, χ, x_b, y_b, z_b)
   std::vector<double> k1 = {0.1, 0.1, 0.1, 0.2, 0.2, 0.2, 0.5, 0.5, 0.5};     // weights, -
   std::vector<double> k2 = {1.0, 1.0, 1.0, 5.0, 5.0, 5.0, 0.37, 0.37, 0.37};  // rates, 1/unit
-  double k3 = 0.02;          // barrier weight on Σ log(m + eps), -
-  double k4 = 0.2;           // rate penalty on ‖Δδ_cmd / s‖², -
-  double margin_eps = 1e-6;  // eps inside the barrier log, -
+  double k3 = 0.02;  // barrier weight on Σ log(m + eps), -
+  double k4 = 0.2;   // rate penalty on ‖Δδ_cmd / s‖² (scaled) or ‖Δδ_cmd‖² (raw), -
+  std::string rate_units = "scaled";  // scaled: Δδ_cmd / s (action units) | raw: rad and rev/s
+  double margin_eps = 1e-6;           // eps inside the barrier log, -
   // sparse mode: per term 1 inside `tight`, `loose_value` inside `loose`, else 0 (rad/s, rad, m)
   std::vector<double> tight = {0.05, 0.05, 0.05, 0.05, 0.05, 0.05, 1.0, 1.0, 1.0};
   std::vector<double> loose = {0.2, 0.2, 0.2, 0.2, 0.2, 0.2, 5.0, 5.0, 5.0};
@@ -162,6 +170,8 @@ struct TerminationConfig {
   double path_error_m = 25.0;      // training terminates above this path error, m (eval never)
   double airspeed_min_mps = 5.0;   // terminate below, m/s
   double airspeed_max_mps = 60.0;  // terminate above, m/s
+  bool ground = true;  // true: reaching altitude 0 (p_d >= 0) ends the episode (cause ground)
+  double departure_hold_s = 1.0;  // departure flag: α above the stall angle this long, s (no end)
 
   void visit(config::Visitor& v);
 };
@@ -169,6 +179,7 @@ struct TerminationConfig {
 /// The whole `env:` section.
 struct EnvConfig {
   std::string aircraft = "configs/aircraft/cz150_surrogate.yaml";  // airframe file
+  std::vector<std::string> aircraft_set;  // overrides of the airframe file, "section.key=value"
   std::string mode =
       "train";              // train (mixture, 25 m termination) | eval (fixed sets, no 25 m stop)
   double dt = 0.04;         // control and integration step, s
@@ -196,6 +207,10 @@ struct EnvConfig {
 
 /// Loads an `env:` section from a YAML file (keys under `env:`), with --set overrides such as
 /// "env.noise.enabled=false". An empty path means the defaults (overrides still apply).
+/// The airframe of `cfg`: cfg.aircraft with cfg.aircraft_set applied (every user of the env's
+/// aircraft loads it here).
+sim::Aircraft load_aircraft(const EnvConfig& cfg);
+
 EnvConfig load_env_config(const std::string& path, const std::vector<std::string>& overrides = {});
 
 }  // namespace hyperrl::env

@@ -38,7 +38,15 @@ enum LamIndex : int { kLamFailAr = 0, kLamValAr, kLamFailAl, kLamValAl, kLamFail
 /// The scale each entry is divided by before clipping (commands use the aircraft's limits).
 std::array<double, kObsDim> obs_scales(const ObsScaleConfig& s, const sim::Aircraft& ac);
 
-/// The action scales s = (δE_sat, δA_sat, δR_sat, n_max/2): δ_cmd = δ_ref + clip(a, -1, 1) ⊙ s.
+/// The env's command limits [lo, hi] per channel (dE, dA, dR: ±saturation, rad; n: the propeller
+/// fit's valid band [max(n_min, n_valid_min), n_max], rev/s); δ_cmd is clipped to them.
+struct CommandLimits {
+  std::array<double, kActDim> lo, hi;
+};
+CommandLimits command_limits(const sim::Aircraft& ac);
+
+/// The action scales s = (δE_sat, δA_sat, δR_sat, (n_hi − n_lo)/2): δ_cmd = δ_ref + clip(a, -1, 1)
+/// ⊙ s; the throttle's is half its valid band (n_max/2 when n_valid_min = 0).
 std::array<double, kActDim> action_scales(const sim::Aircraft& ac);
 
 /// Control margin of one channel with limits [lo, hi] and reference u_ref ∈ (lo, hi):

@@ -3,6 +3,7 @@
 // passes their data pointers, so nothing is allocated per step. Plain C++: no torch here.
 #pragma once
 
+#include <cmath>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -35,6 +36,18 @@ struct EpisodeInfo {
   std::string scenario;    // "nominal", "stuck_start", "stuck_onset", "flutter", ...
   std::string actuator;    // "none", "right_aileron", "left_aileron", "rudder"
   double lam_bar = 0.0;    // stuck value (or flutter centre), fraction of saturation
+  // flight diagnostics (NaN, or 0 for `departed`, where the task has no aircraft)
+  int departed = 0;            // 1: α above the stall angle for the hold time, or V_r < V_stall
+  double min_airspeed = NAN;   // min V_r, m/s
+  double max_alpha = NAN;      // max α, rad
+  double max_along = NAN;      // max |t̂ᵀ(p − p_ref)|: along-track part of the path error, m
+  double max_cross = NAN;      // max |horizontal normal component|: cross-track part, m
+  double max_vertical = NAN;   // max |third-axis component|: vertical part, m
+  double peak_tailwind = NAN;  // max t̂ᵀ w: wind along the path (steady + gust), m/s
+  double min_throttle = NAN;   // min n_cmd − n_ref: the deepest throttle cut below trim, rev/s
+  double along_slope = NAN;  // regression slope of e_along on t̂ᵀṗ − V_nom over the steps, s
+  double mean_excess = NAN;  // mean t̂ᵀṗ − V_nom: along-path ground speed above nominal, m/s
+  double mean_along = NAN;   // mean e_along, m
 };
 
 /// N environments stepped together. step() takes actions [N, act_dim] as sampled (unclipped);

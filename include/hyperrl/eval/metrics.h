@@ -2,6 +2,7 @@
 // Plain C++: the protocols that fly the episodes live in protocol.h; this file only aggregates.
 #pragma once
 
+#include <cmath>
 #include <cstdint>
 #include <map>
 #include <string>
@@ -20,7 +21,22 @@ struct EpisodeRecord {
   double mpe = 0.0;       // mean path error, m
   double maxpe = 0.0;     // max path error, m
   bool diverged = false;  // non-finite state or airspeed out of range before the time limit
-  std::string cause;      // termination cause ("time_limit", "nonfinite", "airspeed", ...)
+  std::string cause;  // termination cause ("time_limit", "nonfinite", "airspeed", "ground", ...)
+  // flight diagnostics (env::EpisodeInfo; NaN in a CSV written before they existed)
+  bool departed = false;       // α above the stall angle for the hold time, or V_r < V_stall
+  int64_t length = 0;          // steps flown (0: unknown)
+  double min_airspeed = NAN;   // m/s
+  double max_alpha = NAN;      // rad
+  double max_along = NAN;      // along-track part of the path error (max |·|), m
+  double max_cross = NAN;      // cross-track part, m
+  double max_vertical = NAN;   // vertical part, m
+  double peak_tailwind = NAN;  // max wind along the path, m/s
+  double min_throttle = NAN;   // deepest n_cmd − n_ref, rev/s
+  double along_slope = NAN;    // regression slope of e_along on the along-path speed excess, s
+  double mean_excess = NAN;    // mean along-path ground speed above nominal, m/s
+  double mean_along = NAN;     // mean along-track error, m
+
+  bool ground() const { return cause == "ground"; }
 };
 
 /// Table I cell group: one policy × protocol × actuator.
@@ -31,6 +47,8 @@ struct Summary {
   double maxpe_worst = 0.0;  // worst-case MaxPE, m
   double maxpe_sd = 0.0;     // sample standard deviation of MaxPE (n − 1), m
   int64_t divergences = 0;
+  int64_t departures = 0;  // episodes flagged as departed
+  int64_t ground = 0;      // episodes that ended on the ground
 };
 
 /// Key of a summary: (policy, protocol, actuator).
@@ -48,7 +66,10 @@ struct DeflectionPoint {
 };
 std::vector<DeflectionPoint> maxpe_by_deflection(const std::vector<EpisodeRecord>& records);
 
-/// Per-episode CSV (header: policy,protocol,episode,actuator,lam_bar,mpe,maxpe,diverged,cause).
+/// Per-episode CSV (header: policy,protocol,episode,actuator,lam_bar,mpe,maxpe,diverged,cause,
+/// then the flight diagnostics: departed,length,min_airspeed,max_alpha,max_along,max_cross,
+/// max_vertical,peak_tailwind,min_throttle,along_slope,mean_excess,mean_along). The reader also
+/// takes the 9-column form.
 std::string episodes_csv(const std::vector<EpisodeRecord>& records);
 /// Reads what episodes_csv wrote; throws hyperrl::Error naming the line on malformed input.
 std::vector<EpisodeRecord> parse_episodes_csv(const std::string& text, const std::string& name);

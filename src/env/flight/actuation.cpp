@@ -28,7 +28,7 @@ void actuate(const FlightModel& m, FlightData& d, sim::BatchSim& sim, const floa
       const double a = vm::clip(act[j][i], -1.0, 1.0);
       const double r = ref[j][i];
       const double u = vm::clip(r + a * c.s[j], c.lo[j], c.hi[j]);
-      const double du = (u - cmd[j][i]) * c.inv_s[j];
+      const double du = (u - cmd[j][i]) * c.inv_rate[j];
       rate += du * du;
       const double mg = control_margin(u, r, c.lo[j], c.hi[j]);
       barrier += vm::log(mg + c.eps);

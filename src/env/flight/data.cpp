@@ -43,6 +43,7 @@ void FlightData::bind(Take&& take) {
   for (double*& p : tangent) d(p);
   for (double** p : {&path_error, &e_along, &course, &reward}) d(*p);
   for (float*& p : obs) p = static_cast<float*>(take(sizeof(float)));
+  d(va_meas);
   u(rng_noise);
 }
 

@@ -5,6 +5,7 @@
 // Δ_C values, failures, outputs) live in sim::BatchSim, not here. Private to src/env.
 #pragma once
 
+#include <cmath>
 #include <cstddef>
 #include <cstdint>
 #include <memory>
@@ -21,7 +22,22 @@
 namespace hyperrl::env::flight {
 
 /// Why a row's last episode ended.
-enum Cause : int32_t { kRunning = 0, kTimeLimit, kPathError, kNonfinite, kAirspeed };
+enum Cause : int32_t { kRunning = 0, kTimeLimit, kPathError, kNonfinite, kAirspeed, kGround };
+
+/// Per-episode flight diagnostics of the finite steps (docs/model.md §8): the airspeed and α
+/// extremes, the departure flag, the path error split along the reference's axes, the along-path
+/// wind, and the sums of the along-track error's regression on the along-path ground-speed excess.
+struct EpisodeDiag {
+  double min_va = HUGE_VAL, max_alpha = -HUGE_VAL;
+  double max_along = 0, max_cross = 0, max_vert = 0;  // max |component| of p − p_ref, m
+  double peak_tail = -HUGE_VAL;                       // max t̂ᵀ w (wind along the path), m/s
+  double min_dn = HUGE_VAL;                           // min n_cmd − n_ref, rev/s
+  double sx = 0, sy = 0, sxx = 0, sxy = 0;  // x: t̂ᵀṗ − V_nom (m/s), y: e_along (m)
+  int64_t n = 0;                            // steps summed
+  int64_t alpha_run = 0;                    // consecutive steps with α above stall
+  int32_t departed = 0;                     // 1: α above stall long enough, or V_r < V_stall
+  int32_t pad = 0;
+};
 
 /// Per-row scalar bookkeeping of the episode (plain data, checkpointed as bytes).
 struct RowMeta {
@@ -36,6 +52,7 @@ struct RowMeta {
   PathErrorStats err;     // path errors of the episode's finite steps (MPE, MaxPE)
   double ret = 0;         // episode return
   double delay = 0;       // control delay, s
+  EpisodeDiag diag;       // flight diagnostics of the episode
   ScenarioSpec spec;      // the episode's failure history
 };
 
@@ -84,6 +101,7 @@ struct FlightData {
   double* reward;      // reward of the last step, -
   // ---- observation (observe.cpp) --------------------------------------------------------------
   float* obs[kObsDim];  // current observation entry j, scaled and clipped, -
+  double* va_meas;      // measured airspeed of that observation (V_r + noise), m/s
   RngLanes rng_noise;   // measurement-noise stream, 4 words
 
   // ---- per-row records (reset.cpp, termination.cpp) -------------------------------------------

@@ -18,15 +18,15 @@ FlightModel::FlightModel(const EnvConfig& c, const sim::Aircraft& a, std::size_t
   path_limit = train ? cfg.termination.path_error_m : HUGE_VAL;
 
   const sim::AircraftParams& q = ac.p;
-  const double lo[4] = {-q.dE_max, -q.dA_max, -q.dR_max, q.n_min};
-  const double hi[4] = {q.dE_max, q.dA_max, q.dR_max, q.n_max};
+  const CommandLimits lim = command_limits(ac);
   const std::array<double, kActDim> s = action_scales(ac);  // the task spec's action scales
+  const bool raw = cfg.reward.rate_units == "raw";
   for (int j = 0; j < 4; ++j) {
-    k.lo[j] = lo[j];
-    k.hi[j] = hi[j];
+    k.lo[j] = lim.lo[j];
+    k.hi[j] = lim.hi[j];
     k.s[j] = s[j];
-    k.inv_s[j] = 1.0 / s[j];
-    k.inv_cmd[j] = 1.0 / hi[j];
+    k.inv_rate[j] = raw ? 1.0 : 1.0 / s[j];
+    k.inv_cmd[j] = 1.0 / lim.hi[j];
   }
   const RewardConfig& r = cfg.reward;
   k.k3 = r.k3;
@@ -42,7 +42,12 @@ FlightModel::FlightModel(const EnvConfig& c, const sim::Aircraft& a, std::size_t
   k.input_weight = (r.mode == "dense" || r.sparse_input_terms) ? 1.0 : 0.0;
   k.dt = cfg.dt;
   k.V = cfg.path.airspeed_mps;
-  k.ks = cfg.virtual_vehicle.k_s;
+  const VirtualVehicleConfig& vv = cfg.virtual_vehicle;
+  const std::string& law = vv.law;
+  k.w_progress = law == "clock" ? 0.0 : law == "blend" ? vv.blend : 1.0;
+  k.w_clock = law == "progress" ? 0.0 : law == "blend" ? 1.0 - vv.blend : 1.0;
+  k.w_air = law == "airspeed" ? -1.0 : 0.0;
+  k.ks = vv.k_s;
   k.rmin = cfg.virtual_vehicle.rate_min;
   k.rmax = cfg.virtual_vehicle.rate_max;
   const std::array<double, kObsDim> sc = obs_scales(cfg.obs_scale, ac);
@@ -54,6 +59,9 @@ FlightModel::FlightModel(const EnvConfig& c, const sim::Aircraft& a, std::size_t
   for (int j = 0; j < 14; ++j) k.sig[j] = n.enabled ? sig[j] : 0.0;
   const double dcm[6] = {q.dCX_max, q.dCY_max, q.dCZ_max, q.dCl_max, q.dCm_max, q.dCn_max};
   for (int j = 0; j < 6; ++j) k.dc_max[j] = cfg.delta_c.enabled ? dcm[j] : 0.0;
+  stall = sim::stall_point(ac);
+  departure_steps =
+      static_cast<int64_t>(std::ceil(cfg.termination.departure_hold_s / cfg.dt - 1e-9));
 }
 
 }  // namespace hyperrl::env::flight

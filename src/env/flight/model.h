@@ -21,7 +21,7 @@ struct Consts {
   // actuation (docs/model.md §2)
   double lo[4], hi[4];  // command limits [rad, rad, rad, rev/s]
   double s[4];          // action scales: δ_cmd = δ_ref + a ⊙ s
-  double inv_s[4];      // 1 / s
+  double inv_rate[4];   // rate-penalty units: 1 / s (scaled) or 1 (raw)
   double inv_cmd[4];    // 1 / command saturation (observation scale)
   // reward (docs/model.md §7)
   double k3, k4, eps;                      // barrier weight, rate weight, barrier margin offset
@@ -30,6 +30,8 @@ struct Consts {
   double input_weight;                     // 1: add the barrier and rate terms, 0: tracking only
   // virtual vehicle (docs/model.md §4)
   double dt, V, ks, rmin, rmax;  // step s, nominal airspeed m/s, gain 1/s, rate limits -
+  // dτ/dt = w_progress t̂ᵀv_I / V + w_clock + w_air Ṽ_r / V + k_s e_along / V (docs/model.md §4)
+  double w_progress, w_clock, w_air;
   // observation and noise (docs/model.md §6, §3)
   double inv_obs[kObsDim];  // 1 / scale of each entry
   double sig[14];           // noise σ: ω(3), V, φ, θ, ψ, χ, x, y, z, f(3) (0 with noise off)
@@ -46,9 +48,11 @@ struct FlightModel {
   std::size_t N = 0;                            // rows
   std::size_t P = 0;                            // rows padded to sim::BatchSim::kLanes
   int64_t steps_per_episode = 0;
-  bool train = true;        // cfg.mode == "train"
-  bool sparse = false;      // cfg.reward.mode == "sparse"
-  double path_limit = 0.0;  // path error that terminates an episode, m (∞ outside training)
+  bool train = true;            // cfg.mode == "train"
+  bool sparse = false;          // cfg.reward.mode == "sparse"
+  double path_limit = 0.0;      // path error that terminates an episode, m (∞ outside training)
+  sim::StallPoint stall;        // departure flag: α above stall.alpha, or V_r below stall.V_stall
+  int64_t departure_steps = 0;  // steps α must stay above the stall angle to flag a departure
   Consts k{};
 
   FlightModel(const EnvConfig& cfg, const sim::Aircraft& ac, std::size_t rows,

@@ -16,6 +16,7 @@ struct ObsKernel {
   Consts c;
   const double* X[12];
   const double* va;
+  double* va_meas;
   const double* fb[3];
   float* O[kObsDim];
   uint64_t *s0, *s1, *s2, *s3;
@@ -29,6 +30,7 @@ struct ObsKernel {
   ObsKernel(const FlightModel& m, FlightData& d, const sim::BatchSim& sim)
       : c(m.k),
         va(sim.airspeed),
+        va_meas(d.va_meas),
         s0(d.rng_noise.s[0]),
         s1(d.rng_noise.s[1]),
         s2(d.rng_noise.s[2]),
@@ -82,6 +84,7 @@ struct ObsKernel {
     const double mp = X[sim::kP][i] + c.sig[0] * n0, mq = X[sim::kQ][i] + c.sig[1] * n1,
                  mr = X[sim::kR][i] + c.sig[2] * n2;
     const double mva = va[i] + c.sig[3] * n3;
+    va_meas[i] = mva;
     const double mphi = phi + c.sig[4] * n4, mth = th + c.sig[5] * n5, mpsi = psi + c.sig[6] * n6;
     const double mchi = course[i] + c.sig[7] * n7;
     const double mx = ex + c.sig[8] * n8, my = ey + c.sig[9] * n9, mz = ez + c.sig[10] * n10;

@@ -1,6 +1,7 @@
 // Reference stage (docs/model.md §4 Paths and the virtual vehicle): the virtual vehicle's path
-// time τ_{k+1} = τ_k + Δt clip(1 + k_s e_along / V, r_min, r_max), segment changes, and the
-// closed-form reference point, course and tangent at τ.
+// time τ_{k+1} = τ_k + Δt clip(w_p t̂ᵀv_I / V + w_c + w_a Ṽ_r / V + k_s e_along / V, r_min, r_max)
+// (progress: w = (1, 0, 0); clock: (0, 1, 0); blend: (w, 1 − w, 0); airspeed: (1, 1, −1)), segment
+// changes, and the closed-form reference point, course and tangent at τ.
 #include <cmath>
 
 #include "../vmath.h"
@@ -83,13 +84,23 @@ void load_segment(const FlightModel& m, FlightData& d, std::size_t i, int s) {
   d.meta[i].seg = s;
 }
 
-void advance_reference(const FlightModel& m, FlightData& d, std::size_t b, std::size_t e) {
+void advance_reference(const FlightModel& m, FlightData& d, const sim::BatchSim& sim, std::size_t b,
+                       std::size_t e) {
   const Consts c = m.k;
   double* __restrict tau = d.tau;
   const double* __restrict eal = d.e_along;
+  const double *t0 = d.tangent[0], *t1 = d.tangent[1], *t2 = d.tangent[2];
+  const double *v0 = sim.v_ned[0], *v1 = sim.v_ned[1], *v2 = sim.v_ned[2];
+  const double* vam = d.va_meas;
 #pragma omp simd
-  for (std::size_t i = b; i < e; ++i)
-    tau[i] += c.dt * vm::clip(1.0 + c.ks * eal[i] / c.V, c.rmin, c.rmax);
+  for (std::size_t i = b; i < e; ++i) {
+    // the aircraft's progress along the tangent of the last reference sample (its GNSS velocity)
+    // and the airspeed of the last observation
+    const double along = (t0[i] * v0[i] + t1[i] * v1[i] + t2[i] * v2[i]) / c.V;
+    const double rate =
+        c.w_progress * along + c.w_clock + c.w_air * (vam[i] / c.V) + c.ks * eal[i] / c.V;
+    tau[i] += c.dt * vm::clip(rate, c.rmin, c.rmax);
+  }
   // rows whose τ left their segment move to the segment holding τ (scalar, rare)
   const double* end = d.seg_end;
   for (std::size_t i = b; i < e; ++i) {

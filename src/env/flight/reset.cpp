@@ -60,6 +60,7 @@ void reset_row(const FlightModel& m, FlightData& d, sim::BatchSim& sim, std::siz
   r.step = 0;
   r.cursor = 0;
   r.err = PathErrorStats{};
+  r.diag = EpisodeDiag{};
   r.ret = 0.0;
   // the episode's generator and its sub-streams, drawn in a fixed order
   Rng ep(set.seed, static_cast<uint64_t>(index));

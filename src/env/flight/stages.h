@@ -38,8 +38,10 @@ void start_disturbances(const FlightModel& m, FlightData& d, sim::BatchSim& sim,
 // ---- reference.cpp (docs/model.md §4 Paths and the virtual vehicle) ---------------------------
 /// Copies segment s of row i's path and its trim into the row's reference arrays.
 void load_segment(const FlightModel& m, FlightData& d, std::size_t i, int s);
-/// τ advances at the virtual vehicle's rate; rows whose τ left their segment load the next one.
-void advance_reference(const FlightModel& m, FlightData& d, std::size_t b, std::size_t e);
+/// τ advances at the virtual vehicle's rate (the aircraft's progress along the tangent, the
+/// nominal clock, or a blend); rows whose τ left their segment load the next one.
+void advance_reference(const FlightModel& m, FlightData& d, const sim::BatchSim& sim, std::size_t b,
+                       std::size_t e);
 /// The reference point, course and tangent at τ.
 void sample_reference(const FlightModel& m, FlightData& d, std::size_t b, std::size_t e);
 

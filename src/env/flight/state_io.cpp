@@ -21,8 +21,9 @@ void get(const std::string& s, std::size_t& at, T* p, std::size_t n) {
   std::memcpy(static_cast<void*>(p), s.data() + at, bytes);
   at += bytes;
 }
-// "HYPERNV3": named row arrays in one buffer, the episode's path errors as PathErrorStats
-constexpr uint64_t kStateMagic = 0x48595045524E5633ULL;
+// "HYPERNV4": named row arrays in one buffer, the episode's path errors as PathErrorStats, the
+// episode's flight diagnostics
+constexpr uint64_t kStateMagic = 0x48595045524E5634ULL;
 
 }  // namespace
 

@@ -1,7 +1,9 @@
 // Termination stage (docs/model.md §8 Termination and episode metrics): a row ends on a non-finite
-// state or output, an airspeed out of range, a path error over the limit (training only) or the
-// time limit; its finite steps' path errors give MPE and MaxPE. The failure vector of the next
-// step follows the episode's scenario (docs/model.md §5); ended rows report and reset.
+// state or output, an airspeed out of range, ground contact, a path error over the limit (training
+// only) or the time limit; its finite steps' path errors give MPE and MaxPE, and their flight
+// diagnostics (departure flag, α and V_r extremes, error parts, along-path wind) the episode's. The
+// failure vector of the next step follows the episode's scenario (docs/model.md §5); ended rows
+// report and reset.
 #include <algorithm>
 #include <cmath>
 
@@ -20,9 +22,66 @@ const char* cause_name(int32_t c) {
       return "nonfinite";
     case kAirspeed:
       return "airspeed";
+    case kGround:
+      return "ground";
     default:
       return "running";
   }
+}
+
+/// One finite step of row i into its episode's diagnostics.
+void add_diag(const FlightModel& m, const FlightData& d, const sim::BatchSim& sim, std::size_t i,
+              EpisodeDiag& g) {
+  const double va = sim.airspeed[i], al = sim.alpha[i];
+  g.min_va = std::min(g.min_va, va);
+  g.max_alpha = std::max(g.max_alpha, al);
+  g.alpha_run = al > m.stall.alpha ? g.alpha_run + 1 : 0;
+  if (g.alpha_run >= m.departure_steps || va < m.stall.V_stall) g.departed = 1;
+  // p − p_ref in the reference's axes: tangent t̂, horizontal normal n̂ = (−sin χ, cos χ, 0) and
+  // b̂ = t̂ × n̂ = (sin γ cos χ, sin γ sin χ, cos γ)
+  const double e[3] = {sim.x[sim::kPn][i] - d.p_ref[0][i], sim.x[sim::kPe][i] - d.p_ref[1][i],
+                       sim.x[sim::kPd][i] - d.p_ref[2][i]};
+  const double sc = std::sin(d.chi_ref[i]), cc = std::cos(d.chi_ref[i]);
+  const double sg = d.seg_sin_gamma[i], cg = d.seg_cos_gamma[i];
+  const double along = d.e_along[i];
+  const double cross = -sc * e[0] + cc * e[1];
+  const double vert = sg * cc * e[0] + sg * sc * e[1] + cg * e[2];
+  g.max_along = std::max(g.max_along, std::fabs(along));
+  g.max_cross = std::max(g.max_cross, std::fabs(cross));
+  g.max_vert = std::max(g.max_vert, std::fabs(vert));
+  const double* t[3] = {d.tangent[0], d.tangent[1], d.tangent[2]};
+  double tw = 0.0, tv = 0.0;
+  for (int j = 0; j < 3; ++j) {
+    tw += t[j][i] * sim.wind[j][i];
+    tv += t[j][i] * sim.v_ned[j][i];
+  }
+  g.peak_tail = std::max(g.peak_tail, tw);
+  g.min_dn = std::min(g.min_dn, d.cmd[3][i] - d.ref_cmd[3][i]);
+  const double x = tv - m.k.V;
+  g.sx += x, g.sy += along, g.sxx += x * x, g.sxy += x * along;
+  ++g.n;
+}
+
+void write_diag(const EpisodeDiag& g, EpisodeInfo& info) {
+  info.departed = g.departed;
+  if (g.n == 0) {  // no finite step: nothing to report
+    info.min_airspeed = info.max_alpha = info.max_along = info.max_cross = info.max_vertical =
+        info.peak_tailwind = info.min_throttle = info.along_slope = info.mean_excess =
+            info.mean_along = NAN;
+    return;
+  }
+  info.min_airspeed = g.min_va;
+  info.max_alpha = g.max_alpha;
+  info.max_along = g.max_along;
+  info.max_cross = g.max_cross;
+  info.max_vertical = g.max_vert;
+  info.peak_tailwind = g.peak_tail;
+  info.min_throttle = g.min_dn;
+  const double n = static_cast<double>(g.n);
+  const double vx = g.sxx - g.sx * g.sx / n, cxy = g.sxy - g.sx * g.sy / n;
+  info.along_slope = vx > 0.0 ? cxy / vx : NAN;
+  info.mean_excess = g.sx / n;
+  info.mean_along = g.sy / n;
 }
 
 }  // namespace
@@ -53,6 +112,8 @@ void finish(const FlightModel& m, FlightData& d, sim::BatchSim& sim, std::size_t
       cause = kNonfinite;
     else if (va < tc.airspeed_min_mps || va > tc.airspeed_max_mps)
       cause = kAirspeed;
+    else if (tc.ground && sim.x[sim::kPd][i] >= 0.0)
+      cause = kGround;
     else if (pe > m.path_limit)
       cause = kPathError;
     else if (r.step >= m.steps_per_episode)
@@ -62,6 +123,7 @@ void finish(const FlightModel& m, FlightData& d, sim::BatchSim& sim, std::size_t
       ++r.nonfinite;
     } else {
       r.err.add(pe);
+      add_diag(m, d, sim, i, r.diag);
     }
     r.ret += rew;
     if (out.reward) out.reward[i] = static_cast<float>(rew);
@@ -97,6 +159,7 @@ void finish(const FlightModel& m, FlightData& d, sim::BatchSim& sim, std::size_t
     info.scenario = to_string(r.spec.scenario);
     info.actuator = actuator_name(r.spec.actuator);
     info.lam_bar = r.spec.lam_bar;
+    write_diag(r.diag, info);
     d.has_pending[i] = 1;
     r.cause = cause;
     if (!d.final_snaps.empty()) d.final_snaps[i] = snapshot(m, d, sim, i);
