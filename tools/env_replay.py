@@ -122,6 +122,7 @@ class Replay:
         self.s = np.array([sat[0], sat[1], sat[2], 0.5 * (m["n_max"] - n_lo)])
         # §7: the rate penalty in action units (Δδ / s) or raw (rad, rev/s)
         self.rate_units = np.ones(4) if m["rate_raw"] else self.s
+        self.rate_weights = np.array([m[f"rate_weight_{j}"] for j in range(4)])
         self.cmd_scale = np.array([sat[0], sat[1], sat[2], m["n_max"]])
         self.act_max = [m["dE_max"], m["dA_max"], m["dA_max"], m["dR_max"], m["n_max"]]
         self.errors = {}  # quantity -> max error
@@ -256,7 +257,8 @@ class Replay:
             barrier = sum(math.log(mj + m["margin_eps"]) for mj in mar)
             self.cover["saturated commands"] += int(np.any(mar == 0.0))
             self.cover["clipped actions"] += int(np.any(np.abs(vec32(rec, "a", 4)) > 1.0))
-            rate = float(np.sum(((cmd - vec(prev, "cmd", 4)) / self.rate_units) ** 2))
+            rate = float(np.sum(self.rate_weights
+                                * ((cmd - vec(prev, "cmd", 4)) / self.rate_units) ** 2))
             # §4: the virtual vehicle advances with a weighted sum of the aircraft's progress along
             # the tangent of step k (its inertial velocity after the step, from the state), the
             # nominal clock and the airspeed of the last observation (noise is off: the true one

@@ -90,6 +90,7 @@ env:
     k3: 0.02
     k4: 0.2
     rate_units: scaled        # scaled: Δδ_cmd / s | raw: rad and rev/s
+    rate_weights: [1.0, 1.0, 1.0, 1.0]  # per-channel weights ρ of the rate term (dE, dA, dR, n)
     margin_eps: 1.0e-6
     tight: [0.05, 0.05, 0.05, 0.05, 0.05, 0.05, 1.0, 1.0, 1.0]
     loose: [0.2, 0.2, 0.2, 0.2, 0.2, 0.2, 5.0, 5.0, 5.0]

@@ -164,6 +164,11 @@ void RewardConfig::visit(config::Visitor& v) {
   v.field("k3", k3, non_negative());
   v.field("k4", k4, non_negative());
   v.field("rate_units", rate_units, one_of({"scaled", "raw"}));
+  v.field("rate_weights", rate_weights, [] {
+    config::Rule r = list_size(4);
+    r.lo = 0.0;
+    return r;
+  }());
   v.field("margin_eps", margin_eps, positive());
   v.field("tight", tight, nine);
   v.field("loose", loose, nine);

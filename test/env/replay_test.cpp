@@ -80,6 +80,7 @@ void write_meta(const std::string& dir, const FlightVecEnv& env) {
   kv("w_air", law == "airspeed" ? -1.0 : 0.0);
   kv("n_valid_min", p.n_valid_min);
   kv("rate_raw", c.reward.rate_units == "raw" ? 1.0 : 0.0);
+  for (int j = 0; j < 4; ++j) kv("rate_weight_" + std::to_string(j), c.reward.rate_weights[j]);
   kv("ground", c.termination.ground ? 1.0 : 0.0);
   kv("dE_max", p.dE_max);
   kv("dA_max", p.dA_max);
@@ -285,5 +286,6 @@ TEST_CASE("Golden replay recorder (run by test/env/replay.sh)", "[.env_replay]")
   c.virtual_vehicle.law = "blend";
   c.virtual_vehicle.blend = 0.3;
   c.reward.rate_units = "raw";
+  c.reward.rate_weights = {1.0, 2.0, 0.5, 30.0};
   record(dir + "/sparse", c, EpisodeSet{Protocol::kFlutter, 12, 0, -1}, 6, 330);
 }

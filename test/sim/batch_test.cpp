@@ -103,6 +103,37 @@ TEST_CASE("a batch row equals the scalar model (plain and delayed step)", "[unit
   }
 }
 
+TEST_CASE("with the propeller's braking floor a batch row equals the scalar model", "[unit][sim]") {
+  const Aircraft& ac = simtest::cz150_file();  // the shipped file: floor on
+  REQUIRE(ac.thrust_floor);
+  const double ns[] = {0.0, 10.0, 25.0, 40.0, 60.0, 96.2, 150.0};
+  const std::size_t n = sizeof(ns) / sizeof(ns[0]);
+  BatchSim sim(ac, n, {0.04, false, true});
+  std::vector<StateVector> X(n);
+  std::vector<Command> cmd(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    X[i] = StateVector{};
+    X[i][kU] = 21.0;
+    X[i][kPd] = -100.0;
+    X[i][kN] = ns[i];
+    cmd[i] = Command{0.0, 0.0, 0.0, ns[i]};
+    sim.set_state(i, X[i]);
+    sim.set_command(i, cmd[i]);
+  }
+  sim.step();
+  int floored = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    INFO("n " << ns[i]);
+    AirData air;
+    forces_moments(ac, X[i], Vec3{}, CoeffVector{}, &air);
+    floored += air.thrust == -air.qbar * ac.p.brake_CDA;
+    const StateVector want = rk4_step(ac, X[i], cmd[i], StepInputs{}, 0.04);
+    const StateVector got = sim.state(i);
+    for (int k = 0; k < kStateSize; ++k) CHECK(close(got[k], want[k], 1e-12, 1e-13));
+  }
+  CHECK(floored >= 3);  // n = 0, 10, 25 rev/s at 21 m/s sit on the floor
+}
+
 TEST_CASE("the batch reproduces the report's RK4 trajectory (§5.3, 50 steps)", "[golden][sim]") {
   const auto& v = simtest::vectors().at("B_wind_split_ail_dC");
   const simtest::Csv csv = simtest::read_csv("test/data/sim/cz150_rk4.csv");

@@ -155,7 +155,8 @@ struct RewardConfig {
   double k3 = 0.02;  // barrier weight on Σ log(m + eps), -
   double k4 = 0.2;   // rate penalty on ‖Δδ_cmd / s‖² (scaled) or ‖Δδ_cmd‖² (raw), -
   std::string rate_units = "scaled";  // scaled: Δδ_cmd / s (action units) | raw: rad and rev/s
-  double margin_eps = 1e-6;           // eps inside the barrier log, -
+  std::vector<double> rate_weights = {1.0, 1.0, 1.0, 1.0};  // per channel (dE, dA, dR, n), -
+  double margin_eps = 1e-6;                                 // eps inside the barrier log, -
   // sparse mode: per term 1 inside `tight`, `loose_value` inside `loose`, else 0 (rad/s, rad, m)
   std::vector<double> tight = {0.05, 0.05, 0.05, 0.05, 0.05, 0.05, 1.0, 1.0, 1.0};
   std::vector<double> loose = {0.2, 0.2, 0.2, 0.2, 0.2, 0.2, 5.0, 5.0, 5.0};

@@ -25,7 +25,8 @@ FlightModel::FlightModel(const EnvConfig& c, const sim::Aircraft& a, std::size_t
     k.lo[j] = lim.lo[j];
     k.hi[j] = lim.hi[j];
     k.s[j] = s[j];
-    k.inv_rate[j] = raw ? 1.0 : 1.0 / s[j];
+    // ρ_j (Δδ_j / u_j)² = (Δδ_j · √ρ_j / u_j)²
+    k.inv_rate[j] = std::sqrt(cfg.reward.rate_weights[j]) * (raw ? 1.0 : 1.0 / s[j]);
     k.inv_cmd[j] = 1.0 / lim.hi[j];
   }
   const RewardConfig& r = cfg.reward;

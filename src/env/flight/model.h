@@ -21,7 +21,7 @@ struct Consts {
   // actuation (docs/model.md §2)
   double lo[4], hi[4];  // command limits [rad, rad, rad, rev/s]
   double s[4];          // action scales: δ_cmd = δ_ref + a ⊙ s
-  double inv_rate[4];   // rate-penalty units: 1 / s (scaled) or 1 (raw)
+  double inv_rate[4];   // rate-penalty units: √ρ_j / s (scaled) or √ρ_j (raw)
   double inv_cmd[4];    // 1 / command saturation (observation scale)
   // reward (docs/model.md §7)
   double k3, k4, eps;                      // barrier weight, rate weight, barrier margin offset
