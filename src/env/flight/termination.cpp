@@ -37,12 +37,13 @@ void add_diag(const FlightModel& m, const FlightData& d, const sim::BatchSim& si
   g.max_alpha = std::max(g.max_alpha, al);
   g.alpha_run = al > m.stall.alpha ? g.alpha_run + 1 : 0;
   if (g.alpha_run >= m.departure_steps || va < m.stall.V_stall) g.departed = 1;
-  // p − p_ref in the reference's axes: tangent t̂, horizontal normal n̂ = (−sin χ, cos χ, 0) and
-  // b̂ = t̂ × n̂ = (sin γ cos χ, sin γ sin χ, cos γ)
+  // p − p_ref in the reference's axes: tangent t̂ = (cos γ cos χ, cos γ sin χ, −sin γ), horizontal
+  // normal n̂ = (−sin χ, cos χ, 0) and b̂ = t̂ × n̂ = (sin γ cos χ, sin γ sin χ, cos γ); cos χ and
+  // sin χ come from t̂ (|γ| ≤ 0.21 rad on every primitive, so cos γ ≥ 0.97)
   const double e[3] = {sim.x[sim::kPn][i] - d.p_ref[0][i], sim.x[sim::kPe][i] - d.p_ref[1][i],
                        sim.x[sim::kPd][i] - d.p_ref[2][i]};
-  const double sc = std::sin(d.chi_ref[i]), cc = std::cos(d.chi_ref[i]);
   const double sg = d.seg_sin_gamma[i], cg = d.seg_cos_gamma[i];
+  const double cc = d.tangent[0][i] / cg, sc = d.tangent[1][i] / cg;
   const double along = d.e_along[i];
   const double cross = -sc * e[0] + cc * e[1];
   const double vert = sg * cc * e[0] + sg * sc * e[1] + cg * e[2];
