@@ -108,6 +108,13 @@ void VirtualVehicleConfig::visit(config::Visitor& v) {
   v.field("rate_max", rate_max, range(1, 10));
 }
 
+VirtualVehicleConfig::Weights VirtualVehicleConfig::weights() const {
+  if (law == "clock") return {0.0, 1.0, 0.0};
+  if (law == "blend") return {blend, 1.0 - blend, 0.0};
+  if (law == "airspeed") return {1.0, 1.0, -1.0};
+  return {1.0, 0.0, 0.0};  // progress
+}
+
 void FlutterConfig::visit(config::Visitor& v) {
   v.field("duration_min_s", duration_min_s, positive());
   v.field("duration_max_s", duration_max_s, positive());

@@ -72,12 +72,12 @@ void write_meta(const std::string& dir, const FlightVecEnv& env) {
   kv("k_s", c.virtual_vehicle.k_s);
   kv("rate_min", c.virtual_vehicle.rate_min);
   kv("rate_max", c.virtual_vehicle.rate_max);
-  // the laws of docs/model.md §4 as weights of (t̂ᵀv_I / V, 1, Ṽ_r / V)
-  const std::string& law = c.virtual_vehicle.law;
-  const double w = c.virtual_vehicle.blend;
-  kv("w_progress", law == "clock" ? 0.0 : law == "blend" ? w : 1.0);
-  kv("w_clock", law == "progress" ? 0.0 : law == "blend" ? 1.0 - w : 1.0);
-  kv("w_air", law == "airspeed" ? -1.0 : 0.0);
+  // the law of docs/model.md §4 as weights of (t̂ᵀv_I / V, 1, Ṽ_r / V); the tailwind test of
+  // flight_env_test.cpp checks each law against its closed-form lag
+  const VirtualVehicleConfig::Weights w = c.virtual_vehicle.weights();
+  kv("w_progress", w.progress);
+  kv("w_clock", w.clock);
+  kv("w_air", w.air);
   kv("n_valid_min", p.n_valid_min);
   kv("rate_raw", c.reward.rate_units == "raw" ? 1.0 : 0.0);
   for (int j = 0; j < 4; ++j) kv("rate_weight_" + std::to_string(j), c.reward.rate_weights[j]);

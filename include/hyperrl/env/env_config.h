@@ -101,6 +101,13 @@ struct VirtualVehicleConfig {
   double rate_min = 0.0;      // lower clip of dτ/dt, -
   double rate_max = 2.0;      // upper clip of dτ/dt, -
 
+  /// The law as the weights of (t̂ᵀv_I / V_nom, 1, Ṽ_r / V_nom) in dτ/dt (the only place a law
+  /// name becomes numbers).
+  struct Weights {
+    double progress, clock, air;
+  };
+  Weights weights() const;
+
   void visit(config::Visitor& v);
 };
 

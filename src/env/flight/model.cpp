@@ -44,10 +44,10 @@ FlightModel::FlightModel(const EnvConfig& c, const sim::Aircraft& a, std::size_t
   k.dt = cfg.dt;
   k.V = cfg.path.airspeed_mps;
   const VirtualVehicleConfig& vv = cfg.virtual_vehicle;
-  const std::string& law = vv.law;
-  k.w_progress = law == "clock" ? 0.0 : law == "blend" ? vv.blend : 1.0;
-  k.w_clock = law == "progress" ? 0.0 : law == "blend" ? 1.0 - vv.blend : 1.0;
-  k.w_air = law == "airspeed" ? -1.0 : 0.0;
+  const VirtualVehicleConfig::Weights w = vv.weights();
+  k.w_progress = w.progress;
+  k.w_clock = w.clock;
+  k.w_air = w.air;
   k.ks = vv.k_s;
   k.rmin = cfg.virtual_vehicle.rate_min;
   k.rmax = cfg.virtual_vehicle.rate_max;
