@@ -1,5 +1,6 @@
 // `hyperrl report RUN... --eval DIR --out DIR`: Table I over seeds, the seed spread, Tables II–IV
-// and Lipschitz bounds (Markdown + CSV).
+// and Lipschitz bounds, and the study's statistics: Table I with bootstrap intervals, paired
+// differences and a verdict per claim of the paper (Markdown + CSV; docs/statistics.md).
 #include "hyperrl/eval/report.h"
 
 #include <filesystem>
@@ -18,6 +19,7 @@ void add_report_command(CLI::App& app) {
     std::vector<std::string> runs;
     std::vector<std::string> evals;
     std::string out = "report";
+    eval::BootstrapOptions bootstrap;
   };
   auto o = std::make_shared<Opts>();
   auto* sub = app.add_subcommand(
@@ -25,6 +27,13 @@ void add_report_command(CLI::App& app) {
   sub->add_option("runs", o->runs, "run directories (or weights files)")->required();
   sub->add_option("--eval", o->evals, "directories written by `hyperrl eval` (their episodes.csv)");
   sub->add_option("--out", o->out, "output directory")->capture_default_str();
+  sub->add_option("--resamples", o->bootstrap.resamples,
+                  "bootstrap resamples per interval (seeds and episodes, docs/statistics.md)")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 1000000));
+  sub->add_option("--level", o->bootstrap.level, "confidence level of the intervals")
+      ->capture_default_str()
+      ->check(CLI::Range(0.5, 0.999));
   on_run(sub, [o] {
     namespace fs = std::filesystem;
     std::vector<eval::RunFacts> runs;
@@ -39,7 +48,7 @@ void add_report_command(CLI::App& app) {
       auto recs = eval::parse_episodes_csv(ss.str(), csv.string());
       records.insert(records.end(), recs.begin(), recs.end());
     }
-    const eval::Report rep = eval::make_report(runs, records);
+    const eval::Report rep = eval::make_report(runs, records, o->bootstrap);
     for (const auto& w : rep.warnings) std::cerr << "report: warning: " << w << "\n";
     const fs::path out(o->out);
     fs::create_directories(out);
@@ -56,7 +65,15 @@ void add_report_command(CLI::App& app) {
         {"table4.md", &rep.table4_md},
         {"table4.csv", &rep.table4_csv},
         {"lipschitz.md", &rep.lipschitz_md},
-        {"lipschitz.csv", &rep.lipschitz_csv}};
+        {"lipschitz.csv", &rep.lipschitz_csv},
+        {"intervals.md", &rep.study.intervals_md},
+        {"intervals.csv", &rep.study.intervals_csv},
+        {"paired.md", &rep.study.paired_md},
+        {"paired.csv", &rep.study.paired_csv},
+        {"failure_vs_nominal.md", &rep.study.failure_md},
+        {"failure_vs_nominal.csv", &rep.study.failure_csv},
+        {"claims.md", &rep.study.claims_md},
+        {"claims.csv", &rep.study.claims_csv}};
     for (const auto& [name, text] : files) write_file_atomic((out / name).string(), *text);
     if (!records.empty())
       std::cout << "## Table I over seeds (mean; WC the worst of all seeds)\n\n"
@@ -67,6 +84,10 @@ void add_report_command(CLI::App& app) {
               << rep.table3_md << "\n## Table IV: complexity\n\n"
               << rep.table4_md << "\n## Lipschitz bounds\n\n"
               << rep.lipschitz_md;
+    if (!records.empty())
+      std::cout << "\n## The paper's claims (" << static_cast<int>(o->bootstrap.level * 100 + 0.5)
+                << " % bootstrap intervals over seeds and episodes; intervals.md, paired.md)\n\n"
+                << rep.study.claims_md;
     return 0;
   });
 }

@@ -175,7 +175,8 @@ RunFacts run_facts(const std::string& run_dir) {
   return f;
 }
 
-Report make_report(const std::vector<RunFacts>& runs, const std::vector<EpisodeRecord>& records) {
+Report make_report(const std::vector<RunFacts>& runs, const std::vector<EpisodeRecord>& records,
+                   const BootstrapOptions& bootstrap) {
   Report rep;
   // The given runs' episodes (an eval directory may hold more). Pooling needs every seed of a
   // variant on the same set: a run listed twice, or seeds with different episode counts, is an
@@ -211,6 +212,10 @@ Report make_report(const std::vector<RunFacts>& runs, const std::vector<EpisodeR
   rep.seeds_md = seed_spread_markdown(mine);
   rep.seeds_csv = seed_spread_csv(mine);
   rep.fig2_csv = deflection_csv(maxpe_by_deflection(pool_seeds(mine)));
+  std::map<std::string, double> lipschitz;
+  for (const auto& f : runs) lipschitz[f.label] = f.lipschitz_worst;
+  rep.study = study_tables(mine, lipschitz, bootstrap);
+  for (const auto& w : rep.study.warnings) rep.warnings.push_back(w);
   const auto variants = variant_order(runs);
   const auto cells = rudder_cells(runs, records);
 

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "hyperrl/eval/metrics.h"
+#include "hyperrl/eval/study.h"
 
 namespace hyperrl::eval {
 
@@ -41,8 +42,10 @@ struct Report {
   std::string table3_md, table3_csv;  // LoRA ranks under rudder failures, with Lipschitz bounds
   std::string table4_md, table4_csv;  // parameters, actor FLOPs, training time per iteration
   std::string lipschitz_md, lipschitz_csv;
+  StudyTables study;                  // intervals, paired differences, claim verdicts (study.h)
   std::vector<std::string> warnings;  // e.g. a run without episodes in the eval outputs
 };
-Report make_report(const std::vector<RunFacts>& runs, const std::vector<EpisodeRecord>& records);
+Report make_report(const std::vector<RunFacts>& runs, const std::vector<EpisodeRecord>& records,
+                   const BootstrapOptions& bootstrap = {});
 
 }  // namespace hyperrl::eval
