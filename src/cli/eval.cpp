@@ -12,6 +12,7 @@
 #include "hyperrl/core/error.h"
 #include "hyperrl/core/fs.h"
 #include "hyperrl/env/env_config.h"
+#include "hyperrl/env/observation.h"
 #include "hyperrl/eval/metrics.h"
 #include "hyperrl/eval/protocol.h"
 
@@ -39,6 +40,8 @@ void add_eval_command(CLI::App& app) {
     int rows = 1000;
     int threads = 2;
     bool traces = true;
+    std::string lambda = "observed";
+    bool sensitivity = false;
   };
   auto o = std::make_shared<Opts>();
   auto* sub =
@@ -57,6 +60,13 @@ void add_eval_command(CLI::App& app) {
   sub->add_option("--rows", o->rows, "episodes flown at once")->capture_default_str();
   sub->add_option("--threads", o->threads, "environment worker threads")->capture_default_str();
   sub->add_flag("!--no-traces", o->traces, "skip the worst-case episode traces");
+  sub->add_option("--lambda", o->lambda,
+                  "what the policies see of the failure: observed (the true λ) | nominal (λ = 0 "
+                  "while the failure acts; `hyperrl report --eval-nominal-lambda` compares)")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"observed", "nominal"}));
+  sub->add_flag("--lambda-sensitivity", o->sensitivity,
+                "also measure the mean ‖∂a/∂λ‖ on the states flown (sensitivity.csv; 13x slower)");
   on_run(sub, [o] {
     env::EnvConfig cfg;
     if (!o->env_file.empty()) {
@@ -70,13 +80,21 @@ void add_eval_command(CLI::App& app) {
     if (o->seed >= 0) cfg.eval_seed = o->seed;  // --seed picks other episode sets
 
     std::vector<std::unique_ptr<eval::Policy>> policies;
-    for (const auto& p : o->policies) policies.push_back(eval::load_policy(p));
+    for (const auto& p : o->policies) {
+      auto pol = eval::load_policy(p);
+      if (o->lambda == "nominal") pol = eval::with_nominal_lambda(std::move(pol));
+      policies.push_back(std::move(pol));
+    }
 
     namespace fs = std::filesystem;
     const fs::path out(o->out);
     fs::create_directories(out / "traces");
     const bool tty = isatty(fileno(stderr));
     std::vector<eval::EpisodeRecord> all;
+    std::ostringstream sens;
+    sens << "policy,protocol,lambda,states,mean_norm";
+    for (int j = 0; j < env::kLamDim; ++j) sens << ",mean_abs_lam" << j;
+    sens << "\n";
     for (auto& pol : policies) {
       for (env::Protocol proto : protocols) {
         eval::ProtocolOptions po;
@@ -89,7 +107,22 @@ void add_eval_command(CLI::App& app) {
             std::fprintf(stderr, "\r[eval] %-28s %6lld/%lld episodes", name.c_str(),
                          static_cast<long long>(done), static_cast<long long>(total));
         };
-        auto recs = eval::run_protocol(*pol, cfg, po, progress);
+        std::vector<eval::EpisodeRecord> recs;
+        if (o->sensitivity) {
+          eval::LambdaSensitivity probe(*pol);
+          recs = eval::run_protocol(probe, cfg, po, progress);
+          char b[64];
+          std::snprintf(b, sizeof b, "%.6g", probe.mean_norm());
+          sens << pol->label() << ',' << env::to_string(proto) << ',' << o->lambda << ','
+               << probe.states() << ',' << b;
+          for (double c : probe.mean_component()) {
+            std::snprintf(b, sizeof b, "%.6g", c);
+            sens << ',' << b;
+          }
+          sens << "\n";
+        } else {
+          recs = eval::run_protocol(*pol, cfg, po, progress);
+        }
         if (tty) std::fprintf(stderr, "\n");
         std::fprintf(stderr, "[eval] %s: %lld episodes done\n", name.c_str(),
                      static_cast<long long>(recs.size()));
@@ -111,6 +144,7 @@ void add_eval_command(CLI::App& app) {
     write_file_atomic((out / "table1.csv").string(), eval::table1_csv(summary));
     write_file_atomic((out / "maxpe_by_deflection.csv").string(),
                       eval::deflection_csv(eval::maxpe_by_deflection(all)));
+    if (o->sensitivity) write_file_atomic((out / "sensitivity.csv").string(), sens.str());
     std::cout << eval::table1_markdown(summary);
     std::cerr << "[eval] wrote " << out.string() << "/{episodes.csv,table1.md,table1.csv,"
               << "maxpe_by_deflection.csv,traces/}\n";

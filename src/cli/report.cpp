@@ -18,6 +18,7 @@ void add_report_command(CLI::App& app) {
   struct Opts {
     std::vector<std::string> runs;
     std::vector<std::string> evals;
+    std::vector<std::string> evals_nominal_lambda;
     std::string out = "report";
     eval::BootstrapOptions bootstrap;
   };
@@ -26,6 +27,8 @@ void add_report_command(CLI::App& app) {
       "report", "Table I over seeds, Tables II–IV and Lipschitz bounds from runs and eval outputs");
   sub->add_option("runs", o->runs, "run directories (or weights files)")->required();
   sub->add_option("--eval", o->evals, "directories written by `hyperrl eval` (their episodes.csv)");
+  sub->add_option("--eval-nominal-lambda", o->evals_nominal_lambda,
+                  "directories written by `hyperrl eval --lambda nominal` (conditioning.md)");
   sub->add_option("--out", o->out, "output directory")->capture_default_str();
   sub->add_option("--resamples", o->bootstrap.resamples,
                   "bootstrap resamples per interval (seeds and episodes, docs/statistics.md)")
@@ -38,17 +41,23 @@ void add_report_command(CLI::App& app) {
     namespace fs = std::filesystem;
     std::vector<eval::RunFacts> runs;
     for (const auto& r : o->runs) runs.push_back(eval::run_facts(r));
-    std::vector<eval::EpisodeRecord> records;
-    for (const auto& e : o->evals) {
-      const fs::path csv = fs::path(e) / "episodes.csv";
-      std::ifstream in(csv);
-      if (!in) throw Error("report: cannot read '" + csv.string() + "' (run `hyperrl eval` first)");
-      std::stringstream ss;
-      ss << in.rdbuf();
-      auto recs = eval::parse_episodes_csv(ss.str(), csv.string());
-      records.insert(records.end(), recs.begin(), recs.end());
-    }
-    const eval::Report rep = eval::make_report(runs, records, o->bootstrap);
+    const auto read = [](const std::vector<std::string>& dirs) {
+      std::vector<eval::EpisodeRecord> records;
+      for (const auto& e : dirs) {
+        const fs::path csv = fs::path(e) / "episodes.csv";
+        std::ifstream in(csv);
+        if (!in)
+          throw Error("report: cannot read '" + csv.string() + "' (run `hyperrl eval` first)");
+        std::stringstream ss;
+        ss << in.rdbuf();
+        auto recs = eval::parse_episodes_csv(ss.str(), csv.string());
+        records.insert(records.end(), recs.begin(), recs.end());
+      }
+      return records;
+    };
+    const std::vector<eval::EpisodeRecord> records = read(o->evals);
+    const eval::Report rep =
+        eval::make_report(runs, records, o->bootstrap, read(o->evals_nominal_lambda));
     for (const auto& w : rep.warnings) std::cerr << "report: warning: " << w << "\n";
     const fs::path out(o->out);
     fs::create_directories(out);
@@ -73,7 +82,9 @@ void add_report_command(CLI::App& app) {
         {"failure_vs_nominal.md", &rep.study.failure_md},
         {"failure_vs_nominal.csv", &rep.study.failure_csv},
         {"claims.md", &rep.study.claims_md},
-        {"claims.csv", &rep.study.claims_csv}};
+        {"claims.csv", &rep.study.claims_csv},
+        {"conditioning.md", &rep.study.conditioning_md},
+        {"conditioning.csv", &rep.study.conditioning_csv}};
     for (const auto& [name, text] : files) write_file_atomic((out / name).string(), *text);
     if (!records.empty())
       std::cout << "## Table I over seeds (mean; WC the worst of all seeds)\n\n"

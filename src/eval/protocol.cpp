@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <sstream>
 
 #include "hyperrl/core/error.h"
@@ -104,6 +105,80 @@ std::unique_ptr<Policy> trim_policy() {
   auto p = std::make_unique<TrimPolicy>();
   p->set_label("trim");
   return p;
+}
+
+namespace {
+class NominalLambdaPolicy final : public Policy {
+ public:
+  explicit NominalLambdaPolicy(std::unique_ptr<Policy> inner) : inner_(std::move(inner)) {
+    set_label(inner_->label());
+  }
+  void act(const float* obs, const float*, int n, float* actions) override {
+    zeros_.assign(static_cast<std::size_t>(n) * env::kLamDim, 0.0f);
+    inner_->act(obs, zeros_.data(), n, actions);
+  }
+
+ private:
+  std::unique_ptr<Policy> inner_;
+  std::vector<float> zeros_;
+};
+}  // namespace
+
+std::unique_ptr<Policy> with_nominal_lambda(std::unique_ptr<Policy> inner) {
+  return std::make_unique<NominalLambdaPolicy>(std::move(inner));
+}
+
+LambdaSensitivity::LambdaSensitivity(Policy& inner, float h)
+    : inner_(inner), h_(h), comp_sum_(env::kLamDim, 0.0) {
+  if (!(h > 0.0f)) throw Error("LambdaSensitivity: the difference step must be > 0");
+  set_label(inner.label());
+}
+
+void LambdaSensitivity::act(const float* obs, const float* lam, int n, float* actions) {
+  inner_.act(obs, lam, n, actions);
+  const std::size_t nl = static_cast<std::size_t>(n) * env::kLamDim;
+  const std::size_t na = static_cast<std::size_t>(n) * env::kActDim;
+  lam_.assign(lam, lam + nl);
+  plus_.resize(na);
+  minus_.resize(na);
+  std::vector<double> norm2(static_cast<std::size_t>(n), 0.0);
+  for (int j = 0; j < env::kLamDim; ++j) {
+    for (int i = 0; i < n; ++i) lam_[static_cast<std::size_t>(i) * env::kLamDim + j] += h_;
+    inner_.act(obs, lam_.data(), n, plus_.data());
+    for (int i = 0; i < n; ++i) lam_[static_cast<std::size_t>(i) * env::kLamDim + j] -= 2 * h_;
+    inner_.act(obs, lam_.data(), n, minus_.data());
+    for (int i = 0; i < n; ++i)
+      lam_[static_cast<std::size_t>(i) * env::kLamDim + j] =
+          lam[static_cast<std::size_t>(i) * env::kLamDim + j];
+    for (int i = 0; i < n; ++i)
+      for (int a = 0; a < env::kActDim; ++a) {
+        const std::size_t k = static_cast<std::size_t>(i) * env::kActDim + a;
+        const double d = (static_cast<double>(plus_[k]) - minus_[k]) / (2.0 * h_);
+        norm2[static_cast<std::size_t>(i)] += d * d;
+        comp_sum_[static_cast<std::size_t>(j)] += std::fabs(d);
+      }
+  }
+  for (double x : norm2) norm_sum_ += std::sqrt(x);
+  states_ += n;
+}
+
+double LambdaSensitivity::mean_norm() const {
+  return states_ ? norm_sum_ / static_cast<double>(states_)
+                 : std::numeric_limits<double>::quiet_NaN();
+}
+
+std::vector<double> LambdaSensitivity::mean_component() const {
+  std::vector<double> out(comp_sum_.size(), std::numeric_limits<double>::quiet_NaN());
+  if (states_)
+    for (std::size_t j = 0; j < out.size(); ++j)
+      out[j] = comp_sum_[j] / static_cast<double>(states_);
+  return out;
+}
+
+void LambdaSensitivity::reset() {
+  states_ = 0;
+  norm_sum_ = 0.0;
+  std::fill(comp_sum_.begin(), comp_sum_.end(), 0.0);
 }
 
 namespace {

@@ -176,7 +176,8 @@ RunFacts run_facts(const std::string& run_dir) {
 }
 
 Report make_report(const std::vector<RunFacts>& runs, const std::vector<EpisodeRecord>& records,
-                   const BootstrapOptions& bootstrap) {
+                   const BootstrapOptions& bootstrap,
+                   const std::vector<EpisodeRecord>& nominal_lambda) {
   Report rep;
   // The given runs' episodes (an eval directory may hold more). Pooling needs every seed of a
   // variant on the same set: a run listed twice, or seeds with different episode counts, is an
@@ -214,7 +215,10 @@ Report make_report(const std::vector<RunFacts>& runs, const std::vector<EpisodeR
   rep.fig2_csv = deflection_csv(maxpe_by_deflection(pool_seeds(mine)));
   std::map<std::string, double> lipschitz;
   for (const auto& f : runs) lipschitz[f.label] = f.lipschitz_worst;
-  rep.study = study_tables(mine, lipschitz, bootstrap);
+  std::vector<EpisodeRecord> mine_nominal_lambda;
+  for (const auto& r : nominal_lambda)
+    if (labels.count(r.policy)) mine_nominal_lambda.push_back(r);
+  rep.study = study_tables(mine, lipschitz, bootstrap, mine_nominal_lambda);
   for (const auto& w : rep.study.warnings) rep.warnings.push_back(w);
   const auto variants = variant_order(runs);
   const auto cells = rudder_cells(runs, records);

@@ -158,7 +158,8 @@ std::vector<Claim> paper_claims(const Index& ix) {
 
 StudyTables study_tables(const std::vector<EpisodeRecord>& records,
                          const std::map<std::string, double>& lipschitz_worst,
-                         const BootstrapOptions& o) {
+                         const BootstrapOptions& o,
+                         const std::vector<EpisodeRecord>& nominal_lambda) {
   StudyTables t;
   const Index ix = index_records(records);
   const double nan = kNaN;
@@ -269,6 +270,46 @@ StudyTables study_tables(const std::vector<EpisodeRecord>& records,
       }
   t.failure_md = fm.str();
   t.failure_csv = fc.str();
+
+  // --- does conditioning matter: λ replaced by the nominal vector, same runs and episodes ---
+  if (!nominal_lambda.empty()) {
+    const Index nx = index_records(nominal_lambda);
+    std::ostringstream km, kc;
+    km << "| policy | protocol | actuator | seeds × episodes | mean MaxPE, true λ | mean MaxPE, "
+          "λ = 0 | Δ (λ = 0 − true λ) |\n|---|---|---|---|---:|---:|---:|\n";
+    kc << "policy,protocol,actuator,seeds,episodes,maxpe_true,maxpe_nominal_lambda,d_maxpe,"
+          "d_maxpe_lo,d_maxpe_hi\n";
+    for (const auto& v : ix.variants) {
+      if (!nx.runs.count(v)) continue;
+      if (nx.runs.at(v) != ix.runs.at(v)) {
+        t.warnings.push_back("conditioning: " + v +
+                             " has other runs in the --lambda nominal evaluation; left out");
+        continue;
+      }
+      for (const char* p : {"static", "flutter"})
+        for (const auto& a : actuator_groups(ix, p)) {
+          const auto eps = select(ix, v, p, a, nan);
+          if (eps.empty()) continue;
+          const Episodes* ref = episodes_in(ix, ix.runs.at(v).front(), p);
+          std::string why;
+          const Grid g1 = grid(ix, v, p, eps, Field::maxpe, ref, &why);
+          const Grid g0 = grid(nx, v, p, eps, Field::maxpe, ref, &why);
+          if (g1.empty() || g0.empty()) {
+            t.warnings.push_back("conditioning: " + v + " " + p + " " + a + " left out: " + why);
+            continue;
+          }
+          const Estimate d = bootstrap_difference(g0, g1, Statistic{}, true, o);
+          std::vector<double> c1 = g1.v, c0 = g0.v;
+          const double m1 = Statistic{}(c1), m0 = Statistic{}(c0);
+          km << "| " << v << " | " << p << " | " << a << " | " << g1.seeds << " × " << g1.episodes
+             << " | " << fmt(m1) << " | " << fmt(m0) << " | " << format_estimate(d) << " |\n";
+          kc << v << ',' << p << ',' << a << ',' << g1.seeds << ',' << g1.episodes << ',' << num(m1)
+             << ',' << num(m0) << ',' << csv3(d) << "\n";
+        }
+    }
+    t.conditioning_md = km.str();
+    t.conditioning_csv = kc.str();
+  }
 
   // --- the paper's claims ---
   std::ostringstream cm, cc;

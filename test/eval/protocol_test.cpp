@@ -146,3 +146,88 @@ TEST_CASE("eval: the validation set shares no episode with any reported set", "[
     CHECK(shared == 0);
   }
 }
+
+namespace {
+// a = W λ: its Jacobian ∂a/∂λ is W everywhere; it also records the largest |λ| it was shown.
+class LinearLambdaPolicy final : public eval::Policy {
+ public:
+  float W[4][6];
+  float max_abs_lam = 0.0f;
+  LinearLambdaPolicy() {
+    for (int i = 0; i < 4; ++i)
+      for (int j = 0; j < 6; ++j) W[i][j] = 0.01f * static_cast<float>((i + 1) * (j - 2));
+  }
+  void act(const float*, const float* lam, int n, float* a) override {
+    for (int r = 0; r < n; ++r)
+      for (int i = 0; i < 4; ++i) {
+        float s = 0.0f;
+        for (int j = 0; j < 6; ++j) {
+          s += W[i][j] * lam[r * 6 + j];
+          max_abs_lam = std::max(max_abs_lam, std::fabs(lam[r * 6 + j]));
+        }
+        a[r * 4 + i] = s;
+      }
+  }
+};
+}  // namespace
+
+TEST_CASE("eval: a policy shown the nominal λ sees zeros while the failure acts", "[eval]") {
+  const env::EnvConfig cfg = short_config();
+  eval::ProtocolOptions o;
+  o.episodes = cfg.eval_set(env::Protocol::kStatic, 8);
+  o.rows = 8;
+  o.threads = 1;
+  LinearLambdaPolicy seen;
+  const auto with_lam = eval::run_protocol(seen, cfg, o);
+  CHECK(seen.max_abs_lam > 0.1f);  // static failures show a non-zero λ
+
+  auto inner = std::make_unique<LinearLambdaPolicy>();
+  LinearLambdaPolicy* raw = inner.get();
+  inner->set_label("lin");
+  auto blind = eval::with_nominal_lambda(std::move(inner));
+  CHECK(blind->label() == "lin");
+  const auto without = eval::run_protocol(*blind, cfg, o);
+  CHECK(raw->max_abs_lam == 0.0f);
+  // the same failures were applied (the same episodes), flown differently
+  bool differ = false;
+  for (std::size_t i = 0; i < with_lam.size(); ++i) {
+    CHECK(with_lam[i].actuator == without[i].actuator);
+    CHECK(with_lam[i].lam_bar == without[i].lam_bar);
+    differ |= with_lam[i].maxpe != without[i].maxpe;
+  }
+  CHECK(differ);
+  // and the trim policy, which ignores λ, flies identically either way
+  auto trim_blind = eval::with_nominal_lambda(eval::trim_policy());
+  auto trim = eval::trim_policy();
+  const auto t1 = eval::run_protocol(*trim, cfg, o), t0 = eval::run_protocol(*trim_blind, cfg, o);
+  for (std::size_t i = 0; i < t1.size(); ++i) CHECK(t1[i].maxpe == t0[i].maxpe);
+}
+
+TEST_CASE("eval: the λ sensitivity of a linear policy is its matrix", "[eval]") {
+  const env::EnvConfig cfg = short_config();
+  eval::ProtocolOptions o;
+  o.episodes = cfg.eval_set(env::Protocol::kFlutter, 4);
+  o.rows = 4;
+  o.threads = 1;
+  LinearLambdaPolicy lin;
+  eval::LambdaSensitivity probe(lin);
+  const auto recs = eval::run_protocol(probe, cfg, o);
+  CHECK(recs.size() == 4);
+  CHECK(probe.states() >= 4 * 100);
+  double fro = 0.0;
+  for (auto& row : lin.W)
+    for (float w : row) fro += static_cast<double>(w) * w;
+  CHECK(probe.mean_norm() == Approx(std::sqrt(fro)).epsilon(1e-3));
+  const auto comp = probe.mean_component();
+  for (int j = 0; j < 6; ++j) {
+    double s = 0.0;
+    for (int i = 0; i < 4; ++i) s += std::fabs(lin.W[i][j]);
+    CHECK(comp[static_cast<std::size_t>(j)] == Approx(s).epsilon(1e-3).margin(1e-6));
+  }
+  // the trim policy does not use λ at all
+  auto trim = eval::trim_policy();
+  eval::LambdaSensitivity zero(*trim);
+  eval::run_protocol(zero, cfg, o);
+  CHECK(zero.mean_norm() == 0.0);
+  CHECK_THROWS(eval::LambdaSensitivity(lin, 0.0f));
+}

@@ -38,6 +38,32 @@ std::string policy_label(const std::string& path);
 /// The zero-action policy (the trim command): a baseline and a test double.
 std::unique_ptr<Policy> trim_policy();
 
+/// `inner` shown λ = 0 (the nominal vector: no failure) whatever failure the episode applies. The
+/// change of the error against the same policy with the true λ measures how much the policy uses
+/// its conditioning (docs/statistics.md). Keeps the inner label.
+std::unique_ptr<Policy> with_nominal_lambda(std::unique_ptr<Policy> inner);
+
+/// `inner`, also measuring the Jacobian ∂a/∂λ by central differences (step h) on every state it
+/// is asked about: its mean Frobenius norm, and the mean |∂a/∂λ_j| summed over the actions per λ
+/// component. 12 more forwards per call.
+class LambdaSensitivity final : public Policy {
+ public:
+  explicit LambdaSensitivity(Policy& inner, float h = 1e-2f);
+  void act(const float* obs, const float* lam, int n, float* actions) override;
+  int64_t states() const { return states_; }
+  double mean_norm() const;  // mean ‖∂a/∂λ‖_F over the states (NaN if none)
+  std::vector<double> mean_component() const;  // per λ component j: mean Σ_i |∂a_i/∂λ_j|
+  void reset();
+
+ private:
+  Policy& inner_;
+  float h_;
+  int64_t states_ = 0;
+  double norm_sum_ = 0.0;
+  std::vector<double> comp_sum_;
+  std::vector<float> lam_, plus_, minus_;
+};
+
 /// One protocol run.
 struct ProtocolOptions {
   /// The fixed set to fly (build it with env::EnvConfig::eval_set); must be bounded and not train.

@@ -45,7 +45,10 @@ struct Report {
   StudyTables study;                  // intervals, paired differences, claim verdicts (study.h)
   std::vector<std::string> warnings;  // e.g. a run without episodes in the eval outputs
 };
+/// `nominal_lambda`: the same runs' episodes flown with λ replaced by the nominal vector (`hyperrl
+/// eval --lambda nominal`), for the conditioning table; may be empty.
 Report make_report(const std::vector<RunFacts>& runs, const std::vector<EpisodeRecord>& records,
-                   const BootstrapOptions& bootstrap = {});
+                   const BootstrapOptions& bootstrap = {},
+                   const std::vector<EpisodeRecord>& nominal_lambda = {});
 
 }  // namespace hyperrl::eval
