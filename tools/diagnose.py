@@ -22,6 +22,12 @@ Usage: tools/diagnose.py --training RUN_DIR [RUN_DIR ...]
 prints each training run's termination rate (the share of training episodes that ended before the
 time limit: 25 m path error, airspeed, ground or a non-finite state) over the last 10 % of its
 iterations, and its final rollout return, from progress.csv.
+
+Usage: tools/diagnose.py --discounted GAMMAS LABEL=TRACE,TRACE,... [LABEL=...]
+from per-step traces of `hyperrl fly --trace` (eval mode: no 25 m stop), cuts each episode where
+training would have ended it (path error > 25 m, or the trace's end) and prints, per label and
+discount γ in the comma-separated GAMMAS, the mean discounted return from t = 0 over its traces
+and the mean length: what PPO's objective sees of a policy whose episodes end early.
 """
 import argparse
 import csv
@@ -86,9 +92,36 @@ def training(dirs):
               f"| {f(sum(rw) / len(rw) if rw else math.nan, 1)} |")
 
 
+def discounted(gammas, specs):
+    gs = [float(g) for g in gammas.split(",")]
+    print("| policy | traces | mean length in training (steps) | "
+          + " | ".join(f"discounted return, γ = {g}" for g in gs) + " |")
+    print("|---|---:|---:|" + "---:|" * len(gs))
+    for spec in specs:
+        label, _, files = spec.partition("=")
+        if not files:
+            raise SystemExit(f"diagnose: expected LABEL=TRACE,..., got '{spec}'")
+        lengths, rets = [], [[] for _ in gs]
+        for path in files.split(","):
+            with open(path) as fh:
+                rows = list(csv.DictReader(fh))
+            rew = [float(r["reward"]) for r in rows]
+            pe = [float(r["path_error"]) for r in rows]
+            end = next((i + 1 for i, e in enumerate(pe) if e > 25.0), len(rew))
+            lengths.append(end)
+            for j, g in enumerate(gs):
+                rets[j].append(sum(r * g ** t for t, r in enumerate(rew[:end])))
+        n = len(lengths)
+        print(f"| {label} | {n} | {sum(lengths) / n:.0f} | "
+              + " | ".join(f"{sum(x) / n:.1f}" for x in rets) + " |")
+
+
 def main():
     if len(sys.argv) > 1 and sys.argv[1] == "--training":
         training(sys.argv[2:])
+        return
+    if len(sys.argv) > 3 and sys.argv[1] == "--discounted":
+        discounted(sys.argv[2], sys.argv[3:])
         return
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("csv", nargs="+")

@@ -14,6 +14,7 @@ void PpoConfig::visit(config::Visitor& v) {
   v.field("lr_schedule", lr_schedule, config::one_of({"constant", "linear"}));
   v.field("adam_eps", adam_eps, config::positive());
   v.field("gamma", gamma, config::open_closed(0.0, 1.0));
+  v.field("reward_scale", reward_scale, config::positive());
   v.field("gae_lambda", gae_lambda, config::range(0.0, 1.0));
   v.field("clip_range", clip_range, config::positive());
   v.field("clip_range_vf", clip_range_vf, config::non_negative());

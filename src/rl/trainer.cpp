@@ -169,6 +169,7 @@ IterationLog Trainer::iterate() {
       collect_rollout(*m.envs.train, *m.model, *m.actor, ppo.rollout_inference == "fast",
                       st.row_rng, b, st.episodes);
   st.num_timesteps += b.T * b.N;
+  if (ppo.reward_scale != 1.0) b.rewards.mul_(static_cast<float>(ppo.reward_scale));
   log.rollout_s = ct.env_s;
   log.inference_s = ct.inference_s + evaluate_rollout(*m.model, ppo.gamma, b);
   // 2. GAE on the rollout (float32, SB3's order).

@@ -102,6 +102,21 @@ TEST_CASE("the worker count does not change the result", "[rl]") {
   CHECK(same(params_of(a), params_of(b)));
 }
 
+TEST_CASE("reward_scale reaches the learner's value targets, not the logged returns", "[rl]") {
+  // Pendulum's rewards are in [−16.3, 0] and the initial value head outputs ≈ 0, so the first
+  // iteration's value loss is ≈ E[return²]: × s² under reward_scale s, while the episodes and
+  // their logged returns stay the same (the first rollout is flown by the same initial policy).
+  auto c1 = tiny_pendulum(5), c4 = tiny_pendulum(5);
+  c4.ppo.reward_scale = 4.0;
+  TaskTrainer a(c1), b(c4);
+  const rl::IterationLog la = a.iterate(), lb = b.iterate();
+  CHECK(la.ep_rew_mean == lb.ep_rew_mean);
+  CHECK(la.ep_len_mean == lb.ep_len_mean);
+  const double ratio = lb.value_loss / la.value_loss;
+  CHECK(ratio > 12.0);
+  CHECK(ratio < 17.0);
+}
+
 TEST_CASE("torch and fast rollout inference train alike", "[rl]") {
   auto cf = tiny_pendulum(4), ct = tiny_pendulum(4);
   ct.ppo.rollout_inference = "torch";

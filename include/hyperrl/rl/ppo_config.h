@@ -22,14 +22,16 @@ struct PpoConfig {
   std::string lr_schedule = "constant";  // constant | linear (lr * remaining fraction, SB3)
   double adam_eps = 1e-5;                // Adam epsilon (SB3 PPO: 1e-5)
   double gamma = 0.99;                   // discount, (0, 1]
-  double gae_lambda = 0.95;              // GAE λ, [0, 1]
-  double clip_range = 0.2;               // surrogate clip ε, > 0
-  double clip_range_vf = 0.0;            // value clip; 0 = off (SB3's None)
-  double ent_coef = 0.0;                 // entropy coefficient
-  double vf_coef = 0.5;                  // value-loss coefficient
-  double max_grad_norm = 0.5;            // global gradient-norm clip, > 0
-  double target_kl = 0.0;           // early stop at approx_kl > 1.5 target_kl; 0 = off (SB3's None)
-  bool normalize_advantage = true;  // per-minibatch (std + 1e-8), SB3
+  double reward_scale = 1.0;   // the learner's rewards are multiplied by this (> 0; 1 = as SB3);
+                               // keeps the value targets ~ r/(1 − γ) in range at long horizons
+  double gae_lambda = 0.95;    // GAE λ, [0, 1]
+  double clip_range = 0.2;     // surrogate clip ε, > 0
+  double clip_range_vf = 0.0;  // value clip; 0 = off (SB3's None)
+  double ent_coef = 0.0;       // entropy coefficient
+  double vf_coef = 0.5;        // value-loss coefficient
+  double max_grad_norm = 0.5;  // global gradient-norm clip, > 0
+  double target_kl = 0.0;      // early stop at approx_kl > 1.5 target_kl; 0 = off (SB3's None)
+  bool normalize_advantage = true;    // per-minibatch (std + 1e-8), SB3
   int64_t total_timesteps = 1000000;  // env steps to train for (all envs together)
   int eval_every = 10;                // iterations between evaluations on the fixed set; 0 = never
   int checkpoint_every = 10;  // iterations between checkpoints (and at the end); 0 = end only
