@@ -4,9 +4,11 @@
 # flutter sets in the environment it was trained in, and prints the diagnosis of each row.
 #   tools/env_ab.sh [--out DIR] [--seeds-default K] [--seeds-ab K] [--jobs J] [--rows a,b,...]
 #                   [--variants mlp,film_hc]
-# Rows: default | clock, progress, airspeed, blend (that virtual-vehicle law) | nofloor (no thrust
-# floor, full throttle range) | raw (rate penalty in rad and rev/s, k4 = 0.002) | old (the first
-# reproduction's environment: clock law, no floor, full throttle range, Dryden at 50 m, no ground).
+# Rows: default (throttle-rate weight 10) | rate1 (the session-4 default: every rate weight 1) and,
+# each on top of rate1 as they were measured: clock, progress, airspeed, blend (that virtual-vehicle
+# law) | nofloor (no thrust floor, full throttle range) | raw (rate penalty in rad and rev/s,
+# k4 = 0.002) | old (the first reproduction's environment: clock law, no floor, full throttle range,
+# Dryden at 50 m, no ground).
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 out=env_ab seeds_default=3 seeds_ab=2 jobs=2 rows=default,clock,nofloor,raw variants=mlp,film_hc
@@ -18,13 +20,17 @@ while [ $# -gt 0 ]; do
     --jobs) jobs=$2; shift 2 ;;
     --rows) rows=$2; shift 2 ;;
     --variants) variants=$2; shift 2 ;;
-    -h|--help) sed -n '2,10p' "$0"; exit 0 ;;
+    -h|--help) sed -n '2,12p' "$0"; exit 0 ;;
     *) echo "env_ab: unknown option $1" >&2; exit 2 ;;
   esac
 done
 row_sets() {
   case "$1" in
-    default) ;;
+    default) return ;;
+  esac
+  echo "env.reward.rate_weights=[1, 1, 1, 1]"
+  case "$1" in
+    rate1) ;;
     clock | progress | airspeed | blend) echo "env.virtual_vehicle.law=$1" ;;
     nofloor) echo "env.aircraft_set=[propulsion.brake_CDA=0, propulsion.n_valid_min=0]" ;;
     old)
@@ -37,6 +43,12 @@ row_sets() {
   esac
 }
 IFS=, read -r -a row_list <<<"$rows"
+for r in "${row_list[@]}"; do  # every row known before anything trains
+  case "$r" in
+    default | rate1 | clock | progress | airspeed | blend | nofloor | old | raw) ;;
+    *) echo "env_ab: unknown row $r" >&2; exit 2 ;;
+  esac
+done
 for r in "${row_list[@]}"; do
   sets=()
   while IFS= read -r s; do [ -n "$s" ] && sets+=(--set "$s"); done < <(row_sets "$r")

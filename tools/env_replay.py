@@ -128,6 +128,11 @@ class Replay:
         self.errors = {}  # quantity -> max error
         self.failures = []
         self.checked = {"step": 0, "final": 0, "reset": 0}
+        # §3: the airspeed the policy and the airspeed law see, low-passed when τ_V > 0; its state
+        # per row (the filter starts an episode on the true airspeed)
+        tau_v = m.get("airspeed_filter_s", 0.0)
+        self.va_gain = m["dt"] / (tau_v + m["dt"]) if tau_v > 0.0 else None
+        self.va_seen = {}
         self.obs_exact = 0
         self.obs_total = 0
         # what the record exercised (a replay of trim flight alone would test little)
@@ -262,14 +267,14 @@ class Replay:
             # §4: the virtual vehicle advances with a weighted sum of the aircraft's progress along
             # the tangent of step k (its inertial velocity after the step, from the state), the
             # nominal clock and the airspeed of the last observation (noise is off: the true one
-            # of step k), plus the along-track error at step k
+            # of step k, low-passed when the filter is on), plus the along-track error at step k
             e_along = float(ref_prev["tangent"] @ (x_prev[0:3] - ref_prev["p_ref"]))
             self.check("e_along (previous step)", float(prev["e_along"]), e_along, rec)
             v_ned_now = rot_ib(x[6], x[7], x[8]) @ x[3:6]
             V = m["airspeed_nom"]
             progress = float(ref_prev["tangent"] @ v_ned_now) / V
             tau_rate = (m["w_progress"] * progress + m["w_clock"]
-                        + m["w_air"] * (float(prev["airspeed"]) / V) + m["k_s"] * e_along / V)
+                        + m["w_air"] * (self.va_seen[rec["row"]] / V) + m["k_s"] * e_along / V)
             tau = tau_prev + m["dt"] * clip(tau_rate, m["rate_min"], m["rate_max"])
             ref = self.reference(rec, tau)
             wind = self.wind_of(prev)
@@ -307,7 +312,12 @@ class Replay:
         path_error = float(np.linalg.norm(x[0:3] - ref["p_ref"]))
         self.check("path_error", float(rec["path_error"]), path_error, rec)
         f = vec(rec, "f", 3)
-        obs = self.observation(x, Va, chi, R, f, ref, cmd, mar)
+        row = rec["row"]
+        if kind == "reset" or self.va_gain is None:
+            self.va_seen[row] = Va
+        else:
+            self.va_seen[row] += self.va_gain * (Va - self.va_seen[row])
+        obs = self.observation(x, self.va_seen[row], chi, R, f, ref, cmd, mar)
         self.cover["clipped observations"] += sum(abs(v) == 1.0 for v in obs[:30])
         self.check_obs(vec32(rec, "obs", 34), obs, rec)
         if kind != "reset":

@@ -31,6 +31,7 @@ env:
     xy_m: 0.03
     z_m: 0.01
     f_mps2: 0.03
+    airspeed_filter_s: 0.0    # first-order low-pass of the airspeed the policy sees, s (0: raw)
   delta_c:                    # bounds and rate limits come from the aircraft file
     enabled: true
     speed_min_frac: 0.2
@@ -90,7 +91,7 @@ env:
     k3: 0.02
     k4: 0.2
     rate_units: scaled        # scaled: Δδ_cmd / s | raw: rad and rev/s
-    rate_weights: [1.0, 1.0, 1.0, 1.0]  # per-channel weights ρ of the rate term (dE, dA, dR, n)
+    rate_weights: [1.0, 1.0, 1.0, 10.0]  # per-channel weights ρ of the rate term (dE, dA, dR, n); n: environment_v2.md §3b
     margin_eps: 1.0e-6
     tight: [0.05, 0.05, 0.05, 0.05, 0.05, 0.05, 1.0, 1.0, 1.0]
     loose: [0.2, 0.2, 0.2, 0.2, 0.2, 0.2, 5.0, 5.0, 5.0]

@@ -53,6 +53,7 @@ void NoiseConfig::visit(config::Visitor& v) {
   v.field("xy_m", xy_m, non_negative());
   v.field("z_m", z_m, non_negative());
   v.field("f_mps2", f_mps2, non_negative());
+  v.field("airspeed_filter_s", airspeed_filter_s, range(0, 60));
 }
 
 void DeltaCConfig::visit(config::Visitor& v) {

@@ -112,6 +112,7 @@ void write_meta(const std::string& dir, const FlightVecEnv& env) {
   kv("k4", r.k4);
   kv("margin_eps", r.margin_eps);
   kv("noise", c.noise.enabled ? 1.0 : 0.0);
+  kv("airspeed_filter_s", c.noise.airspeed_filter_s);
   kv("path_limit", c.mode == "train" ? c.termination.path_error_m : HUGE_VAL);
   kv("airspeed_min", c.termination.airspeed_min_mps);
   kv("airspeed_max", c.termination.airspeed_max_mps);
@@ -279,6 +280,7 @@ TEST_CASE("Golden replay recorder (run by test/env/replay.sh)", "[.env_replay]")
   // dense reward, training mixture (nominal, stuck from the start, stuck at an onset), the
   // airspeed-corrected virtual vehicle
   c.virtual_vehicle.law = "airspeed";
+  c.noise.airspeed_filter_s = 0.5;  // the low-passed airspeed feeds the observation and the law
   record(dir + "/dense", c, EpisodeSet{Protocol::kTrain, 11, 0, -1}, 6, 330);
   // sparse reward, flutter (λ_val changes every few steps); the other virtual-vehicle law and
   // rate units
@@ -287,5 +289,6 @@ TEST_CASE("Golden replay recorder (run by test/env/replay.sh)", "[.env_replay]")
   c.virtual_vehicle.blend = 0.3;
   c.reward.rate_units = "raw";
   c.reward.rate_weights = {1.0, 2.0, 0.5, 30.0};
+  c.noise.airspeed_filter_s = 0.0;  // the raw airspeed
   record(dir + "/sparse", c, EpisodeSet{Protocol::kFlutter, 12, 0, -1}, 6, 330);
 }

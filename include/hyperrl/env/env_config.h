@@ -46,6 +46,10 @@ struct NoiseConfig {
   double xy_m = 0.03;         // σ of north and east position, m
   double z_m = 0.01;          // σ of down position, m
   double f_mps2 = 0.03;       // σ of each specific-force axis, m/s^2
+  // The flight computer's airspeed: the measurement through a first-order low-pass of this time
+  // constant (0: the raw measurement), as the policy and the airspeed law see it; the filter starts
+  // an episode at the true airspeed (docs/model.md §3).
+  double airspeed_filter_s = 0.0;  // s
 
   void visit(config::Visitor& v);
 };
@@ -162,8 +166,8 @@ struct RewardConfig {
   double k3 = 0.02;  // barrier weight on Σ log(m + eps), -
   double k4 = 0.2;   // rate penalty on ‖Δδ_cmd / s‖² (scaled) or ‖Δδ_cmd‖² (raw), -
   std::string rate_units = "scaled";  // scaled: Δδ_cmd / s (action units) | raw: rad and rev/s
-  std::vector<double> rate_weights = {1.0, 1.0, 1.0, 1.0};  // per channel (dE, dA, dR, n), -
-  double margin_eps = 1e-6;                                 // eps inside the barrier log, -
+  std::vector<double> rate_weights = {1.0, 1.0, 1.0, 10.0};  // per channel (dE, dA, dR, n), -
+  double margin_eps = 1e-6;                                  // eps inside the barrier log, -
   // sparse mode: per term 1 inside `tight`, `loose_value` inside `loose`, else 0 (rad/s, rad, m)
   std::vector<double> tight = {0.05, 0.05, 0.05, 0.05, 0.05, 0.05, 1.0, 1.0, 1.0};
   std::vector<double> loose = {0.2, 0.2, 0.2, 0.2, 0.2, 0.2, 5.0, 5.0, 5.0};

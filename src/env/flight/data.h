@@ -101,7 +101,7 @@ struct FlightData {
   double* reward;      // reward of the last step, -
   // ---- observation (observe.cpp) --------------------------------------------------------------
   float* obs[kObsDim];  // current observation entry j, scaled and clipped, -
-  double* va_meas;      // measured airspeed of that observation (V_r + noise), m/s
+  double* va_meas;      // airspeed of that observation (V_r + noise, low-passed if set), m/s
   RngLanes rng_noise;   // measurement-noise stream, 4 words
 
   // ---- per-row records (reset.cpp, termination.cpp) -------------------------------------------

@@ -58,6 +58,8 @@ FlightModel::FlightModel(const EnvConfig& c, const sim::Aircraft& a, std::size_t
                           n.theta_rad,   n.psi_rad,     n.chi_rad,     n.xy_m,         n.xy_m,
                           n.z_m,         n.f_mps2,      n.f_mps2,      n.f_mps2};
   for (int j = 0; j < 14; ++j) k.sig[j] = n.enabled ? sig[j] : 0.0;
+  k.va_filter = n.airspeed_filter_s > 0.0;
+  k.va_gain = cfg.dt / (n.airspeed_filter_s + cfg.dt);
   const double dcm[6] = {q.dCX_max, q.dCY_max, q.dCZ_max, q.dCl_max, q.dCm_max, q.dCn_max};
   for (int j = 0; j < 6; ++j) k.dc_max[j] = cfg.delta_c.enabled ? dcm[j] : 0.0;
   stall = sim::stall_point(ac);

@@ -35,6 +35,8 @@ struct Consts {
   // observation and noise (docs/model.md §6, §3)
   double inv_obs[kObsDim];  // 1 / scale of each entry
   double sig[14];           // noise σ: ω(3), V, φ, θ, ψ, χ, x, y, z, f(3) (0 with noise off)
+  double va_gain;           // airspeed low-pass gain Δt / (τ + Δt) (1: the raw measurement)
+  bool va_filter;           // τ > 0
   // Δ_C (docs/model.md §3)
   double dc_max[6];  // walk bound per coefficient (0 with Δ_C off)
 };

@@ -1,5 +1,6 @@
 // Observation stage (docs/model.md §6 Observation; §3 measurement noise): 14 normals per row from
-// its noise stream perturb ω, V, φ, θ, ψ, χ, the position error and the specific force; the 34
+// its noise stream perturb ω, V, φ, θ, ψ, χ, the position error and the specific force (the
+// airspeed then through the optional low-pass, its state d.va_meas); the 34
 // entries are measured − reference errors (the position error also in body axes through the
 // measured attitude), the reference and previous commands, the control margins, the segment's κ
 // and γ, and the course, each divided by its scale and clipped to [−1, 1].
@@ -83,7 +84,8 @@ struct ObsKernel {
     }
     const double mp = X[sim::kP][i] + c.sig[0] * n0, mq = X[sim::kQ][i] + c.sig[1] * n1,
                  mr = X[sim::kR][i] + c.sig[2] * n2;
-    const double mva = va[i] + c.sig[3] * n3;
+    const double raw_va = va[i] + c.sig[3] * n3;
+    const double mva = c.va_filter ? va_meas[i] + c.va_gain * (raw_va - va_meas[i]) : raw_va;
     va_meas[i] = mva;
     const double mphi = phi + c.sig[4] * n4, mth = th + c.sig[5] * n5, mpsi = psi + c.sig[6] * n6;
     const double mchi = course[i] + c.sig[7] * n7;

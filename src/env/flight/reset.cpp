@@ -124,6 +124,7 @@ void reset_row(const FlightModel& m, FlightData& d, sim::BatchSim& sim, std::siz
   sim.update_row_outputs(i, i + 1);
   sample_reference(m, d, i, i + 1);
   reward(m, d, sim, i, i + 1);
+  d.va_meas[i] = sim.airspeed[i];  // the airspeed filter starts on the true airspeed
   observe(m, d, sim, i, i + 1);
 }
 
