@@ -169,14 +169,19 @@ class LinearLambdaPolicy final : public eval::Policy {
       }
   }
 };
+// The first n episodes of a protocol's set, flown at once on one thread.
+eval::ProtocolOptions first_episodes(const env::EnvConfig& cfg, env::Protocol p, int n) {
+  eval::ProtocolOptions o;
+  o.episodes = cfg.eval_set(p, n);
+  o.rows = n;
+  o.threads = 1;
+  return o;
+}
 }  // namespace
 
 TEST_CASE("eval: a policy shown the nominal λ sees zeros while the failure acts", "[eval]") {
   const env::EnvConfig cfg = short_config();
-  eval::ProtocolOptions o;
-  o.episodes = cfg.eval_set(env::Protocol::kStatic, 8);
-  o.rows = 8;
-  o.threads = 1;
+  const eval::ProtocolOptions o = first_episodes(cfg, env::Protocol::kStatic, 8);
   LinearLambdaPolicy seen;
   const auto with_lam = eval::run_protocol(seen, cfg, o);
   CHECK(seen.max_abs_lam > 0.1f);  // static failures show a non-zero λ
@@ -205,10 +210,7 @@ TEST_CASE("eval: a policy shown the nominal λ sees zeros while the failure acts
 
 TEST_CASE("eval: the λ sensitivity of a linear policy is its matrix", "[eval]") {
   const env::EnvConfig cfg = short_config();
-  eval::ProtocolOptions o;
-  o.episodes = cfg.eval_set(env::Protocol::kFlutter, 4);
-  o.rows = 4;
-  o.threads = 1;
+  const eval::ProtocolOptions o = first_episodes(cfg, env::Protocol::kFlutter, 4);
   LinearLambdaPolicy lin;
   eval::LambdaSensitivity probe(lin);
   const auto recs = eval::run_protocol(probe, cfg, o);
