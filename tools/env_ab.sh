@@ -4,11 +4,13 @@
 # flutter sets in the environment it was trained in, and prints the diagnosis of each row.
 #   tools/env_ab.sh [--out DIR] [--seeds-default K] [--seeds-ab K] [--jobs J] [--rows a,b,...]
 #                   [--variants mlp,film_hc]
-# Rows: default (throttle-rate weight 10) | rate1 (the session-4 default: every rate weight 1) and,
-# each on top of rate1 as they were measured: clock, progress, airspeed, blend (that virtual-vehicle
-# law) | nofloor (no thrust floor, full throttle range) | raw (rate penalty in rad and rev/s,
-# k4 = 0.002) | old (the first reproduction's environment: clock law, no floor, full throttle range,
-# Dryden at 50 m, no ground).
+# Rows: default (the current defaults: progress law, airspeed filter 0.5 s, throttle-rate weight
+# 10) | session4 (the session-4 default: blend law, raw airspeed, every rate weight 1) and, each on top
+# of session4 as it was measured: clock, progress, airspeed, blend (that virtual-vehicle law) |
+# nofloor (no thrust floor, full throttle range) | raw (rate penalty in rad and rev/s, k4 = 0.002) |
+# old (the first reproduction's environment: clock law, no floor, full throttle range, Dryden at
+# 50 m, no ground) | throttle10 (throttle-rate weight 10) | blendfilter (throttle10 + airspeed
+# filter 0.5 s) | sigma05 (progress law, airspeed noise σ 0.5 m/s).
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 out=env_ab seeds_default=3 seeds_ab=2 jobs=2 rows=default,clock,nofloor,raw variants=mlp,film_hc
@@ -20,7 +22,7 @@ while [ $# -gt 0 ]; do
     --jobs) jobs=$2; shift 2 ;;
     --rows) rows=$2; shift 2 ;;
     --variants) variants=$2; shift 2 ;;
-    -h|--help) sed -n '2,12p' "$0"; exit 0 ;;
+    -h|--help) sed -n '2,14p' "$0"; exit 0 ;;
     *) echo "env_ab: unknown option $1" >&2; exit 2 ;;
   esac
 done
@@ -28,9 +30,11 @@ row_sets() {
   case "$1" in
     default) return ;;
   esac
+  echo "env.virtual_vehicle.law=blend"
+  echo "env.noise.airspeed_filter_s=0"
   echo "env.reward.rate_weights=[1, 1, 1, 1]"
   case "$1" in
-    rate1) ;;
+    session4) ;;
     clock | progress | airspeed | blend) echo "env.virtual_vehicle.law=$1" ;;
     nofloor) echo "env.aircraft_set=[propulsion.brake_CDA=0, propulsion.n_valid_min=0]" ;;
     old)
@@ -39,13 +43,16 @@ row_sets() {
       echo "env.dryden.altitude_m=50"
       echo "env.termination.ground=false" ;;
     raw) echo "env.reward.rate_units=raw"; echo "env.reward.k4=0.002" ;;
-    *) echo "env_ab: unknown row $1" >&2; exit 2 ;;
+    throttle10) echo "env.reward.rate_weights=[1, 1, 1, 10]" ;;
+    blendfilter) echo "env.reward.rate_weights=[1, 1, 1, 10]"; echo "env.noise.airspeed_filter_s=0.5" ;;
+    sigma05) echo "env.virtual_vehicle.law=progress"; echo "env.noise.airspeed_mps=0.5" ;;
   esac
 }
 IFS=, read -r -a row_list <<<"$rows"
 for r in "${row_list[@]}"; do  # every row known before anything trains
   case "$r" in
-    default | rate1 | clock | progress | airspeed | blend | nofloor | old | raw) ;;
+    default | session4 | clock | progress | airspeed | blend | nofloor | old | raw | throttle10 | \
+      blendfilter | sigma05) ;;
     *) echo "env_ab: unknown row $r" >&2; exit 2 ;;
   esac
 done

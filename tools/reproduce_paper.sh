@@ -32,7 +32,7 @@ mkdir -p "$out"
 [ "$jobs" -gt 1 ] && sets=(--set run.threads=1 "${sets[@]}")
 mkdir -p "$out/runs"
 runs=() pids=() failed=0
-trap 'kill $(jobs -rp) 2>/dev/null || true' INT TERM
+trap 'kill $(jobs -rp) 2>/dev/null; exit 130' INT TERM  # stop the runs and the loop
 for v in "${variants[@]}"; do
   for s in $(seq 1 "$seeds"); do
     name="${v}_s${s}"

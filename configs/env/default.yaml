@@ -31,7 +31,7 @@ env:
     xy_m: 0.03
     z_m: 0.01
     f_mps2: 0.03
-    airspeed_filter_s: 0.0    # first-order low-pass of the airspeed the policy sees, s (0: raw)
+    airspeed_filter_s: 0.5    # first-order low-pass of the airspeed the policy sees, s (0: raw)
   delta_c:                    # bounds and rate limits come from the aircraft file
     enabled: true
     speed_min_frac: 0.2
@@ -55,7 +55,7 @@ env:
     start_offset_z_m: 1.0
     start_heading_offset_rad: 0.05
   virtual_vehicle:           # dτ/dt from the aircraft's progress and the nominal clock (docs/model.md §4)
-    law: blend                # blend | clock (the first reproduction's) | progress | airspeed
+    law: progress             # progress | blend | clock (the first reproduction's) | airspeed
     blend: 0.5                # progress weight w of the blend law
     k_s: 0.5
     rate_min: 0.0

@@ -49,7 +49,7 @@ struct NoiseConfig {
   // The flight computer's airspeed: the measurement through a first-order low-pass of this time
   // constant (0: the raw measurement), as the policy and the airspeed law see it; the filter starts
   // an episode at the true airspeed (docs/model.md §3).
-  double airspeed_filter_s = 0.0;  // s
+  double airspeed_filter_s = 0.5;  // s
 
   void visit(config::Visitor& v);
 };
@@ -99,11 +99,11 @@ struct PathConfig {
 ///   − (Ṽ_r − V_nom) + k_s e_along) / V_nom  (the nominal airspeed through the
 ///             air mass: wind makes no along-track lag, flying slower or faster than V_nom does).
 struct VirtualVehicleConfig {
-  std::string law = "blend";  // blend | clock | progress | airspeed (docs/assumptions.md, v2)
-  double blend = 0.5;         // w of the blend law (1 = progress, 0 = clock), -
-  double k_s = 0.5;           // along-track gain, 1/s
-  double rate_min = 0.0;      // lower clip of dτ/dt, -
-  double rate_max = 2.0;      // upper clip of dτ/dt, -
+  std::string law = "progress";  // progress | blend | clock | airspeed (docs/assumptions.md, v2)
+  double blend = 0.5;            // w of the blend law (1 = progress, 0 = clock), -
+  double k_s = 0.5;              // along-track gain, 1/s
+  double rate_min = 0.0;         // lower clip of dτ/dt, -
+  double rate_max = 2.0;         // upper clip of dτ/dt, -
 
   /// The law as the weights of (t̂ᵀv_I / V_nom, 1, Ṽ_r / V_nom) in dτ/dt (the only place a law
   /// name becomes numbers).
