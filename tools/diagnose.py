@@ -132,8 +132,9 @@ def main():
         raise SystemExit("diagnose: give one --label per CSV, or none")
     labels = a.label or a.csv
     groups = OrderedDict()
-    for path, label in zip(a.csv, labels):
-        groups.update(load(path, label, a.pool_seeds))
+    for path, label in zip(a.csv, labels):  # files with one label pool their episodes
+        for key, rs in load(path, label, a.pool_seeds).items():
+            groups.setdefault(key, []).extend(rs)
     print("| set | policy | protocol | episodes | departures /1000 | ground /1000 | MaxPE > 25 m "
           "| MaxPE > 100 m | median MaxPE | mean MaxPE | mean MPE | min V_r | max α (rad) "
           "| along slope across episodes (s) | along slope within (s) |")
