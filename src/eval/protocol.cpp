@@ -142,21 +142,20 @@ void LambdaSensitivity::act(const float* obs, const float* lam, int n, float* ac
   plus_.resize(na);
   minus_.resize(na);
   std::vector<double> norm2(static_cast<std::size_t>(n), 0.0);
+  const auto row_lam = [](auto* base, int i) {
+    return base + static_cast<std::size_t>(i) * env::kLamDim;
+  };
   for (int j = 0; j < env::kLamDim; ++j) {
-    for (int i = 0; i < n; ++i) lam_[static_cast<std::size_t>(i) * env::kLamDim + j] += h_;
+    for (int i = 0; i < n; ++i) row_lam(lam_.data(), i)[j] = row_lam(lam, i)[j] + h_;
     inner_.act(obs, lam_.data(), n, plus_.data());
-    for (int i = 0; i < n; ++i) lam_[static_cast<std::size_t>(i) * env::kLamDim + j] -= 2 * h_;
+    for (int i = 0; i < n; ++i) row_lam(lam_.data(), i)[j] = row_lam(lam, i)[j] - h_;
     inner_.act(obs, lam_.data(), n, minus_.data());
-    for (int i = 0; i < n; ++i)
-      lam_[static_cast<std::size_t>(i) * env::kLamDim + j] =
-          lam[static_cast<std::size_t>(i) * env::kLamDim + j];
-    for (int i = 0; i < n; ++i)
-      for (int a = 0; a < env::kActDim; ++a) {
-        const std::size_t k = static_cast<std::size_t>(i) * env::kActDim + a;
-        const double d = (static_cast<double>(plus_[k]) - minus_[k]) / (2.0 * h_);
-        norm2[static_cast<std::size_t>(i)] += d * d;
-        comp_sum_[static_cast<std::size_t>(j)] += std::fabs(d);
-      }
+    for (int i = 0; i < n; ++i) row_lam(lam_.data(), i)[j] = row_lam(lam, i)[j];
+    for (std::size_t k = 0; k < na; ++k) {
+      const double d = (static_cast<double>(plus_[k]) - minus_[k]) / (2.0 * h_);
+      norm2[k / env::kActDim] += d * d;
+      comp_sum_[static_cast<std::size_t>(j)] += std::fabs(d);
+    }
   }
   for (double x : norm2) norm_sum_ += std::sqrt(x);
   states_ += n;
@@ -173,12 +172,6 @@ std::vector<double> LambdaSensitivity::mean_component() const {
     for (std::size_t j = 0; j < out.size(); ++j)
       out[j] = comp_sum_[j] / static_cast<double>(states_);
   return out;
-}
-
-void LambdaSensitivity::reset() {
-  states_ = 0;
-  norm_sum_ = 0.0;
-  std::fill(comp_sum_.begin(), comp_sum_.end(), 0.0);
 }
 
 namespace {

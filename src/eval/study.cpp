@@ -123,15 +123,22 @@ std::vector<std::string> actuator_groups(const Index& ix, const std::string& pro
   return out;
 }
 
-/// Calls f(protocol, actuator group, episodes, reference records) for every cell of the variant
-/// (protocol × actuator group) that holds episodes.
+/// One cell of a variant's table: a protocol, an actuator group, its episodes and the records of
+/// the variant's first run that fix each episode's failure.
+struct Cell {
+  std::string protocol, actuator;
+  std::vector<int64_t> episodes;
+  const Episodes* reference;
+};
+
+/// Calls f(cell) for every cell of the variant (protocol × actuator group) that holds episodes.
 template <class F>
 void for_each_cell(const Index& ix, const std::string& v, std::initializer_list<const char*> protos,
                    F&& f) {
   for (const char* p : protos)
     for (const auto& a : actuator_groups(ix, p)) {
-      const auto eps = select(ix, v, p, a, kNaN);
-      if (!eps.empty()) f(std::string(p), a, eps, episodes_in(ix, ix.runs.at(v).front(), p));
+      Cell c{p, a, select(ix, v, p, a, kNaN), episodes_in(ix, ix.runs.at(v).front(), p)};
+      if (!c.episodes.empty()) f(c);
     }
 }
 
@@ -182,28 +189,26 @@ StudyTables study_tables(const std::vector<EpisodeRecord>& records,
         "maxpe_hi,maxpe_q99,maxpe_q99_lo,maxpe_q99_hi,maxpe_sd,maxpe_sd_lo,maxpe_sd_hi,"
         "maxpe_worst\n";
   for (const auto& v : ix.variants)
-    for_each_cell(
-        ix, v, {"static", "flutter", "nominal"},
-        [&](const std::string& p, const std::string& a, const std::vector<int64_t>& eps,
-            const Episodes* ref) {
-          std::string why;
-          const Grid gm = grid(ix, v, p, eps, Field::mpe, ref, &why);
-          const Grid gx = grid(ix, v, p, eps, Field::maxpe, ref, &why);
-          if (gx.empty()) {
-            t.warnings.push_back("intervals: " + v + " " + p + " " + a + " left out: " + why);
-            return;
-          }
-          const Estimate mpe = bootstrap(gm, Statistic{}, o);
-          const auto x = bootstrap(gx, kMaxpeStats, o);
-          const double worst = *std::max_element(gx.v.begin(), gx.v.end());
-          im << "| " << v << " | " << p << " | " << a << " | " << gx.seeds << " × " << gx.episodes
-             << " | " << format_estimate(mpe) << " | " << format_estimate(x[0]) << " | "
-             << format_estimate(x[1]) << " | " << format_estimate(x[2]) << " | " << fmt(worst)
-             << " |\n";
-          ic << v << ',' << p << ',' << a << ',' << gx.seeds << ',' << gx.episodes << ','
-             << csv3(mpe) << ',' << csv3(x[0]) << ',' << csv3(x[1]) << ',' << csv3(x[2]) << ','
-             << num(worst) << "\n";
-        });
+    for_each_cell(ix, v, {"static", "flutter", "nominal"}, [&](const Cell& c) {
+      const auto& [p, a, eps, ref] = c;
+      std::string why;
+      const Grid gm = grid(ix, v, p, eps, Field::mpe, ref, &why);
+      const Grid gx = grid(ix, v, p, eps, Field::maxpe, ref, &why);
+      if (gx.empty()) {
+        t.warnings.push_back("intervals: " + v + " " + p + " " + a + " left out: " + why);
+        return;
+      }
+      const Estimate mpe = bootstrap(gm, Statistic{}, o);
+      const auto x = bootstrap(gx, kMaxpeStats, o);
+      const double worst = *std::max_element(gx.v.begin(), gx.v.end());
+      im << "| " << v << " | " << p << " | " << a << " | " << gx.seeds << " × " << gx.episodes
+         << " | " << format_estimate(mpe) << " | " << format_estimate(x[0]) << " | "
+         << format_estimate(x[1]) << " | " << format_estimate(x[2]) << " | " << fmt(worst)
+         << " |\n";
+      ic << v << ',' << p << ',' << a << ',' << gx.seeds << ',' << gx.episodes << ',' << csv3(mpe)
+         << ',' << csv3(x[0]) << ',' << csv3(x[1]) << ',' << csv3(x[2]) << ',' << num(worst)
+         << "\n";
+    });
   t.intervals_md = im.str();
   t.intervals_csv = ic.str();
 
@@ -216,28 +221,25 @@ StudyTables study_tables(const std::vector<EpisodeRecord>& records,
   if (ix.runs.count("mlp"))
     for (const auto& v : ix.variants) {
       if (v == "mlp") continue;
-      for_each_cell(
-          ix, v, {"static", "flutter", "nominal"},
-          [&](const std::string& p, const std::string& a, const std::vector<int64_t>& eps,
-              const Episodes* ref) {
-            std::string why;
-            const Grid am = grid(ix, v, p, eps, Field::mpe, ref, &why);
-            const Grid ax = grid(ix, v, p, eps, Field::maxpe, ref, &why);
-            const Grid bm = grid(ix, "mlp", p, eps, Field::mpe, ref, &why);
-            const Grid bx = grid(ix, "mlp", p, eps, Field::maxpe, ref, &why);
-            if (ax.empty() || bx.empty()) {
-              t.warnings.push_back("paired: " + v + " − mlp " + p + " " + a + " left out: " + why);
-              return;
-            }
-            const Estimate dm = bootstrap_difference(am, bm, Statistic{}, false, o);
-            const auto dx = bootstrap_difference(
-                ax, bx, std::vector<Statistic>{kMaxpeStats[0], kMaxpeStats[1]}, false, o);
-            pm << "| " << v << " | " << p << " | " << a << " | " << format_estimate(dm) << " | "
-               << format_estimate(dx[0]) << " | " << format_estimate(dx[1]) << " |\n";
-            pc << v << ",mlp," << p << ',' << a << ',' << ax.seeds << ',' << bx.seeds << ','
-               << ax.episodes << ',' << csv3(dm) << ',' << csv3(dx[0]) << ',' << csv3(dx[1])
-               << "\n";
-          });
+      for_each_cell(ix, v, {"static", "flutter", "nominal"}, [&](const Cell& c) {
+        const auto& [p, a, eps, ref] = c;
+        std::string why;
+        const Grid am = grid(ix, v, p, eps, Field::mpe, ref, &why);
+        const Grid ax = grid(ix, v, p, eps, Field::maxpe, ref, &why);
+        const Grid bm = grid(ix, "mlp", p, eps, Field::mpe, ref, &why);
+        const Grid bx = grid(ix, "mlp", p, eps, Field::maxpe, ref, &why);
+        if (ax.empty() || bx.empty()) {
+          t.warnings.push_back("paired: " + v + " − mlp " + p + " " + a + " left out: " + why);
+          return;
+        }
+        const Estimate dm = bootstrap_difference(am, bm, Statistic{}, false, o);
+        const auto dx = bootstrap_difference(
+            ax, bx, std::vector<Statistic>{kMaxpeStats[0], kMaxpeStats[1]}, false, o);
+        pm << "| " << v << " | " << p << " | " << a << " | " << format_estimate(dm) << " | "
+           << format_estimate(dx[0]) << " | " << format_estimate(dx[1]) << " |\n";
+        pc << v << ",mlp," << p << ',' << a << ',' << ax.seeds << ',' << bx.seeds << ','
+           << ax.episodes << ',' << csv3(dm) << ',' << csv3(dx[0]) << ',' << csv3(dx[1]) << "\n";
+      });
     }
   t.paired_md = pm.str();
   t.paired_csv = pc.str();
@@ -294,25 +296,23 @@ StudyTables study_tables(const std::vector<EpisodeRecord>& records,
                              " has other runs in the --lambda nominal evaluation; left out");
         continue;
       }
-      for_each_cell(
-          ix, v, {"static", "flutter"},
-          [&](const std::string& p, const std::string& a, const std::vector<int64_t>& eps,
-              const Episodes* ref) {
-            std::string why;
-            const Grid g1 = grid(ix, v, p, eps, Field::maxpe, ref, &why);
-            const Grid g0 = grid(nx, v, p, eps, Field::maxpe, ref, &why);
-            if (g1.empty() || g0.empty()) {
-              t.warnings.push_back("conditioning: " + v + " " + p + " " + a + " left out: " + why);
-              return;
-            }
-            const Estimate d = bootstrap_difference(g0, g1, Statistic{}, true, o);
-            std::vector<double> c1 = g1.v, c0 = g0.v;
-            const double m1 = Statistic{}(c1), m0 = Statistic{}(c0);
-            km << "| " << v << " | " << p << " | " << a << " | " << g1.seeds << " × " << g1.episodes
-               << " | " << fmt(m1) << " | " << fmt(m0) << " | " << format_estimate(d) << " |\n";
-            kc << v << ',' << p << ',' << a << ',' << g1.seeds << ',' << g1.episodes << ','
-               << num(m1) << ',' << num(m0) << ',' << csv3(d) << "\n";
-          });
+      for_each_cell(ix, v, {"static", "flutter"}, [&](const Cell& c) {
+        const auto& [p, a, eps, ref] = c;
+        std::string why;
+        const Grid g1 = grid(ix, v, p, eps, Field::maxpe, ref, &why);
+        const Grid g0 = grid(nx, v, p, eps, Field::maxpe, ref, &why);
+        if (g1.empty() || g0.empty()) {
+          t.warnings.push_back("conditioning: " + v + " " + p + " " + a + " left out: " + why);
+          return;
+        }
+        const Estimate d = bootstrap_difference(g0, g1, Statistic{}, true, o);
+        std::vector<double> c1 = g1.v, c0 = g0.v;
+        const double m1 = Statistic{}(c1), m0 = Statistic{}(c0);
+        km << "| " << v << " | " << p << " | " << a << " | " << g1.seeds << " × " << g1.episodes
+           << " | " << fmt(m1) << " | " << fmt(m0) << " | " << format_estimate(d) << " |\n";
+        kc << v << ',' << p << ',' << a << ',' << g1.seeds << ',' << g1.episodes << ',' << num(m1)
+           << ',' << num(m0) << ',' << csv3(d) << "\n";
+      });
     }
     t.conditioning_md = km.str();
     t.conditioning_csv = kc.str();

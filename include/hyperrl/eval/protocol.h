@@ -53,7 +53,6 @@ class LambdaSensitivity final : public Policy {
   int64_t states() const { return states_; }
   double mean_norm() const;  // mean ‖∂a/∂λ‖_F over the states (NaN if none)
   std::vector<double> mean_component() const;  // per λ component j: mean Σ_i |∂a_i/∂λ_j|
-  void reset();
 
  private:
   Policy& inner_;
