@@ -137,7 +137,8 @@ class Replay:
         self.obs_total = 0
         # what the record exercised (a replay of trim flight alone would test little)
         self.cover = {"stuck steps": 0, "lambda changes": 0, "saturated commands": 0,
-                      "clipped actions": 0, "segment changes": 0, "clipped observations": 0}
+                      "clipped actions": 0, "segment changes": 0, "clipped observations": 0,
+                      "stall-margin steps": 0}
 
     # ---- bookkeeping ----------------------------------------------------------------------------
     def check(self, what, got, want, rec, tol=TOL):
@@ -201,8 +202,13 @@ class Replay:
                          x[7] - ref["theta_ref"], wrap(chi - ref["chi_ref"]),
                          e_pos[0], e_pos[1], e_pos[2]])
 
-    def reward(self, errors, barrier, rate):
+    def reward(self, errors, barrier, rate, Va):
         m = self.m
+        # §7: the stall-margin barrier on the true airspeed, 1 at V_nom and above, 0 at V_stall
+        m_v = clip((Va - m["V_stall"]) / (m["airspeed_nom"] - m["V_stall"]), 0.0, 1.0)
+        if m_v < 1.0:
+            self.cover["stall-margin steps"] += 1
+        stall = m["stall_margin_weight"] * math.log(m_v + m["margin_eps"])
         if m["sparse"]:
             track = 0.0
             for j, e in enumerate(errors):
@@ -214,7 +220,7 @@ class Replay:
             track = sum(m[f"k1_{j}"] * math.exp(-m[f"k2_{j}"] * abs(e))
                         for j, e in enumerate(errors))
             inputs = True
-        return track + ((m["k3"] * barrier - m["k4"] * rate) if inputs else 0.0)
+        return track + ((m["k3"] * barrier - m["k4"] * rate) if inputs else 0.0) + stall
 
     def observation(self, x, Va, chi, R, f, ref, cmd, mar):
         m = self.m
@@ -321,7 +327,7 @@ class Replay:
         self.cover["clipped observations"] += sum(abs(v) == 1.0 for v in obs[:30])
         self.check_obs(vec32(rec, "obs", 34), obs, rec)
         if kind != "reset":
-            r = self.reward(self.tracking_errors(x, R, chi, ref), barrier, rate)
+            r = self.reward(self.tracking_errors(x, R, chi, ref), barrier, rate, Va)
             self.check("reward", float(rec["reward"]), r, rec)
             self.check("reward output (float32)", float(np.float32(rec["out_reward"])), float(np.float32(r)),
                        rec, tol=0.5 * float(np.spacing(np.float32(abs(r)))) + TOL)

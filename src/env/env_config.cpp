@@ -178,6 +178,7 @@ void RewardConfig::visit(config::Visitor& v) {
     return r;
   }());
   v.field("margin_eps", margin_eps, positive());
+  v.field("stall_margin_weight", stall_margin_weight, non_negative());
   v.field("tight", tight, nine);
   v.field("loose", loose, nine);
   v.field("loose_value", loose_value, range(0, 1));

@@ -187,6 +187,8 @@ TEST_CASE("Observation layout at a known state (trim on the path, no disturbance
 
 TEST_CASE("Reward at a perfect trim equals its maximum plus the barrier term", "[unit]") {
   EnvConfig c = quiet_config();
+  // at V_nom the stall margin is 1: its term is k_V log(1 + eps)
+  c.reward.stall_margin_weight = 0.1;
   FlightVecEnv env(c, aircraft(), options(8, 1));
   Buffers b(8);
   env.reset(b.out());
@@ -194,7 +196,8 @@ TEST_CASE("Reward at a perfect trim equals its maximum plus the barrier term", "
   env.step(act.data(), b.out());
   double kmax = 0;
   for (double k1 : c.reward.k1) kmax += k1;
-  const double barrier = 4 * c.reward.k3 * std::log(1.0 + c.reward.margin_eps);
+  const double barrier =
+      (4 * c.reward.k3 + c.reward.stall_margin_weight) * std::log(1.0 + c.reward.margin_eps);
   for (int r = 0; r < 8; ++r) CHECK(b.rew[r] == Approx(kmax + barrier).margin(1e-5));
 }
 

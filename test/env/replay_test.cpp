@@ -111,6 +111,8 @@ void write_meta(const std::string& dir, const FlightVecEnv& env) {
   kv("k3", r.k3);
   kv("k4", r.k4);
   kv("margin_eps", r.margin_eps);
+  kv("stall_margin_weight", r.stall_margin_weight);
+  kv("V_stall", sim::stall_point(env.aircraft()).V_stall);  // closed form: dynamics_test.cpp
   kv("noise", c.noise.enabled ? 1.0 : 0.0);
   kv("airspeed_filter_s", c.noise.airspeed_filter_s);
   kv("path_limit", c.mode == "train" ? c.termination.path_error_m : HUGE_VAL);
@@ -281,6 +283,7 @@ TEST_CASE("Golden replay recorder (run by test/env/replay.sh)", "[.env_replay]")
   // airspeed-corrected virtual vehicle
   c.virtual_vehicle.law = "airspeed";
   c.noise.airspeed_filter_s = 0.5;  // the low-passed airspeed feeds the observation and the law
+  c.reward.stall_margin_weight = 0.1;
   record(dir + "/dense", c, EpisodeSet{Protocol::kTrain, 11, 0, -1}, 6, 330);
   // sparse reward, flutter (λ_val changes every few steps); the other virtual-vehicle law and
   // rate units
@@ -290,5 +293,6 @@ TEST_CASE("Golden replay recorder (run by test/env/replay.sh)", "[.env_replay]")
   c.reward.rate_units = "raw";
   c.reward.rate_weights = {1.0, 2.0, 0.5, 30.0};
   c.noise.airspeed_filter_s = 0.0;  // the raw airspeed
+  c.reward.stall_margin_weight = 0.5;
   record(dir + "/sparse", c, EpisodeSet{Protocol::kFlutter, 12, 0, -1}, 6, 330);
 }

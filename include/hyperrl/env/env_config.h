@@ -168,6 +168,9 @@ struct RewardConfig {
   std::string rate_units = "scaled";  // scaled: Δδ_cmd / s (action units) | raw: rad and rev/s
   std::vector<double> rate_weights = {1.0, 1.0, 1.0, 10.0};  // per channel (dE, dA, dR, n), -
   double margin_eps = 1e-6;                                  // eps inside the barrier log, -
+  // stall-margin barrier k_V log(m_V + eps), m_V = clip((V_r − V_stall) / (V_nom − V_stall), 0, 1)
+  // on the true airspeed (docs/model.md §7; 0: off, the paper's reward)
+  double stall_margin_weight = 0.0;
   // sparse mode: per term 1 inside `tight`, `loose_value` inside `loose`, else 0 (rad/s, rad, m)
   std::vector<double> tight = {0.05, 0.05, 0.05, 0.05, 0.05, 0.05, 1.0, 1.0, 1.0};
   std::vector<double> loose = {0.2, 0.2, 0.2, 0.2, 0.2, 0.2, 5.0, 5.0, 5.0};

@@ -4,6 +4,8 @@
 
 #include <array>
 #include <cmath>
+#include <stdexcept>
+#include <string>
 
 namespace hyperrl::env::flight {
 
@@ -16,6 +18,7 @@ FlightModel::FlightModel(const EnvConfig& c, const sim::Aircraft& a, std::size_t
   train = cfg.mode == "train";
   sparse = cfg.reward.mode == "sparse";
   path_limit = train ? cfg.termination.path_error_m : HUGE_VAL;
+  stall = sim::stall_point(ac);
 
   const sim::AircraftParams& q = ac.p;
   const CommandLimits lim = command_limits(ac);
@@ -43,6 +46,13 @@ FlightModel::FlightModel(const EnvConfig& c, const sim::Aircraft& a, std::size_t
   k.input_weight = (r.mode == "dense" || r.sparse_input_terms) ? 1.0 : 0.0;
   k.dt = cfg.dt;
   k.V = cfg.path.airspeed_mps;
+  if (k.V <= stall.V_stall)
+    throw std::invalid_argument("env.path.airspeed_mps " + std::to_string(k.V) +
+                                " m/s is not above the aircraft's stall speed " +
+                                std::to_string(stall.V_stall) + " m/s");
+  k.kv = r.stall_margin_weight;
+  k.v_stall = stall.V_stall;
+  k.inv_v_margin = 1.0 / (k.V - stall.V_stall);
   const VirtualVehicleConfig& vv = cfg.virtual_vehicle;
   const VirtualVehicleConfig::Weights w = vv.weights();
   k.w_progress = w.progress;
@@ -62,7 +72,6 @@ FlightModel::FlightModel(const EnvConfig& c, const sim::Aircraft& a, std::size_t
   k.va_gain = cfg.dt / (n.airspeed_filter_s + cfg.dt);
   const double dcm[6] = {q.dCX_max, q.dCY_max, q.dCZ_max, q.dCl_max, q.dCm_max, q.dCn_max};
   for (int j = 0; j < 6; ++j) k.dc_max[j] = cfg.delta_c.enabled ? dcm[j] : 0.0;
-  stall = sim::stall_point(ac);
   departure_steps =
       static_cast<int64_t>(std::ceil(cfg.termination.departure_hold_s / cfg.dt - 1e-9));
 }

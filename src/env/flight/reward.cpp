@@ -1,7 +1,8 @@
 // Reward stage (docs/model.md §7 Reward), on the true state: the path error ‖p − p_ref‖, the
 // along-track error t̂ᵀ(p − p_ref) the virtual vehicle regulates, and nine tracking terms (body
 // rates, roll, pitch, course, and the position error in body axes R_Ibᵀ(p − p_ref)), dense
-// k1 exp(−k2 |e|) or sparse bands, plus the barrier and rate terms of the actuation stage.
+// k1 exp(−k2 |e|) or sparse bands, plus the barrier and rate terms of the actuation stage and the
+// stall-margin barrier k_V log(m_V + eps) on the true airspeed.
 #include "../vmath.h"
 #include "hyperrl/sim/rotation.h"
 #include "stages.h"
@@ -17,6 +18,7 @@ struct RewardKernel {
   const double* vn[3];
   const double *pref0, *pref1, *pref2, *chiref, *tan0, *tan1, *tan2;
   const double *rphi, *rth, *rp, *rq, *rr, *rin;
+  const double* va;
   double *perr, *eal, *course, *rew;
 
   RewardKernel(const FlightModel& m, FlightData& d, const sim::BatchSim& sim)
@@ -34,6 +36,7 @@ struct RewardKernel {
         rq(d.ref_omega[1]),
         rr(d.ref_omega[2]),
         rin(d.r_input),
+        va(sim.airspeed),
         perr(d.path_error),
         eal(d.e_along),
         course(d.course),
@@ -72,7 +75,8 @@ struct RewardKernel {
                  e3 = vm::wrap(phi - rphi[i]), e4 = th - rth[i], e5 = vm::wrap(chi - chiref[i]);
     const double track = term(0, e0) + term(1, e1) + term(2, e2) + term(3, e3) + term(4, e4) +
                          term(5, e5) + term(6, eb[0]) + term(7, eb[1]) + term(8, eb[2]);
-    rew[i] = track + c.input_weight * rin[i];
+    const double mv = vm::clip((va[i] - c.v_stall) * c.inv_v_margin, 0.0, 1.0);
+    rew[i] = track + c.input_weight * rin[i] + c.kv * vm::log(mv + c.eps);
   }
 };
 
