@@ -145,9 +145,17 @@ void add_eval_command(CLI::App& app) {
     write_file_atomic((out / "maxpe_by_deflection.csv").string(),
                       eval::deflection_csv(eval::maxpe_by_deflection(all)));
     if (o->sensitivity) write_file_atomic((out / "sensitivity.csv").string(), sens.str());
+    // which fixed sets these are: `hyperrl report --validation` refuses a validation set that is
+    // one of the reported sets
+    std::ostringstream sets;
+    sets << "protocol,seed,episodes,lambda\n";
+    for (env::Protocol proto : protocols)
+      sets << env::to_string(proto) << ',' << cfg.eval_seed << ',' << o->episodes << ','
+           << o->lambda << "\n";
+    write_file_atomic((out / "sets.csv").string(), sets.str());
     std::cout << eval::table1_markdown(summary);
     std::cerr << "[eval] wrote " << out.string() << "/{episodes.csv,table1.md,table1.csv,"
-              << "maxpe_by_deflection.csv,traces/}\n";
+              << "maxpe_by_deflection.csv,sets.csv,traces/}\n";
     return 0;
   });
 }

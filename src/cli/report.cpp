@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <set>
 #include <sstream>
 
 #include "commands.h"
@@ -13,12 +14,48 @@
 #include "hyperrl/core/fs.h"
 
 namespace hyperrl::cli {
+namespace {
+
+/// (protocol, seed) of every set an eval directory flew, from the sets.csv `hyperrl eval` writes.
+std::set<std::pair<std::string, std::string>> sets_of(const std::string& dir) {
+  const std::filesystem::path csv = std::filesystem::path(dir) / "sets.csv";
+  std::ifstream in(csv);
+  if (!in)
+    throw Error("report: cannot read '" + csv.string() +
+                "': without it the validation set cannot be told from the reported sets "
+                "(evaluate again with this version of `hyperrl eval`)");
+  std::set<std::pair<std::string, std::string>> out;
+  std::string line;
+  std::getline(in, line);  // header
+  while (std::getline(in, line)) {
+    const auto a = line.find(','), b = line.find(',', a == std::string::npos ? a : a + 1);
+    if (a == std::string::npos || b == std::string::npos)
+      throw Error("report: '" + csv.string() + "': malformed line '" + line + "'");
+    out.insert({line.substr(0, a), line.substr(a + 1, b - a - 1)});
+  }
+  return out;
+}
+
+/// Throws unless every validation set is another set than every reported one.
+void check_disjoint(const std::vector<std::string>& validation,
+                    const std::vector<std::string>& reported) {
+  for (const auto& v : validation)
+    for (const auto& r : reported)
+      for (const auto& s : sets_of(v))
+        if (sets_of(r).count(s))
+          throw Error("report: --validation '" + v + "' flew the reported " + s.first +
+                      " set of '" + r + "' (seed " + s.second +
+                      "); evaluate the validation with another `hyperrl eval --seed`");
+}
+
+}  // namespace
 
 void add_report_command(CLI::App& app) {
   struct Opts {
     std::vector<std::string> runs;
     std::vector<std::string> evals;
     std::vector<std::string> evals_nominal_lambda;
+    std::vector<std::string> validation;
     std::string out = "report";
     eval::BootstrapOptions bootstrap;
   };
@@ -29,6 +66,9 @@ void add_report_command(CLI::App& app) {
   sub->add_option("--eval", o->evals, "directories written by `hyperrl eval` (their episodes.csv)");
   sub->add_option("--eval-nominal-lambda", o->evals_nominal_lambda,
                   "directories written by `hyperrl eval --lambda nominal` (conditioning.md)");
+  sub->add_option("--validation", o->validation,
+                  "directories written by `hyperrl eval --seed S` on another set: select each "
+                  "variant's best run there, as the paper does (selection.md, selected_claims.md)");
   sub->add_option("--out", o->out, "output directory")->capture_default_str();
   sub->add_option("--resamples", o->bootstrap.resamples,
                   "bootstrap resamples per interval (seeds and episodes, docs/statistics.md)")
@@ -56,8 +96,9 @@ void add_report_command(CLI::App& app) {
       return records;
     };
     const std::vector<eval::EpisodeRecord> records = read(o->evals);
-    const eval::Report rep =
-        eval::make_report(runs, records, o->bootstrap, read(o->evals_nominal_lambda));
+    if (!o->validation.empty()) check_disjoint(o->validation, o->evals);
+    const eval::Report rep = eval::make_report(runs, records, o->bootstrap,
+                                               read(o->evals_nominal_lambda), read(o->validation));
     for (const auto& w : rep.warnings) std::cerr << "report: warning: " << w << "\n";
     const fs::path out(o->out);
     fs::create_directories(out);
@@ -86,6 +127,14 @@ void add_report_command(CLI::App& app) {
         {"conditioning.md", &rep.study.conditioning_md},
         {"conditioning.csv", &rep.study.conditioning_csv}};
     for (const auto& [name, text] : files) write_file_atomic((out / name).string(), *text);
+    const std::pair<const char*, const std::string*> selection_files[] = {
+        {"selection.md", &rep.selection.md},
+        {"selection.csv", &rep.selection.csv},
+        {"selected_claims.md", &rep.selected.claims_md},
+        {"selected_claims.csv", &rep.selected.claims_csv}};
+    if (!o->validation.empty())
+      for (const auto& [name, text] : selection_files)
+        write_file_atomic((out / name).string(), *text);
     if (!records.empty())
       std::cout << "## Table I over seeds (mean; WC the worst of all seeds)\n\n"
                 << rep.table1_md << "\n## Seed spread (all actuators)\n\n"
@@ -99,6 +148,13 @@ void add_report_command(CLI::App& app) {
       std::cout << "\n## The paper's claims (" << static_cast<int>(o->bootstrap.level * 100 + 0.5)
                 << " % bootstrap intervals over seeds and episodes; intervals.md, paired.md)\n\n"
                 << rep.study.claims_md;
+    if (!o->validation.empty())
+      std::cout << "\n## The paper's selection: each variant's best run on the validation set "
+                   "(selection.md)\n\n"
+                << rep.selection.md
+                << "\n## The claims on the selected runs alone (intervals over episodes only: "
+                   "they ignore the seed variance that claims.md includes)\n\n"
+                << rep.selected.claims_md;
     return 0;
   });
 }

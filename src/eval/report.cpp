@@ -177,7 +177,8 @@ RunFacts run_facts(const std::string& run_dir) {
 
 Report make_report(const std::vector<RunFacts>& runs, const std::vector<EpisodeRecord>& records,
                    const BootstrapOptions& bootstrap,
-                   const std::vector<EpisodeRecord>& nominal_lambda) {
+                   const std::vector<EpisodeRecord>& nominal_lambda,
+                   const std::vector<EpisodeRecord>& validation) {
   Report rep;
   // The given runs' episodes (an eval directory may hold more). Pooling needs every seed of a
   // variant on the same set: a run listed twice, or seeds with different episode counts, is an
@@ -220,6 +221,18 @@ Report make_report(const std::vector<RunFacts>& runs, const std::vector<EpisodeR
     if (labels.count(r.policy)) mine_nominal_lambda.push_back(r);
   rep.study = study_tables(mine, lipschitz, bootstrap, mine_nominal_lambda);
   for (const auto& w : rep.study.warnings) rep.warnings.push_back(w);
+  if (!validation.empty()) {
+    std::vector<EpisodeRecord> mine_validation, selected;
+    for (const auto& r : validation)
+      if (labels.count(r.policy)) mine_validation.push_back(r);
+    rep.selection = select_on_validation(mine, mine_validation, bootstrap);
+    std::set<std::string> chosen;
+    for (const auto& [v, run] : rep.selection.chosen) chosen.insert(run);
+    for (const auto& r : mine)
+      if (chosen.count(r.policy)) selected.push_back(r);
+    rep.selected = study_tables(selected, lipschitz, bootstrap);
+    for (const auto& w : rep.selection.warnings) rep.warnings.push_back(w);
+  }
   const auto variants = variant_order(runs);
   const auto cells = rudder_cells(runs, records);
 

@@ -7,6 +7,8 @@
 #include <limits>
 #include <sstream>
 
+#include "hyperrl/core/error.h"
+
 namespace hyperrl::eval {
 
 namespace {
@@ -365,9 +367,11 @@ StudyTables study_tables(const std::vector<EpisodeRecord>& records,
     const Verdict ver = verdict(d, c.sign);
     const std::int64_t need =
         ver == Verdict::not_separable ? seeds_to_separate(d, de, std::max(ga.seeds, gb.seeds)) : 0;
+    const bool one_seed = std::max(ga.seeds, gb.seeds) < 2 && !c.lipschitz;
     const std::string need_s = ver != Verdict::not_separable ? "–"
-                               : need < 0                    ? "not by seeds"
-                                                             : std::to_string(need);
+                               : one_seed ? "– (one seed: no seed variance to scale)"
+                               : need < 0 ? "not by seeds"
+                                          : std::to_string(need);
     cm << "| " << c.id << " | " << c.text << " | " << c.a << " − " << c.b << " ("
        << (c.sign < 0 ? "< 0" : "> 0") << ") | " << on << " | " << format_estimate(d) << " | "
        << verdict_name(ver) << " | " << need_s << " |\n";
@@ -379,6 +383,87 @@ StudyTables study_tables(const std::vector<EpisodeRecord>& records,
   t.claims_md = cm.str();
   t.claims_csv = cc.str();
   return t;
+}
+
+Selection select_on_validation(const std::vector<EpisodeRecord>& reported,
+                               const std::vector<EpisodeRecord>& validation,
+                               const BootstrapOptions& o) {
+  Selection sel;
+  const Index ix = index_records(reported);
+  struct Score {
+    double sum = 0.0;
+    std::int64_t n = 0;
+    double mean() const { return sum / static_cast<double>(n); }
+  };
+  std::map<std::string, Score> score;  // run -> validation MaxPE
+  for (const auto& r : validation) {
+    score[r.policy].sum += r.maxpe;
+    ++score[r.policy].n;
+  }
+  std::ostringstream m, c;
+  m << "| policy | selected run (validation mean MaxPE; all runs) | protocol | actuator | episodes "
+       "| selected: mean MPE | all runs: mean MPE | selected: mean MaxPE | all runs: mean MaxPE | "
+       "selection gain in mean MaxPE (all − selected) |\n"
+       "|---|---|---|---|---:|---:|---:|---:|---:|---:|\n";
+  c << "policy,selected,validation_maxpe,validation_maxpe_min,validation_maxpe_max,validation_"
+       "episodes,runs,protocol,actuator,episodes,sel_mpe,sel_mpe_lo,sel_mpe_hi,all_mpe,all_mpe_lo,"
+       "all_mpe_hi,sel_maxpe,sel_maxpe_lo,sel_maxpe_hi,all_maxpe,all_maxpe_lo,all_maxpe_hi,gain,"
+       "gain_lo,gain_hi\n";
+  for (const auto& v : ix.variants) {
+    const auto& runs = ix.runs.at(v);
+    std::string best;
+    double lo = HUGE_VAL, hi = -HUGE_VAL;
+    for (const auto& run : runs) {
+      auto it = score.find(run);
+      if (it == score.end())
+        throw Error("report: run '" + run + "' has no episodes in the --validation directories");
+      if (it->second.n != score.at(runs.front()).n)
+        throw Error("report: the runs of '" + v + "' flew different validation sets (" +
+                    runs.front() + ": " + std::to_string(score.at(runs.front()).n) + " episodes, " +
+                    run + ": " + std::to_string(it->second.n) + ")");
+      const double x = it->second.mean();
+      if (x < lo) best = run;
+      lo = std::min(lo, x);
+      hi = std::max(hi, x);
+    }
+    sel.chosen[v] = best;
+    // the selected run as a one-run "variant" of its own
+    Index one;
+    one.variants = {v};
+    one.runs[v] = {best};
+    one.by_run[best] = ix.by_run.at(best);
+    const std::int64_t nval = score.at(best).n;
+    for_each_cell(ix, v, {"static", "flutter", "nominal"}, [&](const Cell& cell) {
+      const auto& [p, a, eps, ref] = cell;
+      if (!(a == "all" || a == "rudder" || p == "nominal")) return;
+      std::string why;
+      const Grid am = grid(ix, v, p, eps, Field::mpe, ref, &why);
+      const Grid ax = grid(ix, v, p, eps, Field::maxpe, ref, &why);
+      const Grid sm = grid(one, v, p, eps, Field::mpe, ref, &why);
+      const Grid sx = grid(one, v, p, eps, Field::maxpe, ref, &why);
+      if (ax.empty() || sx.empty()) {
+        sel.warnings.push_back("selection: " + v + " " + p + " " + a + " left out: " + why);
+        return;
+      }
+      const Estimate e_am = bootstrap(am, Statistic{}, o), e_ax = bootstrap(ax, Statistic{}, o);
+      const Estimate e_sm = bootstrap(sm, Statistic{}, o), e_sx = bootstrap(sx, Statistic{}, o);
+      // all − selected over the same episodes; the selected run is one of all runs, not
+      // independent of them, so the interval resamples episodes jointly and seeds of `all`
+      const Estimate gain = bootstrap_difference(ax, sx, Statistic{}, false, o);
+      m << "| " << v << " | " << best << " (" << fmt(score.at(best).mean()) << "; " << fmt(lo)
+        << "–" << fmt(hi) << ", " << runs.size() << " runs × " << nval << ") | " << p << " | " << a
+        << " | " << eps.size() << " | " << format_estimate(e_sm) << " | " << format_estimate(e_am)
+        << " | " << format_estimate(e_sx) << " | " << format_estimate(e_ax) << " | "
+        << format_estimate(gain) << " |\n";
+      c << v << ',' << best << ',' << num(score.at(best).mean()) << ',' << num(lo) << ',' << num(hi)
+        << ',' << nval << ',' << runs.size() << ',' << p << ',' << a << ',' << eps.size() << ','
+        << csv3(e_sm) << ',' << csv3(e_am) << ',' << csv3(e_sx) << ',' << csv3(e_ax) << ','
+        << csv3(gain) << "\n";
+    });
+  }
+  sel.md = m.str();
+  sel.csv = c.str();
+  return sel;
 }
 
 }  // namespace hyperrl::eval

@@ -201,3 +201,51 @@ TEST_CASE("stats: the study's tables on a hand-made two-variant fixture", "[eval
     said = said || w.find("film_s2 flew static episode 3") != std::string::npos;
   CHECK(said);
 }
+
+TEST_CASE("stats: the paper's selection picks on the validation set, not the reported one",
+          "[eval]") {
+  // three MLP seeds fly 20 reported static rudder episodes (MaxPE 10 + 0.7 k + offset: s1 0,
+  // s2 +1, s3 −1) and 10 validation episodes (offsets s1 +0.5, s2 −1, s3 +2): the validation set
+  // picks s2, which is the worst on the reported set, so selection costs 1 m here
+  const std::map<std::string, std::pair<double, double>> offset{
+      {"mlp_s1", {0.0, 0.5}}, {"mlp_s2", {1.0, -1.0}}, {"mlp_s3", {-1.0, 2.0}}};
+  std::vector<EpisodeRecord> reported, validation;
+  for (const auto& [run, off] : offset) {
+    for (int k = 0; k < 20; ++k) {
+      EpisodeRecord r;
+      r.policy = run;
+      r.protocol = "static";
+      r.episode = k;
+      r.actuator = "rudder";
+      r.lam_bar = 0.5;
+      r.maxpe = 10.0 + 0.7 * k + off.first;
+      r.mpe = r.maxpe / 4;
+      reported.push_back(r);
+      if (k < 10) {
+        r.maxpe = 10.0 + 0.7 * k + off.second;
+        validation.push_back(r);
+      }
+    }
+  }
+  const Selection s = select_on_validation(reported, validation, {});
+  CHECK(s.chosen.at("mlp") == "mlp_s2");
+  CHECK(s.warnings.empty());
+  // validation mean MaxPE of s2: 10 + 0.7 · 4.5 − 1 = 12.15; the runs' range 12.15–15.15
+  CHECK(s.csv.find("mlp,mlp_s2,12.15,12.15,15.15,10,3,static,rudder,20,") != std::string::npos);
+  // reported: selected mean MaxPE 16.65 + 1, all runs 16.65; all − selected = −1 exactly on every
+  // resample that keeps the three seeds' offsets balanced, and its point estimate is −1
+  const auto row = s.csv.substr(s.csv.find("mlp,mlp_s2,"));
+  CHECK(row.find(",17.65,") != std::string::npos);
+  CHECK(row.find(",16.65,") != std::string::npos);
+  CHECK(row.find(",-1,") != std::string::npos);
+  // a run without validation episodes, or seeds on different validation sets, is an error
+  std::vector<EpisodeRecord> partial;
+  for (const auto& r : validation)
+    if (r.policy != "mlp_s3") partial.push_back(r);
+  CHECK_THROWS_WITH(select_on_validation(reported, partial, {}),
+                    Catch::Contains("mlp_s3' has no episodes in the --validation"));
+  partial = validation;
+  partial.pop_back();
+  CHECK_THROWS_WITH(select_on_validation(reported, partial, {}),
+                    Catch::Contains("flew different validation sets"));
+}

@@ -42,13 +42,17 @@ struct Report {
   std::string table3_md, table3_csv;  // LoRA ranks under rudder failures, with Lipschitz bounds
   std::string table4_md, table4_csv;  // parameters, actor FLOPs, training time per iteration
   std::string lipschitz_md, lipschitz_csv;
-  StudyTables study;                  // intervals, paired differences, claim verdicts (study.h)
+  StudyTables study;     // intervals, paired differences, claim verdicts (study.h)
+  Selection selection;   // the paper's selection on a validation set (empty: none given)
+  StudyTables selected;  // the claims on the selected runs alone (empty: none given)
   std::vector<std::string> warnings;  // e.g. a run without episodes in the eval outputs
 };
 /// `nominal_lambda`: the same runs' episodes flown with λ replaced by the nominal vector (`hyperrl
-/// eval --lambda nominal`), for the conditioning table; may be empty.
+/// eval --lambda nominal`), for the conditioning table; may be empty. `validation`: the same runs
+/// on a validation set disjoint from `records` (select_on_validation); may be empty.
 Report make_report(const std::vector<RunFacts>& runs, const std::vector<EpisodeRecord>& records,
                    const BootstrapOptions& bootstrap = {},
-                   const std::vector<EpisodeRecord>& nominal_lambda = {});
+                   const std::vector<EpisodeRecord>& nominal_lambda = {},
+                   const std::vector<EpisodeRecord>& validation = {});
 
 }  // namespace hyperrl::eval

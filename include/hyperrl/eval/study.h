@@ -32,4 +32,21 @@ StudyTables study_tables(const std::vector<EpisodeRecord>& records,
                          const BootstrapOptions& options = {},
                          const std::vector<EpisodeRecord>& nominal_lambda = {});
 
+/// The paper's selection ("the top performing policy for each architecture") beside all seeds.
+struct Selection {
+  std::map<std::string, std::string> chosen;  // variant -> its selected run
+  std::string md, csv;  // per variant and Table I cell: the selected run and all runs, intervals
+  std::vector<std::string> warnings;
+};
+
+/// Selects, per variant of `reported`, the run with the lowest mean MaxPE over its `validation`
+/// episodes (every protocol there pooled; a tie goes to the first run label) and tabulates the
+/// static, flutter (all actuators, rudder) and nominal cells of `reported` for that run alone
+/// (interval over episodes) and for all runs (seeds and episodes). The validation episodes must be
+/// another set than the reported ones (the caller checks the sets' seeds). Throws Error when a run
+/// has no validation episodes or the runs of a variant flew different validation sets.
+Selection select_on_validation(const std::vector<EpisodeRecord>& reported,
+                               const std::vector<EpisodeRecord>& validation,
+                               const BootstrapOptions& options = {});
+
 }  // namespace hyperrl::eval
