@@ -138,7 +138,7 @@ class Replay:
         # what the record exercised (a replay of trim flight alone would test little)
         self.cover = {"stuck steps": 0, "lambda changes": 0, "saturated commands": 0,
                       "clipped actions": 0, "segment changes": 0, "clipped observations": 0,
-                      "stall-margin steps": 0}
+                      "stall-margin steps": 0, "alpha-margin steps": 0}
 
     # ---- bookkeeping ----------------------------------------------------------------------------
     def check(self, what, got, want, rec, tol=TOL):
@@ -189,10 +189,11 @@ class Replay:
         return vec(rec, "wind", 3) + rot_ib(x[6], x[7], x[8]) @ vec(rec, "gust", 3)
 
     def outputs(self, x, wind):
-        """Airspeed and course of state x under a NED wind (§1, §6)."""
+        """Airspeed, course and angle of attack of state x under a NED wind (§1, §6)."""
         R = rot_ib(x[6], x[7], x[8])
         v_r = x[3:6] - R.T @ wind
         v_ned = R @ x[3:6]
+        self.alpha = math.atan2(v_r[2], v_r[0])
         return float(np.linalg.norm(v_r)), math.atan2(v_ned[1], v_ned[0]), v_ned, R
 
     def tracking_errors(self, x, R, chi, ref):
@@ -202,13 +203,18 @@ class Replay:
                          x[7] - ref["theta_ref"], wrap(chi - ref["chi_ref"]),
                          e_pos[0], e_pos[1], e_pos[2]])
 
-    def reward(self, errors, barrier, rate, Va):
+    def reward(self, errors, barrier, rate, Va, alpha):
         m = self.m
-        # §7: the stall-margin barrier on the true airspeed, 1 at V_nom and above, 0 at V_stall
+        # §7: the stall-margin barrier on the true airspeed and angle of attack: 1 at V_nom and
+        # above and at α up to stall_margin_alpha, 0 at V_stall or at the stall angle
         m_v = clip((Va - m["V_stall"]) / (m["airspeed_nom"] - m["V_stall"]), 0.0, 1.0)
+        m_a = clip((m["alpha_stall"] - alpha) / (m["alpha_stall"] - m["stall_margin_alpha"]),
+                   0.0, 1.0)
         if m_v < 1.0:
             self.cover["stall-margin steps"] += 1
-        stall = m["stall_margin_weight"] * math.log(m_v + m["margin_eps"])
+        if m_a < m_v:
+            self.cover["alpha-margin steps"] += 1
+        stall = m["stall_margin_weight"] * math.log(min(m_v, m_a) + m["margin_eps"])
         if m["sparse"]:
             track = 0.0
             for j, e in enumerate(errors):
@@ -327,7 +333,7 @@ class Replay:
         self.cover["clipped observations"] += sum(abs(v) == 1.0 for v in obs[:30])
         self.check_obs(vec32(rec, "obs", 34), obs, rec)
         if kind != "reset":
-            r = self.reward(self.tracking_errors(x, R, chi, ref), barrier, rate, Va)
+            r = self.reward(self.tracking_errors(x, R, chi, ref), barrier, rate, Va, self.alpha)
             self.check("reward", float(rec["reward"]), r, rec)
             self.check("reward output (float32)", float(np.float32(rec["out_reward"])), float(np.float32(r)),
                        rec, tol=0.5 * float(np.spacing(np.float32(abs(r)))) + TOL)

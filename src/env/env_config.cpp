@@ -179,6 +179,7 @@ void RewardConfig::visit(config::Visitor& v) {
   }());
   v.field("margin_eps", margin_eps, positive());
   v.field("stall_margin_weight", stall_margin_weight, non_negative());
+  v.field("stall_margin_alpha_rad", stall_margin_alpha_rad, non_negative());
   v.field("tight", tight, nine);
   v.field("loose", loose, nine);
   v.field("loose_value", loose_value, range(0, 1));

@@ -113,6 +113,8 @@ void write_meta(const std::string& dir, const FlightVecEnv& env) {
   kv("margin_eps", r.margin_eps);
   kv("stall_margin_weight", r.stall_margin_weight);
   kv("V_stall", sim::stall_point(env.aircraft()).V_stall);  // closed form: dynamics_test.cpp
+  kv("alpha_stall", sim::stall_point(env.aircraft()).alpha);
+  kv("stall_margin_alpha", r.stall_margin_alpha_rad);
   kv("noise", c.noise.enabled ? 1.0 : 0.0);
   kv("airspeed_filter_s", c.noise.airspeed_filter_s);
   kv("path_limit", c.mode == "train" ? c.termination.path_error_m : HUGE_VAL);
@@ -294,5 +296,6 @@ TEST_CASE("Golden replay recorder (run by test/env/replay.sh)", "[.env_replay]")
   c.reward.rate_weights = {1.0, 2.0, 0.5, 30.0};
   c.noise.airspeed_filter_s = 0.0;  // the raw airspeed
   c.reward.stall_margin_weight = 0.5;
+  c.reward.stall_margin_alpha_rad = 0.05;  // the α margin binds in some steps of the record
   record(dir + "/sparse", c, EpisodeSet{Protocol::kFlutter, 12, 0, -1}, 6, 330);
 }

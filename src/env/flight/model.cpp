@@ -50,9 +50,15 @@ FlightModel::FlightModel(const EnvConfig& c, const sim::Aircraft& a, std::size_t
     throw std::invalid_argument("env.path.airspeed_mps " + std::to_string(k.V) +
                                 " m/s is not above the aircraft's stall speed " +
                                 std::to_string(stall.V_stall) + " m/s");
+  if (r.stall_margin_alpha_rad >= stall.alpha)
+    throw std::invalid_argument(
+        "env.reward.stall_margin_alpha_rad " + std::to_string(r.stall_margin_alpha_rad) +
+        " rad is not below the aircraft's stall angle " + std::to_string(stall.alpha) + " rad");
   k.kv = r.stall_margin_weight;
   k.v_stall = stall.V_stall;
   k.inv_v_margin = 1.0 / (k.V - stall.V_stall);
+  k.alpha_stall = stall.alpha;
+  k.inv_alpha_margin = 1.0 / (stall.alpha - r.stall_margin_alpha_rad);
   const VirtualVehicleConfig& vv = cfg.virtual_vehicle;
   const VirtualVehicleConfig::Weights w = vv.weights();
   k.w_progress = w.progress;

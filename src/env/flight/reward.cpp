@@ -2,7 +2,7 @@
 // along-track error t̂ᵀ(p − p_ref) the virtual vehicle regulates, and nine tracking terms (body
 // rates, roll, pitch, course, and the position error in body axes R_Ibᵀ(p − p_ref)), dense
 // k1 exp(−k2 |e|) or sparse bands, plus the barrier and rate terms of the actuation stage and the
-// stall-margin barrier k_V log(m_V + eps) on the true airspeed.
+// stall-margin barrier k_V log(min(m_V, m_α) + eps) on the true airspeed and angle of attack.
 #include "../vmath.h"
 #include "hyperrl/sim/rotation.h"
 #include "stages.h"
@@ -18,7 +18,7 @@ struct RewardKernel {
   const double* vn[3];
   const double *pref0, *pref1, *pref2, *chiref, *tan0, *tan1, *tan2;
   const double *rphi, *rth, *rp, *rq, *rr, *rin;
-  const double* va;
+  const double *va, *al;
   double *perr, *eal, *course, *rew;
 
   RewardKernel(const FlightModel& m, FlightData& d, const sim::BatchSim& sim)
@@ -37,6 +37,7 @@ struct RewardKernel {
         rr(d.ref_omega[2]),
         rin(d.r_input),
         va(sim.airspeed),
+        al(sim.alpha),
         perr(d.path_error),
         eal(d.e_along),
         course(d.course),
@@ -75,7 +76,8 @@ struct RewardKernel {
                  e3 = vm::wrap(phi - rphi[i]), e4 = th - rth[i], e5 = vm::wrap(chi - chiref[i]);
     const double track = term(0, e0) + term(1, e1) + term(2, e2) + term(3, e3) + term(4, e4) +
                          term(5, e5) + term(6, eb[0]) + term(7, eb[1]) + term(8, eb[2]);
-    const double mv = vm::clip((va[i] - c.v_stall) * c.inv_v_margin, 0.0, 1.0);
+    const double mv = vm::min(vm::clip((va[i] - c.v_stall) * c.inv_v_margin, 0.0, 1.0),
+                              vm::clip((c.alpha_stall - al[i]) * c.inv_alpha_margin, 0.0, 1.0));
     rew[i] = track + c.input_weight * rin[i] + c.kv * vm::log(mv + c.eps);
   }
 };
