@@ -8,7 +8,8 @@ columns) and prints one Markdown row per (file label, policy, protocol):
   - departures (α above the stall angle for the hold time, or V_r below the 1-g stall speed) and
     ground contacts, per 1000 episodes;
   - MaxPE > 25 m and > 100 m counts, median and mean MaxPE, mean MPE;
-  - min V_r and max α over the set;
+  - min V_r over the set and the median of the episodes' min V_r (how slowly the policy flies),
+    max α over the set;
   - the along-track regression slopes of e_along on the along-path ground-speed excess
     t̂ᵀṗ − V_nom: across episodes (episode means, set by the steady wind; ≈ 1/k_s = 2 s under the
     nominal-clock law, ≈ 0 when the reference follows the aircraft) and within episodes (the
@@ -136,9 +137,9 @@ def main():
         for key, rs in load(path, label, a.pool_seeds).items():
             groups.setdefault(key, []).extend(rs)
     print("| set | policy | protocol | episodes | departures /1000 | ground /1000 | MaxPE > 25 m "
-          "| MaxPE > 100 m | median MaxPE | mean MaxPE | mean MPE | min V_r | max α (rad) "
-          "| along slope across episodes (s) | along slope within (s) |")
-    print("|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
+          "| MaxPE > 100 m | median MaxPE | mean MaxPE | mean MPE | min V_r | median min V_r "
+          "| max α (rad) | along slope across episodes (s) | along slope within (s) |")
+    print("|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
     for (label, pol, proto), rs in groups.items():
         n = len(rs)
         dep = sum(r["departed"] == "1" for r in rs)
@@ -150,7 +151,8 @@ def main():
         print(f"| {label} | {pol} | {proto} | {n} | {1000 * dep / n:.1f} | {1000 * gnd / n:.1f} "
               f"| {sum(m > 25 for m in maxpe)} | {sum(m > 100 for m in maxpe)} "
               f"| {f(statistics.median(maxpe))} | {f(sum(maxpe) / n)} | {f(sum(mpe) / n)} "
-              f"| {f(min(va) if va else math.nan)} | {f(max(al) if al else math.nan, 3)} "
+              f"| {f(min(va) if va else math.nan)} | {f(med(va))} "
+              f"| {f(max(al) if al else math.nan, 3)} "
               f"| {f(between_slope(rs))} | {f(med([num(r, 'along_slope') for r in rs]))} |")
     print("\n| set | policy | protocol | episodes | median peak tailwind (m/s) | median max along "
           "(m) | median max cross (m) | median max vertical (m) | median min n_cmd − n_ref "

@@ -138,7 +138,9 @@ class Replay:
         # what the record exercised (a replay of trim flight alone would test little)
         self.cover = {"stuck steps": 0, "lambda changes": 0, "saturated commands": 0,
                       "clipped actions": 0, "segment changes": 0, "clipped observations": 0,
-                      "stall-margin steps": 0, "alpha-margin steps": 0}
+                      "stall-margin steps": 0}
+        if m["stall_margin_alpha"] > 0.0:
+            self.cover["alpha-margin steps"] = 0
 
     # ---- bookkeeping ----------------------------------------------------------------------------
     def check(self, what, got, want, rec, tol=TOL):
@@ -209,7 +211,7 @@ class Replay:
         # above and at α up to stall_margin_alpha, 0 at V_stall or at the stall angle
         m_v = clip((Va - m["V_stall"]) / (m["airspeed_nom"] - m["V_stall"]), 0.0, 1.0)
         m_a = clip((m["alpha_stall"] - alpha) / (m["alpha_stall"] - m["stall_margin_alpha"]),
-                   0.0, 1.0)
+                   0.0, 1.0) if m["stall_margin_alpha"] > 0.0 else 1.0
         if m_v < 1.0:
             self.cover["stall-margin steps"] += 1
         if m_a < m_v:

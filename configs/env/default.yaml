@@ -93,8 +93,8 @@ env:
     rate_units: scaled        # scaled: Δδ_cmd / s | raw: rad and rev/s
     rate_weights: [1.0, 1.0, 1.0, 10.0]  # per-channel weights ρ of the rate term (dE, dA, dR, n); n: environment_v2.md §3b
     margin_eps: 1.0e-6
-    stall_margin_weight: 0.0  # k_V of the stall-margin barrier k_V log(min(m_V, m_α) + eps) (0: the paper's reward)
-    stall_margin_alpha_rad: 0.12  # α where m_α starts to fall (1 below, 0 at the stall angle 0.2304 rad)
+    stall_margin_weight: 0.5  # k_V of the stall-margin barrier k_V log(min(m_V, m_α) + eps) (0: the paper's reward); environment_v2.md §8
+    stall_margin_alpha_rad: 0.0  # α where m_α starts to fall to 0 at the stall angle 0.2304 rad (0: no α margin)
     tight: [0.05, 0.05, 0.05, 0.05, 0.05, 0.05, 1.0, 1.0, 1.0]
     loose: [0.2, 0.2, 0.2, 0.2, 0.2, 0.2, 5.0, 5.0, 5.0]
     loose_value: 0.3

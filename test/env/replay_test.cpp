@@ -284,8 +284,8 @@ TEST_CASE("Golden replay recorder (run by test/env/replay.sh)", "[.env_replay]")
   // dense reward, training mixture (nominal, stuck from the start, stuck at an onset), the
   // airspeed-corrected virtual vehicle
   c.virtual_vehicle.law = "airspeed";
-  c.noise.airspeed_filter_s = 0.5;  // the low-passed airspeed feeds the observation and the law
-  c.reward.stall_margin_weight = 0.1;
+  c.noise.airspeed_filter_s = 0.5;     // the low-passed airspeed feeds the observation and the law
+  c.reward.stall_margin_weight = 0.1;  // V margin only (the default's form)
   record(dir + "/dense", c, EpisodeSet{Protocol::kTrain, 11, 0, -1}, 6, 330);
   // sparse reward, flutter (λ_val changes every few steps); the other virtual-vehicle law and
   // rate units

@@ -170,10 +170,11 @@ struct RewardConfig {
   double margin_eps = 1e-6;                                  // eps inside the barrier log, -
   // stall-margin barrier k_V log(min(m_V, m_α) + eps) on the true airspeed and angle of attack,
   // m_V = clip((V_r − V_stall) / (V_nom − V_stall), 0, 1),
-  // m_α = clip((α_stall − α) / (α_stall − stall_margin_alpha_rad), 0, 1)
-  // (docs/model.md §7; weight 0: off, the paper's reward)
-  double stall_margin_weight = 0.0;
-  double stall_margin_alpha_rad = 0.12;  // α where m_α starts to fall, rad (< the stall angle)
+  // m_α = clip((α_stall − α) / (α_stall − stall_margin_alpha_rad), 0, 1), or 1 when that is 0
+  // (docs/model.md §7; weight 0: off, the paper's reward; environment_v2.md §8)
+  double stall_margin_weight = 0.5;
+  double stall_margin_alpha_rad =
+      0.0;  // α where m_α starts to fall, rad (< the stall angle; 0: off)
   // sparse mode: per term 1 inside `tight`, `loose_value` inside `loose`, else 0 (rad/s, rad, m)
   std::vector<double> tight = {0.05, 0.05, 0.05, 0.05, 0.05, 0.05, 1.0, 1.0, 1.0};
   std::vector<double> loose = {0.2, 0.2, 0.2, 0.2, 0.2, 0.2, 5.0, 5.0, 5.0};

@@ -59,6 +59,7 @@ FlightModel::FlightModel(const EnvConfig& c, const sim::Aircraft& a, std::size_t
   k.inv_v_margin = 1.0 / (k.V - stall.V_stall);
   k.alpha_stall = stall.alpha;
   k.inv_alpha_margin = 1.0 / (stall.alpha - r.stall_margin_alpha_rad);
+  k.alpha_off = r.stall_margin_alpha_rad > 0.0 ? 0.0 : 1.0;
   const VirtualVehicleConfig& vv = cfg.virtual_vehicle;
   const VirtualVehicleConfig::Weights w = vv.weights();
   k.w_progress = w.progress;
