@@ -5,7 +5,8 @@
 #   tools/env_ab.sh [--out DIR] [--seeds-default K] [--seeds-ab K] [--jobs J] [--rows a,b,...]
 #                   [--variants mlp,film_hc]
 # Rows: default (the current defaults: progress law, airspeed filter 0.5 s, throttle-rate weight
-# 10) | session4 (the session-4 default: blend law, raw airspeed, every rate weight 1) and, each on top
+# 10, stall-margin barrier k_V 0.5) | session5 (the session-5 default: no stall margin) | stall002,
+# stall01 (k_V 0.02, 0.1) | stallalpha (the default plus the α margin from 0.12 rad) | session4 (the session-4 default: blend law, raw airspeed, every rate weight 1) and, each on top
 # of session4 as it was measured: clock, progress, airspeed, blend (that virtual-vehicle law) |
 # nofloor (no thrust floor, full throttle range) | raw (rate penalty in rad and rev/s, k4 = 0.002) |
 # old (the first reproduction's environment: clock law, no floor, full throttle range, Dryden at
@@ -22,14 +23,20 @@ while [ $# -gt 0 ]; do
     --jobs) jobs=$2; shift 2 ;;
     --rows) rows=$2; shift 2 ;;
     --variants) variants=$2; shift 2 ;;
-    -h|--help) sed -n '2,14p' "$0"; exit 0 ;;
+    -h|--help) sed -n '2,16p' "$0"; exit 0 ;;
     *) echo "env_ab: unknown option $1" >&2; exit 2 ;;
   esac
 done
 row_sets() {
   case "$1" in
     default) return ;;
+    session5) echo "env.reward.stall_margin_weight=0"; return ;;
+    stall002) echo "env.reward.stall_margin_weight=0.02"; return ;;
+    stall01) echo "env.reward.stall_margin_weight=0.1"; return ;;
+    stallalpha) echo "env.reward.stall_margin_alpha_rad=0.12"; return ;;
   esac
+  # the rows measured before the stall margin existed: without it
+  echo "env.reward.stall_margin_weight=0"
   echo "env.virtual_vehicle.law=blend"
   echo "env.noise.airspeed_filter_s=0"
   echo "env.reward.rate_weights=[1, 1, 1, 1]"
@@ -51,8 +58,8 @@ row_sets() {
 IFS=, read -r -a row_list <<<"$rows"
 for r in "${row_list[@]}"; do  # every row known before anything trains
   case "$r" in
-    default | session4 | clock | progress | airspeed | blend | nofloor | old | raw | throttle10 | \
-      blendfilter | sigma05) ;;
+    default | session5 | stall002 | stall01 | stallalpha | session4 | clock | progress | airspeed | \
+      blend | nofloor | old | raw | throttle10 | blendfilter | sigma05) ;;
     *) echo "env_ab: unknown row $r" >&2; exit 2 ;;
   esac
 done
