@@ -28,7 +28,9 @@ add_test(NAME cli.episode_seed COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/epis
          $<TARGET_FILE:hyperrl> ${PROJECT_SOURCE_DIR})
 set_tests_properties(cli.episode_seed PROPERTIES LABELS "cli;fast")
 add_test(NAME cli.help COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/help.sh $<TARGET_FILE:hyperrl>)
-set_tests_properties(cli.help PROPERTIES LABELS "cli;fast")
+add_test(NAME cli.bad_input COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/bad_input.sh
+         $<TARGET_FILE:hyperrl> ${PROJECT_SOURCE_DIR})
+set_tests_properties(cli.help cli.bad_input PROPERTIES LABELS "cli;fast")
 
 file(GLOB HYPERRL_TORCH_TESTS CONFIGURE_DEPENDS
      ${CMAKE_CURRENT_SOURCE_DIR}/nn/*_test.cpp ${CMAKE_CURRENT_SOURCE_DIR}/rl/*_test.cpp

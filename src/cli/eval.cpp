@@ -51,14 +51,21 @@ void add_eval_command(CLI::App& app) {
       ->required();
   sub->add_option("--protocol", o->protocols, "comma-separated: static, flutter, nominal")
       ->capture_default_str();
-  sub->add_option("--episodes", o->episodes, "episodes per protocol set")->capture_default_str();
-  sub->add_option("--seed", o->seed, "seed of the episode sets (default: env.eval_seed)");
+  sub->add_option("--episodes", o->episodes, "episodes per protocol set")
+      ->capture_default_str()
+      ->check(CLI::Range(int64_t{1}, int64_t{100000000}));
+  sub->add_option("--seed", o->seed, "seed of the episode sets (default: env.eval_seed)")
+      ->check(CLI::NonNegativeNumber);
   sub->add_option("--out", o->out, "output directory")->capture_default_str();
   sub->add_option("--env", o->env_file,
                   "YAML file with an env: section (default: built-in defaults)");
   sub->add_option("--set", o->sets, "override an env key: --set env.wind.enabled=false");
-  sub->add_option("--rows", o->rows, "episodes flown at once")->capture_default_str();
-  sub->add_option("--threads", o->threads, "environment worker threads")->capture_default_str();
+  sub->add_option("--rows", o->rows, "episodes flown at once")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 1000000));
+  sub->add_option("--threads", o->threads, "environment worker threads")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 1024));
   sub->add_flag("!--no-traces", o->traces, "skip the worst-case episode traces");
   sub->add_option("--lambda", o->lambda,
                   "what the policies see of the failure: observed (the true λ) | nominal (λ = 0 "
@@ -85,6 +92,14 @@ void add_eval_command(CLI::App& app) {
       if (o->lambda == "nominal") pol = eval::with_nominal_lambda(std::move(pol));
       policies.push_back(std::move(pol));
     }
+    // a table row and an episodes.csv label per policy: two policies with one label would pool
+    for (std::size_t i = 0; i < policies.size(); ++i)
+      for (std::size_t j = 0; j < i; ++j)
+        if (policies[i]->label() == policies[j]->label())
+          throw Error("eval: '" + o->policies[j] + "' and '" + o->policies[i] +
+                      "' are both labelled '" + policies[i]->label() +
+                      "' and their episodes would pool into one row; give them distinct names "
+                      "(the label is the run directory's or the file's name)");
 
     namespace fs = std::filesystem;
     const fs::path out(o->out);

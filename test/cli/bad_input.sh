@@ -1,0 +1,42 @@
+#!/usr/bin/env bash
+# Bad command-line input gets a clear error and a non-zero exit, never a silent default or a
+# pooled result (issue 16): each case must fail and name the problem.
+set -u
+bin=$(realpath "$1")
+src=$(realpath "$2")
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+fail=0 n=0
+# expect_error NAME SUBSTRING CMD...: CMD exits non-zero and its output contains SUBSTRING
+expect_error() {
+  local name=$1 want=$2
+  shift 2
+  n=$((n + 1))
+  out=$("$@" 2>&1)
+  rc=$?
+  if [ "$rc" -eq 0 ]; then echo "FAIL $name: exit 0"; fail=$((fail + 1)); return; fi
+  if ! grep -qF -- "$want" <<<"$out"; then
+    echo "FAIL $name: no '$want' in: $out"; fail=$((fail + 1)); return
+  fi
+  echo "ok   $name"
+}
+mlp=$src/models/mlp.weights
+ev=("$bin" eval "$mlp" --protocol static --episodes 2 --rows 2 --no-traces --out "$tmp/e")
+expect_error "eval --seed -7" "--seed" "${ev[@]}" --seed -7
+expect_error "eval --rows 0" "--rows" "${ev[@]}" --rows 0
+expect_error "eval --episodes 0" "--episodes" "$bin" eval "$mlp" --episodes 0 --out "$tmp/e"
+expect_error "eval --threads 0" "--threads" "${ev[@]}" --threads 0
+# two different policies whose labels agree (both files are named policy.*)
+mkdir -p "$tmp/a" "$tmp/b"
+cp "$src/models/mlp.weights" "$tmp/a/policy.weights"; cp "$src/models/mlp.weights.bin" "$tmp/a/policy.weights.bin"
+cp "$src/models/film.weights" "$tmp/b/policy.weights"; cp "$src/models/film.weights.bin" "$tmp/b/policy.weights.bin"
+expect_error "eval: one label for two policies" "both labelled 'policy'" \
+  "$bin" eval "$tmp/a/policy.weights" "$tmp/b/policy.weights" --protocol static --episodes 2 \
+  --rows 2 --no-traces --out "$tmp/e"
+[ -e "$tmp/e/episodes.csv" ] && { echo "FAIL: a refused eval wrote episodes.csv"; fail=$((fail + 1)); }
+ac=$src/configs/aircraft/cz150_surrogate.yaml
+expect_error "trim --gamma 3" "--gamma" "$bin" trim --aircraft "$ac" --airspeed 21 --gamma 3
+expect_error "trim --kappa 5" "--kappa" "$bin" trim --aircraft "$ac" --airspeed 21 --kappa 5
+expect_error "trim --airspeed -1" "--airspeed" "$bin" trim --aircraft "$ac" --airspeed -1
+echo "$((n - fail)) passed, $fail failed"
+[ "$fail" -eq 0 ]
