@@ -23,6 +23,10 @@ struct RunConfig {
 
   void visit(config::Visitor& v) {
     v.field("name", name, config::non_empty());
+    if (v.reading() &&
+        (name == "." || name == ".." || name.find_first_of("/\\") != std::string::npos))
+      v.fail("name",
+             "must be one folder name inside out_dir (no '/', '.' or '..'), got '" + name + "'");
     v.field("out_dir", out_dir, config::non_empty());
     v.field("seed", seed, config::non_negative());
     v.field("threads", threads, config::range(1, 64));

@@ -1,0 +1,2 @@
+run:
+  name: ../../escaped
