@@ -39,12 +39,14 @@ std::set<std::pair<std::string, std::string>> sets_of(const std::string& dir) {
 /// Throws unless every validation set is another set than every reported one.
 void check_disjoint(const std::vector<std::string>& validation,
                     const std::vector<std::string>& reported) {
+  std::vector<std::set<std::pair<std::string, std::string>>> rep;
+  for (const auto& r : reported) rep.push_back(sets_of(r));
   for (const auto& v : validation)
-    for (const auto& r : reported)
+    for (std::size_t i = 0; i < reported.size(); ++i)
       for (const auto& s : sets_of(v))
-        if (sets_of(r).count(s))
+        if (rep[i].count(s))
           throw Error("report: --validation '" + v + "' flew the reported " + s.first +
-                      " set of '" + r + "' (seed " + s.second +
+                      " set of '" + reported[i] + "' (seed " + s.second +
                       "); evaluate the validation with another `hyperrl eval --seed`");
 }
 
