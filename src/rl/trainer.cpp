@@ -211,7 +211,8 @@ IterationLog Trainer::iterate() {
   // 5. Validate on the fixed set and keep the best model.
   if (m.envs.validation && (st.iteration % ppo.eval_every == 0 || finished())) {
     const double score = m.validate(&log);
-    if (std::isnan(st.best_eval) || score > st.best_eval) {
+    // a non-finite score (a diverged validation episode) never makes the best model
+    if (std::isfinite(score) && (std::isnan(st.best_eval) || score > st.best_eval)) {
       st.best_eval = score;
       if (m.dir.enabled()) nn::save_weights(*m.model, m.dir.file("best.weights"));
     }

@@ -501,6 +501,9 @@ TEST_CASE("A diverging aircraft is terminated, counted and never produces NaN", 
     nonfinite += f.cause == "nonfinite";
     CHECK(std::isfinite(f.mpe));
     CHECK(std::isfinite(f.ep_return));
+    // validation ranks a diverged episode below every flown one, whatever its finite-step MaxPE
+    const bool diverged = f.cause == "nonfinite" || f.cause == "airspeed";
+    CHECK(env.score(f) == (diverged ? -HUGE_VAL : -f.maxpe));
   }
   CHECK(nonfinite > 0);
   CHECK(env.nonfinite_resets() == nonfinite);

@@ -18,6 +18,7 @@
 #pragma once
 
 #include <array>
+#include <cmath>
 #include <cstdint>
 #include <memory>
 #include <string>
@@ -104,8 +105,12 @@ class FlightVecEnv final : public VecEnv {
   bool all_done() const override;
   /// Rows terminated because their state or outputs went non-finite (sim/nonfinite_resets).
   int64_t nonfinite_resets() const override;
-  /// −MaxPE: validation keeps the weights that fly the set with the smallest mean MaxPE.
-  double score(const EpisodeInfo& e) const override { return -e.maxpe; }
+  /// −MaxPE: validation keeps the weights that fly the set with the smallest mean MaxPE. A
+  /// diverged episode (non-finite state, airspeed out of range) scores −∞, never its MaxPE over
+  /// the finite steps (0 when it diverged at once), so a diverging network is never the best.
+  double score(const EpisodeInfo& e) const override {
+    return e.cause == "nonfinite" || e.cause == "airspeed" ? -HUGE_VAL : -e.maxpe;
+  }
 
   // ---- evaluation support ------------------------------------------------------------------
   /// False once row `row` has run every episode of its set (its outputs are then zero).
