@@ -22,7 +22,10 @@ void add_turbulence_command(CLI::App& app) {
   auto o = std::make_shared<Opts>();
   auto* sub =
       app.add_subcommand("turbulence", "Write a Dryden gust time series (body axes) as CSV");
-  sub->add_option("--seconds", o->seconds, "Length of the series, s")->capture_default_str();
+  // a day of gusts at Δt = 0.04 s is 2.2 M rows (≈ 90 MB of CSV); beyond that a typo fills the disk
+  sub->add_option("--seconds", o->seconds, "Length of the series, s (at most one day)")
+      ->capture_default_str()
+      ->check(CLI::Range(0.04, 86400.0));
   sub->add_option("--seed", o->seed, "Random seed")->capture_default_str();
   sub->add_option("--out", o->out, "Output CSV (t_s,u_mps,v_mps,w_mps)")->capture_default_str();
   sub->add_option("--config", o->config, "YAML file with an env: section (defaults otherwise)");

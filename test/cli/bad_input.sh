@@ -38,5 +38,8 @@ ac=$src/configs/aircraft/cz150_surrogate.yaml
 expect_error "trim --gamma 3" "--gamma" "$bin" trim --aircraft "$ac" --airspeed 21 --gamma 3
 expect_error "trim --kappa 5" "--kappa" "$bin" trim --aircraft "$ac" --airspeed 21 --kappa 5
 expect_error "trim --airspeed -1" "--airspeed" "$bin" trim --aircraft "$ac" --airspeed -1
+expect_error "turbulence --seconds 1e15" "--seconds" "$bin" turbulence --seconds 1e15 \
+  --out "$tmp/gusts.csv"
+[ -e "$tmp/gusts.csv" ] && { echo "FAIL: a refused turbulence wrote its CSV"; fail=$((fail + 1)); }
 echo "$((n - fail)) passed, $fail failed"
 [ "$fail" -eq 0 ]
