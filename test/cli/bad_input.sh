@@ -34,6 +34,22 @@ expect_error "eval: one label for two policies" "both labelled 'policy'" \
   "$bin" eval "$tmp/a/policy.weights" "$tmp/b/policy.weights" --protocol static --episodes 2 \
   --rows 2 --no-traces --out "$tmp/e"
 [ -e "$tmp/e/episodes.csv" ] && { echo "FAIL: a refused eval wrote episodes.csv"; fail=$((fail + 1)); }
+# the paper's selection needs a validation set apart from the reported one (sets.csv says which)
+"$bin" eval "$mlp" --protocol static --episodes 3 --rows 3 --no-traces --out "$tmp/rep" > /dev/null 2>&1
+"$bin" eval "$mlp" --protocol static --episodes 3 --rows 3 --no-traces --seed 5 --out "$tmp/val" \
+  > /dev/null 2>&1
+expect_error "report --validation on the reported set" "flew the reported static set" \
+  "$bin" report "$mlp" --eval "$tmp/rep" --validation "$tmp/rep" --out "$tmp/r1"
+cp -r "$tmp/val" "$tmp/val_old" && rm "$tmp/val_old/sets.csv"
+expect_error "report --validation without sets.csv" "sets.csv" \
+  "$bin" report "$mlp" --eval "$tmp/rep" --validation "$tmp/val_old" --out "$tmp/r2"
+n=$((n + 1))
+if "$bin" report "$mlp" --eval "$tmp/rep" --validation "$tmp/val" --out "$tmp/r3" > /dev/null 2>&1 &&
+  grep -q "^mlp,mlp," "$tmp/r3/selection.csv"; then
+  echo "ok   report --validation on another set selects"
+else
+  echo "FAIL report --validation on another set"; fail=$((fail + 1))
+fi
 ac=$src/configs/aircraft/cz150_surrogate.yaml
 expect_error "trim --gamma 3" "--gamma" "$bin" trim --aircraft "$ac" --airspeed 21 --gamma 3
 expect_error "trim --kappa 5" "--kappa" "$bin" trim --aircraft "$ac" --airspeed 21 --kappa 5

@@ -57,9 +57,9 @@ FlightModel::FlightModel(const EnvConfig& c, const sim::Aircraft& a, std::size_t
   k.kv = r.stall_margin_weight;
   k.v_stall = stall.V_stall;
   k.inv_v_margin = 1.0 / (k.V - stall.V_stall);
-  k.alpha_stall = stall.alpha;
-  k.inv_alpha_margin = 1.0 / (stall.alpha - r.stall_margin_alpha_rad);
-  k.alpha_off = r.stall_margin_alpha_rad > 0.0 ? 0.0 : 1.0;
+  // m_α = 1 − (α − α_m) / (α_stall − α_m), clipped: the gain 0 leaves m_α = 1 (no α margin)
+  k.alpha_m = r.stall_margin_alpha_rad;
+  k.inv_alpha_margin = k.alpha_m > 0.0 ? 1.0 / (stall.alpha - k.alpha_m) : 0.0;
   const VirtualVehicleConfig& vv = cfg.virtual_vehicle;
   const VirtualVehicleConfig::Weights w = vv.weights();
   k.w_progress = w.progress;

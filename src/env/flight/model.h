@@ -28,9 +28,9 @@ struct Consts {
   double k1[9], k2[9];                     // dense tracking terms k1 exp(−k2 |e|)
   double tight[9], loose[9], loose_value;  // sparse bands
   double input_weight;                     // 1: add the barrier and rate terms, 0: tracking only
-  double kv, v_stall, inv_v_margin;      // stall-margin barrier weight, V_stall, 1/(V − V_stall)
-  double alpha_stall, inv_alpha_margin;  // α_stall, 1/(α_stall − α where m_α starts to fall)
-  double alpha_off;                      // 1: no α margin (m_α = 1), 0: the α margin is on
+  double kv, v_stall, inv_v_margin;  // stall-margin barrier weight, V_stall, 1/(V − V_stall)
+  double alpha_m,
+      inv_alpha_margin;  // α where m_α starts to fall, 1/(α_stall − α_m) (0: no α margin)
   // virtual vehicle (docs/model.md §4)
   double dt, V, ks, rmin, rmax;  // step s, nominal airspeed m/s, gain 1/s, rate limits -
   // dτ/dt = w_progress t̂ᵀv_I / V + w_clock + w_air Ṽ_r / V + k_s e_along / V (docs/model.md §4)

@@ -76,10 +76,9 @@ struct RewardKernel {
                  e3 = vm::wrap(phi - rphi[i]), e4 = th - rth[i], e5 = vm::wrap(chi - chiref[i]);
     const double track = term(0, e0) + term(1, e1) + term(2, e2) + term(3, e3) + term(4, e4) +
                          term(5, e5) + term(6, eb[0]) + term(7, eb[1]) + term(8, eb[2]);
-    const double ma = vm::clip((c.alpha_stall - al[i]) * c.inv_alpha_margin, 0.0, 1.0);
-    const double mv =
-        vm::min(vm::clip((va[i] - c.v_stall) * c.inv_v_margin, 0.0, 1.0), vm::max(ma, c.alpha_off));
-    rew[i] = track + c.input_weight * rin[i] + c.kv * vm::log(mv + c.eps);
+    const double ma = vm::clip(1.0 - (al[i] - c.alpha_m) * c.inv_alpha_margin, 0.0, 1.0);
+    const double m = vm::min(vm::clip((va[i] - c.v_stall) * c.inv_v_margin, 0.0, 1.0), ma);
+    rew[i] = track + c.input_weight * rin[i] + c.kv * vm::log(m + c.eps);
   }
 };
 
