@@ -14,6 +14,10 @@ option(HYPERRL_NATIVE "Compile the simulator kernels for this CPU (-march=native
 option(HYPERRL_SANITIZE "Build with AddressSanitizer + UndefinedBehaviorSanitizer" OFF)
 option(HYPERRL_PCH "Precompile <torch/torch.h> once and share it across torch targets" ON)
 option(HYPERRL_BUILD_TESTS "Build the Catch2 test binaries" ON)
+option(HYPERRL_PYTHON "Build the Python module (needs pybind11-dev and python3-dev)" ON)
+include(GNUInstallDirs)
+set(HYPERRL_PYTHON_INSTALL_DIR "${CMAKE_INSTALL_LIBDIR}/python3/dist-packages"
+    CACHE STRING "Where `cmake --install` puts the Python module (relative to the prefix)")
 
 find_program(CCACHE_PROGRAM ccache)
 if(CCACHE_PROGRAM AND NOT HYPERRL_PCH)
@@ -26,8 +30,20 @@ find_package(yaml-cpp REQUIRED)
 find_package(spdlog REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(Threads REQUIRED)
+if(HYPERRL_PYTHON)
+  # Debian's interpreter (the one with python3-numpy and python3-torch), not a pyenv shim on PATH
+  if(NOT DEFINED Python3_EXECUTABLE AND EXISTS /usr/bin/python3)
+    set(Python3_EXECUTABLE /usr/bin/python3)
+  endif()
+  find_package(Python3 COMPONENTS Interpreter Development.Module)
+  find_package(pybind11 2.6 CONFIG)
+  if(NOT pybind11_FOUND OR NOT Python3_FOUND)
+    message(STATUS "hyperrl: pybind11 or the Python headers not found; the Python module is not built")
+    set(HYPERRL_PYTHON OFF)
+  endif()
+endif()
 
-add_compile_options(-Wall -Wextra)
+add_compile_options(-Wall -Wextra -fno-semantic-interposition)
 if(HYPERRL_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer)
   add_link_options(-fsanitize=address,undefined)
@@ -62,6 +78,15 @@ add_subdirectory(src/rl)
 add_subdirectory(src/eval)
 add_subdirectory(src/export)
 add_subdirectory(src/cli)
+# The plain-C++ libraries are position independent, so the Python module can link them (no semantic
+# interposition, above, keeps their calls inlinable as in a PIE build). The torch targets stay PIE:
+# they share one precompiled header, which GCC refuses across -fPIC / -fPIE.
+set_target_properties(hyperrl_core hyperrl_config hyperrl_sim hyperrl_env hyperrl_metrics
+                      PROPERTIES POSITION_INDEPENDENT_CODE ON)
+if(HYPERRL_PYTHON)
+  add_subdirectory(src/python)
+endif()
+include(src/install.cmake)
 
 if(HYPERRL_BUILD_TESTS)
   enable_testing()

@@ -32,6 +32,22 @@ add_test(NAME cli.bad_input COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/bad_inp
          $<TARGET_FILE:hyperrl> ${PROJECT_SOURCE_DIR})
 set_tests_properties(cli.help cli.bad_input PROPERTIES LABELS "cli;fast")
 
+# The Python module (docs/python.md) with Debian's interpreter, and the installed CMake package
+# (docs/cmake_package.md) used by a project outside the tree.
+if(HYPERRL_PYTHON)
+  add_test(NAME python.module
+           COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/python/test_module.py
+                   ${CMAKE_BINARY_DIR}/python $<TARGET_FILE:hyperrl> ${PROJECT_SOURCE_DIR})
+  add_test(NAME python.examples
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/python/examples.sh ${Python3_EXECUTABLE}
+                   ${CMAKE_BINARY_DIR}/python $<TARGET_FILE:hyperrl> ${PROJECT_SOURCE_DIR})
+  set_tests_properties(python.module python.examples PROPERTIES LABELS "python;fast")
+endif()
+add_test(NAME package.cmake_consumer
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cmake_consumer.sh ${CMAKE_BINARY_DIR}
+                 ${PROJECT_SOURCE_DIR})
+set_tests_properties(package.cmake_consumer PROPERTIES LABELS "package;fast")
+
 file(GLOB HYPERRL_TORCH_TESTS CONFIGURE_DEPENDS
      ${CMAKE_CURRENT_SOURCE_DIR}/nn/*_test.cpp ${CMAKE_CURRENT_SOURCE_DIR}/rl/*_test.cpp
      ${CMAKE_CURRENT_SOURCE_DIR}/eval/*_test.cpp ${CMAKE_CURRENT_SOURCE_DIR}/export/*_test.cpp)

@@ -9,6 +9,7 @@ pkgs=(
   libopenblas0-serial          # serial OpenBLAS: ~5x faster GEMM than netlib; never the pthread build with torch threads
   python3-torch python3-matplotlib python3-numpy python3-yaml
   clang-format
+  pybind11-dev python3-dev     # the Python module (docs/python.md); CMake skips it without them
 )
 
 missing=()

@@ -34,29 +34,15 @@ void add_turbulence_command(CLI::App& app) {
     env::EnvConfig cfg;
     if (!o->config.empty() || !o->set.empty()) cfg = env::load_env_config(o->config, o->set);
     if (!(o->seconds > 0)) throw Error("--seconds must be > 0");
-    const env::DrydenDiscrete d =
-        env::DrydenDiscrete::make(cfg.dryden, cfg.path.airspeed_mps, cfg.dt);
-    double st[8] = {0, 0, 0, 0, 0, 0, 0, 0};
-    uint64_t w[4];
-    env::DrydenLanes lanes;
-    lanes.xu = &st[0];
-    lanes.xv[0] = &st[1];
-    lanes.xv[1] = &st[2];
-    lanes.xw[0] = &st[3];
-    lanes.xw[1] = &st[4];
-    for (int k = 0; k < 3; ++k) lanes.gust[k] = &st[5 + k];
-    env::RngLanes rng;
-    for (int k = 0; k < 4; ++k) rng.s[k] = &w[k];
-    Rng r(static_cast<uint64_t>(o->seed), 0);
-    env::dryden_init_row(d, lanes, 0, r);
-    rng.set(0, r);
     const int64_t steps = static_cast<int64_t>(o->seconds / cfg.dt);
+    const env::DrydenSeries series = env::dryden_series(cfg, static_cast<uint64_t>(o->seed), steps);
+    const env::DrydenDiscrete& d = series.filter;
     std::string text = "t_s,u_mps,v_mps,w_mps\n";
     char line[128];
-    for (int64_t k = 0; k <= steps; ++k) {
-      std::snprintf(line, sizeof line, "%.4f,%.9g,%.9g,%.9g\n", k * cfg.dt, st[5], st[6], st[7]);
+    for (int64_t k = 0; k < series.samples(); ++k) {
+      const double* g = &series.gust[static_cast<std::size_t>(k) * 3];
+      std::snprintf(line, sizeof line, "%.4f,%.9g,%.9g,%.9g\n", k * cfg.dt, g[0], g[1], g[2]);
       text += line;
-      env::dryden_step(d, lanes, rng, 0, 1);
     }
     write_file_atomic(o->out, text);
     std::printf(

@@ -4,6 +4,7 @@
 #include "hyperrl/env/dryden.h"
 
 #include <cmath>
+#include <string>
 
 // Eigen's AVX-512 GEMM kernels (instantiated here by the 4x4 matrix exponential) trip GCC 12's
 // -Wmaybe-uninitialized inside the intrinsics headers; the warning is spurious.
@@ -209,6 +210,31 @@ void dryden_zero(const DrydenLanes& x, std::size_t begin, std::size_t end) {
     x.xu[i] = x.xv[0][i] = x.xv[1][i] = x.xw[0][i] = x.xw[1][i] = 0.0;
     x.gust[0][i] = x.gust[1][i] = x.gust[2][i] = 0.0;
   }
+}
+
+DrydenSeries dryden_series(const EnvConfig& cfg, uint64_t seed, int64_t steps) {
+  if (steps < 0) throw Error("dryden_series: steps must be >= 0, got " + std::to_string(steps));
+  DrydenSeries out{DrydenDiscrete::make(cfg.dryden, cfg.path.airspeed_mps, cfg.dt), {}};
+  double st[8] = {0, 0, 0, 0, 0, 0, 0, 0};
+  uint64_t w[4];
+  DrydenLanes lanes;
+  lanes.xu = &st[0];
+  lanes.xv[0] = &st[1];
+  lanes.xv[1] = &st[2];
+  lanes.xw[0] = &st[3];
+  lanes.xw[1] = &st[4];
+  for (int k = 0; k < 3; ++k) lanes.gust[k] = &st[5 + k];
+  RngLanes rng;
+  for (int k = 0; k < 4; ++k) rng.s[k] = &w[k];
+  Rng r(seed, 0);
+  dryden_init_row(out.filter, lanes, 0, r);
+  rng.set(0, r);
+  out.gust.reserve(static_cast<std::size_t>(steps + 1) * 3);
+  for (int64_t k = 0; k <= steps; ++k) {
+    out.gust.insert(out.gust.end(), {st[5], st[6], st[7]});
+    dryden_step(out.filter, lanes, rng, 0, 1);
+  }
+  return out;
 }
 
 }  // namespace hyperrl::env

@@ -12,6 +12,33 @@
 
 namespace hyperrl::eval {
 
+EpisodeRecord record_of(const env::EpisodeInfo& info, const std::string& policy,
+                        const std::string& protocol) {
+  EpisodeRecord r;
+  r.policy = policy;
+  r.protocol = protocol;
+  r.episode = info.index;
+  r.actuator = info.actuator;
+  r.lam_bar = info.lam_bar;
+  r.mpe = info.mpe;
+  r.maxpe = info.maxpe;
+  r.cause = info.cause;
+  r.diverged = info.cause == "nonfinite" || info.cause == "airspeed";
+  r.departed = info.departed != 0;
+  r.length = info.length;
+  r.min_airspeed = info.min_airspeed;
+  r.max_alpha = info.max_alpha;
+  r.max_along = info.max_along;
+  r.max_cross = info.max_cross;
+  r.max_vertical = info.max_vertical;
+  r.peak_tailwind = info.peak_tailwind;
+  r.min_throttle = info.min_throttle;
+  r.along_slope = info.along_slope;
+  r.mean_excess = info.mean_excess;
+  r.mean_along = info.mean_along;
+  return r;
+}
+
 std::map<SummaryKey, Summary> summarise(const std::vector<EpisodeRecord>& records) {
   std::map<SummaryKey, std::vector<const EpisodeRecord*>> groups;
   for (const auto& r : records) groups[{r.policy, r.protocol, r.actuator}].push_back(&r);

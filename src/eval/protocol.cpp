@@ -210,29 +210,7 @@ std::vector<EpisodeRecord> run_protocol(Policy& policy, const env::EnvConfig& cf
   std::vector<EpisodeRecord> records;
   records.reserve(static_cast<std::size_t>(set.count));
   for (const env::EpisodeInfo& info : env::run_episodes(venv, set, act_of(policy), count)) {
-    EpisodeRecord r;
-    r.policy = policy.label();
-    r.protocol = env::to_string(set.protocol);
-    r.episode = info.index;
-    r.actuator = info.actuator;
-    r.lam_bar = info.lam_bar;
-    r.mpe = info.mpe;
-    r.maxpe = info.maxpe;
-    r.cause = info.cause;
-    r.diverged = info.cause == "nonfinite" || info.cause == "airspeed";
-    r.departed = info.departed != 0;
-    r.length = info.length;
-    r.min_airspeed = info.min_airspeed;
-    r.max_alpha = info.max_alpha;
-    r.max_along = info.max_along;
-    r.max_cross = info.max_cross;
-    r.max_vertical = info.max_vertical;
-    r.peak_tailwind = info.peak_tailwind;
-    r.min_throttle = info.min_throttle;
-    r.along_slope = info.along_slope;
-    r.mean_excess = info.mean_excess;
-    r.mean_along = info.mean_along;
-    records.push_back(r);
+    records.push_back(record_of(info, policy.label(), env::to_string(set.protocol)));
   }
   return records;
 }

@@ -7,5 +7,7 @@ if(HYPERRL_NATIVE)
   # GCC 12 tunes this CPU (znver3 tuning) for 128-bit vectors; the batch kernel wants 8 lanes.
   set_source_files_properties(batch.cpp PROPERTIES COMPILE_OPTIONS "-mprefer-vector-width=512")
 endif()
-# Relative aircraft paths fall back to the source tree (find_aircraft_file).
-set_source_files_properties(aircraft.cpp PROPERTIES COMPILE_DEFINITIONS "HYPERRL_DATA_DIR=\"${PROJECT_SOURCE_DIR}\"")
+# Relative aircraft paths fall back to $HYPERRL_DATA_DIR, the source tree, then the installed data
+# (find_aircraft_file).
+set_source_files_properties(aircraft.cpp PROPERTIES COMPILE_DEFINITIONS
+    "HYPERRL_SOURCE_DATA_DIR=\"${PROJECT_SOURCE_DIR}\";HYPERRL_INSTALL_DATA_DIR=\"${CMAKE_INSTALL_FULL_DATADIR}/hyperrl\"")

@@ -3,7 +3,9 @@
 #include "hyperrl/sim/aircraft.h"
 
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
+#include <vector>
 
 #include "model_impl.h"
 
@@ -195,10 +197,16 @@ std::string find_aircraft_file(const std::string& path) {
   const fs::path p(path);
   std::error_code ec;
   if (p.is_absolute() || fs::exists(p, ec)) return path;
-#ifdef HYPERRL_DATA_DIR
-  const fs::path in_project = fs::path(HYPERRL_DATA_DIR) / p;
-  if (fs::exists(in_project, ec)) return in_project.string();
+  std::vector<fs::path> roots;
+  if (const char* env = std::getenv("HYPERRL_DATA_DIR"); env && *env) roots.emplace_back(env);
+#ifdef HYPERRL_SOURCE_DATA_DIR
+  roots.emplace_back(HYPERRL_SOURCE_DATA_DIR);
 #endif
+#ifdef HYPERRL_INSTALL_DATA_DIR
+  roots.emplace_back(HYPERRL_INSTALL_DATA_DIR);
+#endif
+  for (const fs::path& root : roots)
+    if (fs::exists(root / p, ec)) return (root / p).string();
   return path;  // not found anywhere: load_file reports it under the name given
 }
 

@@ -2,6 +2,8 @@
 // constants.
 #include "hyperrl/sim/aircraft.h"
 
+#include <unistd.h>
+
 #include <catch2/catch.hpp>
 #include <cstdio>
 #include <filesystem>
@@ -29,7 +31,8 @@ std::string edited_copy(const std::string& from, const std::string& to) {
   const auto pos = text.find(from);
   REQUIRE(pos != std::string::npos);
   text.replace(pos, from.size(), to);
-  const std::string path = "/tmp/hyperrl_sim_test_aircraft.yaml";
+  // one name per process: CTest runs each case in its own process, in parallel under -j
+  const std::string path = "/tmp/hyperrl_sim_test_aircraft_" + std::to_string(::getpid()) + ".yaml";
   std::ofstream(path) << text;
   return path;
 }

@@ -8,6 +8,8 @@
 #pragma once
 
 #include <cstddef>
+#include <cstdint>
+#include <vector>
 
 #include "hyperrl/core/rng.h"
 #include "hyperrl/env/batch_rng.h"
@@ -72,5 +74,14 @@ void dryden_init_row(const DrydenDiscrete& d, const DrydenLanes& x, std::size_t 
 
 /// Zeroes the states and gusts of rows [begin, end) (turbulence switched off).
 void dryden_zero(const DrydenLanes& x, std::size_t begin, std::size_t end);
+
+/// One gust time series of a single row, as `hyperrl turbulence` writes it and the Python module
+/// returns it: samples k = 0..steps at t = k·dt, the stationary start drawn from Rng(seed, 0).
+struct DrydenSeries {
+  DrydenDiscrete filter;     // the discretisation at the config's V_nom and Δt
+  std::vector<double> gust;  // [steps + 1, 3] body-axis gusts u, v, w, m/s (row-major)
+  int64_t samples() const { return static_cast<int64_t>(gust.size() / 3); }
+};
+DrydenSeries dryden_series(const EnvConfig& cfg, uint64_t seed, int64_t steps);
 
 }  // namespace hyperrl::env

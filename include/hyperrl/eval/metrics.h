@@ -9,6 +9,8 @@
 #include <tuple>
 #include <vector>
 
+#include "hyperrl/env/vec_env.h"
+
 namespace hyperrl::eval {
 
 /// One evaluated episode.
@@ -38,6 +40,11 @@ struct EpisodeRecord {
 
   bool ground() const { return cause == "ground"; }
 };
+
+/// The record of a finished episode flown by `policy` on a `protocol` set (the one place an
+/// env::EpisodeInfo becomes an EpisodeRecord: `hyperrl eval` and the Python module use it).
+EpisodeRecord record_of(const env::EpisodeInfo& info, const std::string& policy,
+                        const std::string& protocol);
 
 /// Table I cell group: one policy × protocol × actuator.
 struct Summary {

@@ -111,8 +111,9 @@ StallPoint stall_point(const Aircraft& ac);
 
 /// Loads an aircraft file through the config layer (strict: every parameter required; unknown,
 /// missing or out-of-range keys raise config::ConfigError with file and line).
-/// A relative `path` is looked up in the working directory, then in the project's source tree (so
-/// `configs/aircraft/cz150_surrogate.yaml`, every config's default, works from any directory).
+/// A relative `path` is looked up in the working directory, then under $HYPERRL_DATA_DIR, the
+/// project's source tree and the installed data (<prefix>/share/hyperrl), so
+/// `configs/aircraft/cz150_surrogate.yaml`, every config's default, works from any directory.
 Aircraft load_aircraft(const std::string& path, const std::vector<std::string>& overrides = {});
 /// Where load_aircraft() reads `path` from (the path itself when it is found nowhere).
 std::string find_aircraft_file(const std::string& path);
