@@ -11,6 +11,7 @@
 #include "embedded.h"
 #include "env_registry.h"
 #include "hyperrl/core/error.h"
+#include "hyperrl/core/fs.h"
 #include "hyperrl/export/metadata.h"
 #include "hyperrl/export/torchscript.h"
 #include "hyperrl/nn/actor_critic.h"
@@ -20,8 +21,8 @@
 namespace hyperrl::cli {
 
 namespace {
-std::atomic<bool> g_stop{false};
-extern "C" void on_sigint(int) { g_stop = true; }
+std::atomic<int> g_signal{0};
+extern "C" void on_stop_signal(int sig) { g_signal = sig; }
 }  // namespace
 
 void add_train_command(CLI::App& app) {
@@ -48,8 +49,10 @@ void add_train_command(CLI::App& app) {
     opts.log_iterations = !tty;
     ExperimentConfig cfg;
     std::unique_ptr<rl::Trainer> trainer;
+    std::unique_ptr<FolderLock> lock;  // one process per run directory, for the whole run
     if (!o->resume.empty()) {
       if (!o->file.empty()) throw Error("give either an experiment file or --resume, not both");
+      lock = std::make_unique<FolderLock>(o->resume);
       cfg = run_experiment(o->resume, o->sets);
       trainer = resume_trainer(o->resume, cfg, opts);
     } else {
@@ -62,12 +65,16 @@ void add_train_command(CLI::App& app) {
         cfg = config::load_file<ExperimentConfig>(o->file, o->sets);
       }
       opts.run_dir = cfg.run.out_dir + "/" + cfg.run.name;
+      lock = std::make_unique<FolderLock>(opts.run_dir);
       trainer = make_trainer(cfg, opts);
     }
-    // Ctrl-C: finish the current iteration, checkpoint, export, exit.
-    std::signal(SIGINT, on_sigint);
-    trainer->train(o->iterations, [] { return g_stop.load(); });
+    // Ctrl-C, or SIGTERM (what SLURM sends before it kills a job): finish the current iteration,
+    // checkpoint, export, exit with 128 + the signal.
+    std::signal(SIGINT, on_stop_signal);
+    std::signal(SIGTERM, on_stop_signal);
+    trainer->train(o->iterations, [] { return g_signal.load() != 0; });
     std::signal(SIGINT, SIG_DFL);
+    std::signal(SIGTERM, SIG_DFL);
     const auto& dims = trainer->model()->dims();
     // The flight task records its observation layout, scales and action scaling in the module.
     exporter::ExportMetadata meta =
@@ -78,7 +85,7 @@ void add_train_command(CLI::App& app) {
         exporter::export_policy(*trainer->model(), meta, trainer->run_dir() + "/policy.pt");
     std::cout << "trained " << trainer->num_timesteps()
               << " steps; TorchScript policy: " << paths.module << "\n";
-    return g_stop ? 130 : 0;
+    return g_signal ? 128 + g_signal.load() : 0;
   });
 }
 

@@ -2,8 +2,10 @@
 #include "hyperrl/core/fs.h"
 
 #include <fcntl.h>
+#include <sys/file.h>
 #include <unistd.h>
 
+#include <atomic>
 #include <cerrno>
 #include <cstring>
 #include <filesystem>
@@ -42,7 +44,9 @@ std::string dir_of(const std::string& path) {
 void set_write_hook_for_testing(WriteHook hook) { g_write_hook = hook; }
 
 void write_file_atomic(const std::string& path, std::string_view bytes) {
-  const std::string tmp = path + ".tmp";
+  static std::atomic<uint64_t> serial{0};
+  const std::string tmp =
+      path + ".tmp." + std::to_string(::getpid()) + "." + std::to_string(serial++);
   const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
   if (fd < 0) throw CheckpointError("cannot create " + tmp + ": " + errno_text());
   try {
@@ -75,6 +79,36 @@ void write_file_atomic(const std::string& path, std::string_view bytes) {
   const std::string why = failed ? errno_text() : "";
   ::close(dfd);
   if (failed) throw CheckpointError("cannot sync the folder of " + path + ": " + why);
+}
+
+FolderLock::FolderLock(const std::string& folder) {
+  std::error_code ec;
+  std::filesystem::create_directories(folder, ec);
+  if (ec) throw Error("cannot create " + folder + ": " + ec.message());
+  const std::string path = folder + "/.lock";
+  fd_ = ::open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+  if (fd_ < 0) throw Error("cannot open " + path + ": " + errno_text());
+  if (::flock(fd_, LOCK_EX | LOCK_NB) != 0) {
+    const bool busy = errno == EWOULDBLOCK;
+    const std::string why = errno_text();
+    char pid[32] = {0};
+    const ssize_t n = ::pread(fd_, pid, sizeof pid - 1, 0);
+    ::close(fd_);
+    fd_ = -1;
+    if (busy)
+      throw Error(folder + " is in use by another hyperrl process" +
+                  (n > 0 ? " (pid " + std::string(pid, static_cast<size_t>(n)) + ")" : "") +
+                  "; wait for it to end or choose another run.name");
+    throw Error("cannot lock " + path + ": " + why);
+  }
+  const std::string me = std::to_string(::getpid());
+  if (::ftruncate(fd_, 0) != 0 || ::pwrite(fd_, me.data(), me.size(), 0) < 0) {
+    // the pid is only for the message; the lock itself holds
+  }
+}
+
+FolderLock::~FolderLock() {
+  if (fd_ >= 0) ::close(fd_);
 }
 
 std::string read_file(const std::string& path) {

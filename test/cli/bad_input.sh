@@ -57,5 +57,32 @@ expect_error "trim --airspeed -1" "--airspeed" "$bin" trim --aircraft "$ac" --ai
 expect_error "turbulence --seconds 1e15" "--seconds" "$bin" turbulence --seconds 1e15 \
   --out "$tmp/gusts.csv"
 [ -e "$tmp/gusts.csv" ] && { echo "FAIL: a refused turbulence wrote its CSV"; fail=$((fail + 1)); }
+# two trainings on one run directory: the second is refused while the first holds it; SIGTERM
+# (SLURM's warning before a kill) checkpoints and exits with 128 + 15, as Ctrl-C does with 130
+n=$((n + 1))
+tr=("$bin" train --set run.out_dir="$tmp/runs" --set run.name=busy --set ppo.total_timesteps=100000000)
+"${tr[@]}" > "$tmp/busy.log" 2>&1 &
+first=$!
+for _ in $(seq 1 240); do
+  [ "$(wc -l < "$tmp/runs/busy/progress.csv" 2>/dev/null || echo 0)" -ge 2 ] && break
+  sleep 0.25
+done
+out=$("${tr[@]}" 2>&1)
+rc=$?
+if [ "$rc" -ne 0 ] && grep -qF "in use by another hyperrl process (pid $first)" <<<"$out"; then
+  echo "ok   train: a second writer on one run directory is refused"
+else
+  echo "FAIL train: second writer (exit $rc): $out"; fail=$((fail + 1))
+fi
+n=$((n + 1))
+kill -TERM "$first"
+wait "$first"
+rc=$?
+if [ "$rc" -eq 143 ] && [ -s "$tmp/runs/busy/checkpoint.pt" ] && [ -s "$tmp/runs/busy/policy.pt" ] &&
+  "$bin" train --resume "$tmp/runs/busy" --iterations 1 > /dev/null 2>&1; then
+  echo "ok   train: SIGTERM checkpoints, exports and exits 143; the run resumes"
+else
+  echo "FAIL train: SIGTERM exit $rc"; tail -3 "$tmp/busy.log"; fail=$((fail + 1))
+fi
 echo "$((n - fail)) passed, $fail failed"
 [ "$fail" -eq 0 ]

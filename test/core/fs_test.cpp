@@ -29,7 +29,13 @@ TEST_CASE("write_file_atomic replaces a file whole; failures throw and leave the
   CHECK(read_file(path) == bytes);
   write_file_atomic(path, "second");
   CHECK(read_file(path) == "second");
-  CHECK_FALSE(fs::exists(path + ".tmp"));
+  const auto temporaries = [&] {
+    int n = 0;
+    for (const auto& e : fs::directory_iterator(dir))
+      n += e.path().filename().string().rfind("a.bin.tmp", 0) == 0;
+    return n;
+  };
+  CHECK(temporaries() == 0);
   write_file_atomic(path, "");  // an empty artefact is written, not skipped
   CHECK(fs::file_size(path) == 0);
   // The hook runs between the halves with the target path.
@@ -42,9 +48,30 @@ TEST_CASE("write_file_atomic replaces a file whole; failures throw and leave the
   CHECK_THROWS_AS(write_file_atomic((dir / "no" / "x").string(), "x"), CheckpointError);
   fs::create_directories(dir / "d");
   CHECK_THROWS_AS(write_file_atomic((dir / "d").string(), "x"), CheckpointError);
-  CHECK_FALSE(fs::exists(dir / "d.tmp"));
+  for (const auto& e : fs::directory_iterator(dir))
+    CHECK(e.path().filename().string().rfind("d.tmp", 0) != 0);
   CHECK(fs::is_directory(dir / "d"));
   CHECK_THROWS_AS(read_file((dir / "missing").string()), CheckpointError);
   CHECK_THROWS_AS(read_file(dir.string()), CheckpointError);
   fs::remove_all(dir);
+}
+
+TEST_CASE("a folder lock admits one holder and names it to the next", "[unit]") {
+  const fs::path dir =
+      fs::temp_directory_path() / ("hyperrl_lock_test_" + std::to_string(::getpid())) / "run";
+  fs::remove_all(dir.parent_path());
+  {
+    FolderLock first(dir.string());  // creates the folder
+    CHECK(fs::is_directory(dir));
+    try {
+      FolderLock second(dir.string());
+      FAIL("a second lock on a held folder was granted");
+    } catch (const Error& e) {
+      const std::string msg = e.what();
+      CHECK_THAT(msg, Catch::Matchers::Contains("in use by another hyperrl process"));
+      CHECK_THAT(msg, Catch::Matchers::Contains("pid " + std::to_string(::getpid())));
+    }
+  }
+  FolderLock again(dir.string());  // released with its holder
+  fs::remove_all(dir.parent_path());
 }

@@ -315,8 +315,11 @@ TEST_CASE("SIGKILL in the middle of a checkpoint write leaves the previous check
   REQUIRE(WIFSIGNALED(status));
   CHECK(WTERMSIG(status) == SIGKILL);
   // The half-written temporary file is left behind, as after a real crash.
+  std::string tmp;
+  for (const auto& e : std::filesystem::directory_iterator(dir + "/r"))
+    if (e.path().filename().string().rfind("checkpoint.pt.tmp.", 0) == 0) tmp = e.path().string();
   struct stat st;
-  REQUIRE(::stat((dir + "/r/checkpoint.pt.tmp").c_str(), &st) == 0);
+  REQUIRE(::stat(tmp.c_str(), &st) == 0);
   CHECK(st.st_size > 0);
   // The old checkpoint is untouched and a run resumes from it.
   CHECK(hyperrl::read_file(dir + "/r/checkpoint.pt") == before);

@@ -9,10 +9,25 @@
 
 namespace hyperrl {
 
-/// Writes `bytes` to `path` atomically: path + ".tmp", every byte written, fsync, close (each
+/// Writes `bytes` to `path` atomically: a temporary file path + ".tmp.<pid>.<n>" (unique, so two
+/// writers never share one), every byte written, fsync, close (each
 /// checked), rename over `path`, fsync of the folder. Throws hyperrl::CheckpointError on any I/O
 /// failure (the temporary file is removed), so success always means the whole content is on disk.
 void write_file_atomic(const std::string& path, std::string_view bytes);
+
+/// An exclusive advisory lock (flock(2)) on `folder`/.lock, held until destruction or process exit
+/// (the kernel drops it even on kill -9). The folder is created if needed. A second holder, in this
+/// or another process, gets hyperrl::Error naming the folder and the holder's pid.
+class FolderLock {
+ public:
+  explicit FolderLock(const std::string& folder);
+  ~FolderLock();
+  FolderLock(const FolderLock&) = delete;
+  FolderLock& operator=(const FolderLock&) = delete;
+
+ private:
+  int fd_ = -1;
+};
 
 /// Reads a whole file. Throws hyperrl::CheckpointError when it is missing or cannot be read.
 std::string read_file(const std::string& path);
