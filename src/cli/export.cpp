@@ -71,7 +71,8 @@ void add_export_command(CLI::App& app) {
               << "  (reloaded: max |action - trained| = " << diff << ")\n"
               << "  weights      " << paths.weights << "\n"
               << "  description  " << paths.json << "\n";
-    if (diff > 1e-5) throw Error("export: the reloaded module disagrees with the trained policy");
+    if (!(diff <= 1e-5))  // a NaN difference fails too
+      throw Error("export: the reloaded module disagrees with the trained policy");
     return 0;
   });
 }

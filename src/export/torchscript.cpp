@@ -6,6 +6,7 @@
 #include <torch/script.h>
 #include <torch/torch.h>
 
+#include <cmath>
 #include <cstring>
 #include <filesystem>
 #include <iomanip>
@@ -228,6 +229,18 @@ ExportPaths export_snapshot(const nn::ActorSnapshot& a, const ExportMetadata& me
   p.json = stem.string() + ".json";
   std::error_code ec;
   if (out.has_parent_path()) fs::create_directories(out.parent_path(), ec);
+
+  // A diverged policy is refused before anything is written (a NaN actor must never be deployed).
+  for (const NamedMatrix& t : actor_tensors(a))
+    for (float v : *t.data)
+      if (!std::isfinite(v))
+        throw Error("export: the policy's " + t.name +
+                    " holds non-finite values (a diverged training); nothing was written");
+  for (float v : a.log_std)
+    if (!std::isfinite(v))
+      throw Error(
+          "export: the policy's log_std is non-finite (a diverged training); nothing was "
+          "written");
 
   // TorchScript archive, serialised in memory and written atomically like every artefact.
   torch::jit::Module m = build_torchscript(a, meta);

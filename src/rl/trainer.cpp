@@ -188,6 +188,14 @@ IterationLog Trainer::iterate() {
   const UpdateStats u = m.learner->update(
       data, progress_remaining, [&](int64_t n) { return random_permutation(n, st.shuffle_rng); });
   log.update_s = u.seconds;
+  // A non-finite parameter ends the run here, before anything of this iteration is written: the
+  // last checkpoint and best.weights stay those of the last finite network.
+  for (const torch::Tensor& p : m.model->parameters())
+    if (!torch::isfinite(p).all().item<bool>())
+      throw Error("training diverged at iteration " + std::to_string(st.iteration + 1) +
+                  ": non-finite parameters after the PPO update (loss " + std::to_string(u.loss) +
+                  "); nothing of this iteration was saved, the last checkpoint is intact. Lower "
+                  "ppo.lr, ppo.ent_coef or ppo.max_grad_norm and train again, or --resume");
   b.carry_last();
   ++st.iteration;
   // 4. Log.

@@ -57,6 +57,13 @@ expect_error "trim --airspeed -1" "--airspeed" "$bin" trim --aircraft "$ac" --ai
 expect_error "turbulence --seconds 1e15" "--seconds" "$bin" turbulence --seconds 1e15 \
   --out "$tmp/gusts.csv"
 [ -e "$tmp/gusts.csv" ] && { echo "FAIL: a refused turbulence wrote its CSV"; fail=$((fail + 1)); }
+# a training that diverges to NaN stops with an error: no policy.pt, no best.weights of NaNs
+expect_error "train: a diverging run" "training diverged at iteration" "$bin" train \
+  --set run.out_dir="$tmp/runs" --set run.name=nan --set ppo.ent_coef=1e308 \
+  --set ppo.total_timesteps=200000
+for f in policy.pt policy.weights best.weights; do
+  [ -e "$tmp/runs/nan/$f" ] && { echo "FAIL: a diverged run wrote $f"; fail=$((fail + 1)); }
+done
 # two trainings on one run directory: the second is refused while the first holds it; SIGTERM
 # (SLURM's warning before a kill) checkpoints and exits with 128 + 15, as Ctrl-C does with 130
 n=$((n + 1))

@@ -11,6 +11,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iomanip>
+#include <limits>
 
 #include "hyperrl/core/error.h"
 #include "hyperrl/env/observation.h"
@@ -130,6 +131,28 @@ TEST_CASE("exported TorchScript equals the C++ policy for every architecture", "
       exporter::build_torchscript(trained_like(make_cfg("film"))->actor_snapshot(), bad), Error);
   // A run directory without weights.
   CHECK_THROWS_AS(nn::find_policy_weights(dir.string()), CheckpointError);
+}
+
+TEST_CASE("a policy with a non-finite weight is refused and nothing is written", "[export]") {
+  torch::manual_seed(12);
+  const fs::path dir = temp_dir();
+  for (const char* kind : {"mlp", "film"}) {
+    INFO(kind);
+    auto model = trained_like(make_cfg(kind));
+    {
+      torch::NoGradGuard g;
+      model->parameters().front().view(-1)[3] = std::numeric_limits<float>::quiet_NaN();
+    }
+    const fs::path out = dir / (std::string(kind) + "_nan.pt");
+    try {
+      exporter::export_policy(*model, exporter::task_metadata(flight_spec()), out.string());
+      FAIL("a NaN policy was exported");
+    } catch (const Error& e) {
+      CHECK_THAT(e.what(), Catch::Matchers::Contains("non-finite"));
+    }
+    CHECK_FALSE(fs::exists(out));
+  }
+  fs::remove_all(dir);
 }
 
 TEST_CASE("Python torch.jit.load and a numpy forward of the plain weights agree", "[export]") {
