@@ -3,6 +3,11 @@
 # 1000-episode static and flutter sets (or --protocols ...), writes Tables I–IV and the figures.
 #   tools/reproduce_paper.sh [--seeds K] [--episodes E] [--jobs J] [--out DIR] [--set k=v]...
 #                            [--variants mlp,film_hc] [--protocols static,flutter,nominal]
+#                            [--validation V]
+# Besides the reported sets it flies a validation set apart from them (V episodes per protocol of
+# seed 1, default 500; 0: none) for the paper's best-run-per-variant selection, the failures with λ
+# shown as nominal, and ‖∂a/∂λ‖ on 200 episodes; `hyperrl report` then decides each claim
+# (docs/statistics.md). Study v2 is `--seeds 5 --jobs 2 --protocols static,flutter,nominal`.
 # Every --set goes to training; the env.* ones also go to the evaluation (through
 # configs/env/default.yaml), so an A/B row is evaluated in the environment it was trained in.
 # --jobs J trains J runs at once, each with one env worker (run.threads=1; results are identical at
@@ -10,7 +15,7 @@
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 bin=${HYPERRL:-$root/build/src/cli/hyperrl}
-seeds=1 episodes=1000 jobs=1 out=reproduction protocols=static,flutter
+seeds=1 episodes=1000 jobs=1 out=reproduction protocols=static,flutter validation=500
 variants=(mlp film film_hc lora8 lora16 lora16_hc lora32 lora48 lora64)
 sets=() env_sets=()
 while [ $# -gt 0 ]; do
@@ -22,7 +27,8 @@ while [ $# -gt 0 ]; do
     --set) sets+=(--set "$2"); [[ "$2" == env.* ]] && env_sets+=(--set "$2"); shift 2 ;;
     --variants) IFS=, read -r -a variants <<<"$2"; shift 2 ;;
     --protocols) protocols=$2; shift 2 ;;
-    -h|--help) sed -n '2,9p' "$0"; exit 0 ;;
+    --validation) validation=$2; shift 2 ;;
+    -h|--help) sed -n '2,15p' "$0"; exit 0 ;;
     *) echo "reproduce_paper: unknown option $1" >&2; exit 2 ;;
   esac
 done
@@ -50,6 +56,17 @@ for p in "${pids[@]}"; do wait "$p" || failed=1; done  # every run's status, eve
 env_args=()
 [ ${#env_sets[@]} -gt 0 ] && env_args=(--env "$root/configs/env/default.yaml" "${env_sets[@]}")
 "$bin" eval "${runs[@]}" --protocol "$protocols" --episodes "$episodes" --out "$out/eval" "${env_args[@]}"
-"$bin" report "${runs[@]}" --eval "$out/eval" --out "$out/report"
+report_args=()
+if [ "$validation" -gt 0 ]; then
+  "$bin" eval "${runs[@]}" --protocol static,flutter --episodes "$validation" --seed 1 --no-traces \
+    --out "$out/validation" "${env_args[@]}"
+  report_args+=(--validation "$out/validation")
+fi
+"$bin" eval "${runs[@]}" --protocol static,flutter --episodes "$episodes" --no-traces \
+  --lambda nominal --out "$out/eval_lambda0" "${env_args[@]}"
+"$bin" eval "${runs[@]}" --protocol static,flutter --episodes 200 --no-traces \
+  --lambda-sensitivity --out "$out/sensitivity" "${env_args[@]}"
+"$bin" report "${runs[@]}" --eval "$out/eval" --eval-nominal-lambda "$out/eval_lambda0" \
+  "${report_args[@]}" --out "$out/report"
 /usr/bin/python3 "$root/tools/plot_fig2.py" "$out/report/maxpe_by_deflection.csv" "$out/report/fig2_maxpe.png"
 echo "reproduce_paper: tables in $out/report, figures beside them"

@@ -46,6 +46,8 @@ aero_longitudinal:
   e_oswald: 0.9                # -       [mavsim] e
   CD_q: 0.0                    # -       [mavsim] C_D_q
   CD_dE: 0.0135                # 1/rad   [mavsim] C_D_delta_e
+  CD_beta2: 0.0                # 1/rad^2 [mavsim] has no sideslip drag
+  CD_dR2: 0.0                  # 1/rad^2 [mavsim] has no rudder drag
   Cm_0: 0.0135                 # -       [mavsim] C_m_0
   Cm_alpha: -2.74              # 1/rad   [mavsim] C_m_alpha
   Cm_q: -38.21                 # -       [mavsim] C_m_q

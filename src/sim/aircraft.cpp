@@ -68,6 +68,8 @@ void AircraftParams::visit(config::Visitor& v) {
     s.field("e_oswald", e_oswald, config::open_closed(0.0, 1.0));
     s.field("CD_q", CD_q);
     s.field("CD_dE", CD_dE);
+    s.field("CD_beta2", CD_beta2, non_negative());
+    s.field("CD_dR2", CD_dR2, non_negative());
     s.field("Cm_0", Cm_0);
     s.field("Cm_alpha", Cm_alpha);
     s.field("Cm_q", Cm_q);

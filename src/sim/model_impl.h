@@ -73,7 +73,8 @@ HYPERRL_SIM_INLINE void forces_moments(const Aircraft& ac, const double* X, cons
   const double CL_a = blended_lift<M>(P, alpha, sa, ca, sigma);
   const double CD_a = P.CD_p + CL_lin * CL_lin / (M_PI * P.e_oswald * ac.AR);
   const double CLift = CL_a + P.CL_q * qh + P.CL_dE * dE;
-  const double CDrag = CD_a + P.CD_q * qh + P.CD_dE * dE;
+  const double CDrag =
+      CD_a + P.CD_q * qh + P.CD_dE * dE + P.CD_beta2 * beta * beta + P.CD_dR2 * dR * dR;
   double CX = -CDrag * ca + CLift * sa;
   double CZ = -CDrag * sa - CLift * ca;
   double CY = P.CY_0 + P.CY_beta * beta + P.CY_p * ph + P.CY_r * rh + P.CY_dA * dA + P.CY_dR * dR;

@@ -338,3 +338,31 @@ TEST_CASE("commands are clipped before the lag; the delayed step has the right l
   CHECK(sh[kDE] > s1[kDE]);
   CHECK(sh[kDE] < s3[kDE]);
 }
+
+TEST_CASE("sideslip and rudder drag: ΔC_D = C_Dβ2 β² + C_DδR2 δR² along the drag axis only",
+          "[sim]") {
+  const Aircraft& base = simtest::cz150();
+  REQUIRE(base.p.CD_beta2 == 0.0);
+  REQUIRE(base.p.CD_dR2 == 0.0);
+  AircraftParams p = base.p;
+  p.CD_beta2 = 0.2;
+  p.CD_dR2 = 0.1;
+  const Aircraft dragged(p);
+  StateVector X{};
+  X[kU] = 20.0, X[kV] = 3.0, X[kW] = 1.5;  // sideslip and angle of attack
+  X[kP] = 0.1, X[kR] = -0.05;
+  X[kDR] = 0.2, X[kDE] = -0.03, X[kN] = 90.0;
+  AirData air;
+  const ForcesMoments a = forces_moments(base, X, Vec3{}, CoeffVector{}, &air);
+  const ForcesMoments b = forces_moments(dragged, X, Vec3{}, CoeffVector{});
+  // closed form, independent of the model's code path: V, α, β of the body velocity
+  const double V = std::sqrt(20.0 * 20.0 + 3.0 * 3.0 + 1.5 * 1.5);
+  const double alpha = std::atan2(1.5, 20.0), beta = std::asin(3.0 / V);
+  REQUIRE(air.beta == Approx(beta).epsilon(1e-14));
+  const double qS = 0.5 * p.rho * V * V * p.S;
+  const double dCD = 0.2 * beta * beta + 0.1 * 0.2 * 0.2;
+  CHECK(b.force[0] - a.force[0] == Approx(-qS * dCD * std::cos(alpha)).epsilon(1e-10));
+  CHECK(b.force[1] == a.force[1]);
+  CHECK(b.force[2] - a.force[2] == Approx(-qS * dCD * std::sin(alpha)).epsilon(1e-10));
+  for (int k = 0; k < 3; ++k) CHECK(b.moment[k] == a.moment[k]);
+}

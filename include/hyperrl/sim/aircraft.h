@@ -44,6 +44,8 @@ struct AircraftParams {
   double CD_p = 0;      // parasitic drag, -
   double e_oswald = 0;  // Oswald efficiency, -
   double CD_q = 0, CD_dE = 0;
+  double CD_beta2 = 0;  // sideslip drag, per rad²: ΔC_D = CD_beta2 β²
+  double CD_dR2 = 0;    // rudder-deflection drag, per rad²: ΔC_D = CD_dR2 δR²
   double Cm_0 = 0, Cm_alpha = 0, Cm_q = 0, Cm_dE = 0;
   double Cm_dA_diff = 0;  // pitch per (dA_r - dA_l), 1/rad (paper: -0.02)
 
