@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <map>
 #include <set>
@@ -150,6 +151,30 @@ Document::~Document() = default;
 
 const std::string& Document::file() const { return impl_->file; }
 
+namespace {
+
+/// Every mapping key that appears twice (yaml-cpp keeps the first and drops the rest silently).
+void find_duplicate_keys(const YAML::Node& n, const std::string& name, const std::string& path,
+                         std::vector<Problem>& out) {
+  if (n.IsMap()) {
+    std::map<std::string, int> seen;  // key -> line of its first occurrence
+    for (const auto& kv : n) {
+      const std::string key = kv.first.Scalar();
+      const std::string dotted = path.empty() ? key : path + "." + key;
+      const int line = kv.first.Mark().line + 1;
+      const auto [it, fresh] = seen.emplace(key, line);
+      if (!fresh)
+        out.push_back({name, "line " + std::to_string(line), dotted,
+                       "duplicate key (first at line " + std::to_string(it->second) + ")"});
+      find_duplicate_keys(kv.second, name, dotted, out);
+    }
+  } else if (n.IsSequence()) {
+    for (const auto& x : n) find_duplicate_keys(x, name, path, out);
+  }
+}
+
+}  // namespace
+
 Document Document::parse(const std::string& text, const std::string& name) {
   auto impl = std::make_unique<Impl>();
   impl->file = name;
@@ -162,10 +187,19 @@ Document Document::parse(const std::string& text, const std::string& name) {
   if (!impl->root.IsDefined() || impl->root.IsNull()) impl->root = YAML::Node(YAML::NodeType::Map);
   if (!impl->root.IsMap())
     throw ConfigError({{name, "line 1", "", "the top level must be a mapping of sections"}});
+  std::vector<Problem> dups;
+  find_duplicate_keys(impl->root, name, "", dups);
+  if (!dups.empty()) throw ConfigError(dups);
   return Document(std::move(impl));
 }
 
 Document Document::load_file(const std::string& path) {
+  std::error_code ec;
+  const auto status = std::filesystem::status(path, ec);
+  if (std::filesystem::exists(status) && !std::filesystem::is_regular_file(status))
+    throw ConfigError({{path, "", "", "not a regular file (a folder or a device?)"}});
+  if (std::filesystem::exists(status) && std::filesystem::file_size(path, ec) > (16u << 20))
+    throw ConfigError({{path, "", "", "larger than 16 MiB: not a config file"}});
   std::ifstream in(path);
   if (!in) throw ConfigError({{path, "", "", "cannot open the file"}});
   std::stringstream ss;
@@ -272,6 +306,7 @@ class Reader final : public Visitor {
       } catch (const YAML::Exception&) {
         return "expected an integer, got '" + text + "'";
       }
+      if (!decimal_integer(text)) return "expected a decimal integer, got '" + text + "'";
       if (std::string msg = check_number(rule, static_cast<double>(t)); !msg.empty()) return msg;
       v = t;
       return "";
@@ -314,6 +349,7 @@ class Reader final : public Visitor {
       } catch (const YAML::Exception&) {
         return "expected an integer, got '" + text + "'";
       }
+      if (!decimal_integer(text)) return "expected a decimal integer, got '" + text + "'";
       return check_number(rule, *out);
     });
   }
@@ -383,6 +419,15 @@ class Reader final : public Visitor {
   void add(const std::string& key, std::string where, std::string message) {
     problems_.push_back({doc_.file, std::move(where), dotted(key), std::move(message)});
   }
+  /// [+-]digits: yaml-cpp would also read 0x10 as 16 and 010 as 8, which a typo must not become.
+  static bool decimal_integer(const std::string& text) {
+    const std::size_t first = !text.empty() && (text[0] == '-' || text[0] == '+') ? 1 : 0;
+    if (first == text.size()) return false;
+    for (std::size_t i = first; i < text.size(); ++i)
+      if (text[i] < '0' || text[i] > '9') return false;
+    return text[first] != '0' || text.size() == first + 1;  // no leading zero (YAML 1.1 octal)
+  }
+
   static bool parse_double(const YAML::Node& n, const std::string& text, double* out) {
     if (!n.IsScalar()) return false;
     // yaml-cpp accepts .inf/.nan; we also reject trailing garbage.

@@ -57,6 +57,9 @@ expect_error "trim --airspeed -1" "--airspeed" "$bin" trim --aircraft "$ac" --ai
 expect_error "turbulence --seconds 1e15" "--seconds" "$bin" turbulence --seconds 1e15 \
   --out "$tmp/gusts.csv"
 [ -e "$tmp/gusts.csv" ] && { echo "FAIL: a refused turbulence wrote its CSV"; fail=$((fail + 1)); }
+# a folder or a device is not a config file (a folder used to train the default MLP)
+expect_error "train FOLDER" "not a regular file" "$bin" train "$src/experiments" --iterations 1
+expect_error "config /dev/zero" "not a regular file" "$bin" config /dev/zero
 # a training that diverges to NaN stops with an error: no policy.pt, no best.weights of NaNs
 expect_error "train: a diverging run" "training diverged at iteration" "$bin" train \
   --set run.out_dir="$tmp/runs" --set run.name=nan --set ppo.ent_coef=1e308 \
