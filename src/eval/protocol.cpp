@@ -44,7 +44,18 @@ class TorchScriptPolicy final : public Policy {
     c10::InferenceMode guard;
     auto o = torch::from_blob(const_cast<float*>(obs), {n, env::kObsDim}, torch::kFloat32);
     auto l = torch::from_blob(const_cast<float*>(lam), {n, env::kLamDim}, torch::kFloat32);
-    auto out = module_.forward({o, l}).toTensor().contiguous();
+    const c10::IValue r = module_.forward({o, l});
+    if (!r.isTensor())
+      throw Error("TorchScript policy: forward(obs, lam) must return a tensor, got " + r.tagKind());
+    const torch::Tensor t = r.toTensor();
+    // checked before any copy: a [B, 1] or float64 output would be read past its end or misread
+    if (t.dim() != 2 || t.size(0) != n || t.size(1) != env::kActDim)
+      throw Error("TorchScript policy: forward(obs, lam) must return [" + std::to_string(n) + ", " +
+                  std::to_string(env::kActDim) + "] actions, got " + c10::str(t.sizes()));
+    if (t.scalar_type() != torch::kFloat32)
+      throw Error("TorchScript policy: forward(obs, lam) must return float32 actions, got " +
+                  std::string(c10::toString(t.scalar_type())));
+    const torch::Tensor out = t.contiguous();
     std::memcpy(actions, out.data_ptr<float>(),
                 sizeof(float) * static_cast<std::size_t>(n) * env::kActDim);
   }

@@ -67,6 +67,28 @@ expect_error "train: a diverging run" "training diverged at iteration" "$bin" tr
 for f in policy.pt policy.weights best.weights; do
   [ -e "$tmp/runs/nan/$f" ] && { echo "FAIL: a diverged run wrote $f"; fail=$((fail + 1)); }
 done
+# a TorchScript whose forward returns the wrong shape or dtype is refused before any copy (a [B, 1]
+# output was read past its end)
+if /usr/bin/python3 - "$tmp" > /dev/null 2>&1 <<'PY'
+import sys, torch
+class One(torch.nn.Module):
+    def forward(self, obs, lam):
+        return obs[:, :1]
+class F64(torch.nn.Module):
+    def forward(self, obs, lam):
+        return obs[:, :4].double()
+x = (torch.zeros(3, 34), torch.zeros(3, 6))  # traced: a script read from stdin has no source
+torch.jit.trace(One(), x).save(sys.argv[1] + "/one.pt")
+torch.jit.trace(F64(), x).save(sys.argv[1] + "/f64.pt")
+PY
+then
+  expect_error "eval: TorchScript returning [B, 1]" "must return [2, 4] actions, got [2, 1]" \
+    "$bin" eval "$tmp/one.pt" --protocol static --episodes 2 --rows 2 --no-traces --out "$tmp/e1"
+  expect_error "eval: TorchScript returning float64" "must return float32 actions, got Double" \
+    "$bin" eval "$tmp/f64.pt" --protocol static --episodes 2 --rows 2 --no-traces --out "$tmp/e2"
+else
+  echo "FAIL: python3-torch could not write the TorchScript fixtures"; fail=$((fail + 1))
+fi
 # two trainings on one run directory: the second is refused while the first holds it; SIGTERM
 # (SLURM's warning before a kill) checkpoints and exits with 128 + 15, as Ctrl-C does with 130
 n=$((n + 1))
