@@ -93,11 +93,36 @@ std::unique_ptr<Policy> load_policy(const std::string& path) {
   if (!fs::exists(path)) throw CheckpointError("policy '" + path + "' does not exist");
   std::unique_ptr<Policy> policy;
   if (!fs::is_directory(path) && is_torchscript(path)) {
+    torch::jit::Module m;
     try {
-      policy = std::make_unique<TorchScriptPolicy>(torch::jit::load(path));
+      m = torch::jit::load(path);
     } catch (const c10::Error& e) {
       throw CheckpointError("cannot load TorchScript policy '" + path +
                             "': " + e.what_without_backtrace());
+    }
+    if (!m.find_method("forward"))
+      throw CheckpointError("'" + path +
+                            "' is a torch archive without forward(obs, lam), not an exported "
+                            "policy (a checkpoint? give its run directory or policy.pt)");
+    policy = std::make_unique<TorchScriptPolicy>(std::move(m));
+    // one probe row: a policy of another task fails here with a clear message, not mid-episode
+    std::vector<float> obs(env::kObsDim, 0.0f), lam(env::kLamDim, 0.0f), act(env::kActDim);
+    try {
+      policy->act(obs.data(), lam.data(), 1, act.data());
+    } catch (const Error& e) {
+      throw CheckpointError("'" + path + "' is not a CZ-150 path-following policy: " + e.what());
+    } catch (const c10::Error& e) {
+      throw CheckpointError("'" + path + "' is not a CZ-150 path-following policy: forward(obs[1," +
+                            std::to_string(env::kObsDim) + "], lam[1," +
+                            std::to_string(env::kLamDim) +
+                            "]) fails: " + e.what_without_backtrace());
+    } catch (const std::exception& e) {  // the TorchScript interpreter's own exceptions
+      std::string why = e.what();
+      if (const auto nl = why.rfind("RuntimeError: "); nl != std::string::npos)
+        why = why.substr(nl);
+      throw CheckpointError("'" + path + "' is not a CZ-150 path-following policy: forward(obs[1," +
+                            std::to_string(env::kObsDim) + "], lam[1," +
+                            std::to_string(env::kLamDim) + "]) fails: " + why);
     }
   } else {
     const std::string weights = nn::find_policy_weights(path);

@@ -82,13 +82,23 @@ torch.jit.trace(One(), x).save(sys.argv[1] + "/one.pt")
 torch.jit.trace(F64(), x).save(sys.argv[1] + "/f64.pt")
 PY
 then
-  expect_error "eval: TorchScript returning [B, 1]" "must return [2, 4] actions, got [2, 1]" \
+  expect_error "eval: TorchScript returning [B, 1]" "must return [1, 4] actions, got [1, 1]" \
     "$bin" eval "$tmp/one.pt" --protocol static --episodes 2 --rows 2 --no-traces --out "$tmp/e1"
   expect_error "eval: TorchScript returning float64" "must return float32 actions, got Double" \
     "$bin" eval "$tmp/f64.pt" --protocol static --episodes 2 --rows 2 --no-traces --out "$tmp/e2"
 else
   echo "FAIL: python3-torch could not write the TorchScript fixtures"; fail=$((fail + 1))
 fi
+# artefacts of the wrong kind: a checkpoint, a Pendulum policy (internal errors before)
+"$bin" train "$src/experiments/pendulum.yaml" --set run.out_dir="$tmp/runs" --set run.name=pend \
+  --set ppo.total_timesteps=4096 > /dev/null 2>&1
+expect_error "eval a checkpoint" "torch archive without forward(obs, lam)" \
+  "$bin" eval "$tmp/runs/pend/checkpoint.pt" --protocol static --episodes 2 --rows 2 --no-traces \
+  --out "$tmp/e3"
+expect_error "fly a Pendulum TorchScript" "is not a CZ-150 path-following policy" \
+  "$bin" fly "$tmp/runs/pend/policy.pt" --scenario static --episode 1
+expect_error "eval Pendulum weights" "is not a CZ-150 path-following policy" \
+  "$bin" eval "$tmp/runs/pend/policy.weights" --protocol static --episodes 2 --rows 2 --out "$tmp/e4"
 # two trainings on one run directory: the second is refused while the first holds it; SIGTERM
 # (SLURM's warning before a kill) checkpoints and exits with 128 + 15, as Ctrl-C does with 130
 n=$((n + 1))
