@@ -60,8 +60,21 @@ ExperimentConfig run_experiment(const std::string& run_dir,
   const std::string path = dir.file("checkpoint.pt");
   if (!dir.has("checkpoint.pt"))
     throw CheckpointError("no checkpoint to resume from: " + path + " does not exist");
-  config::Document doc =
-      config::Document::parse(rl::checkpoint_config_yaml(path), path + " (stored config)");
+  const std::string stored_yaml = rl::checkpoint_config_yaml(path);
+  config::Document doc = config::Document::parse(stored_yaml, path + " (stored config)");
+  // the checkpoint must be this directory's run: one copied in from another run would continue
+  // that run's training into this run's progress.csv
+  if (dir.has("config.yaml")) {
+    const auto mine = config::load_file<ExperimentConfig>(dir.file("config.yaml"));
+    const auto stored = config::load<ExperimentConfig>(doc);
+    if (mine.run.name != stored.run.name || mine.run.task != stored.run.task ||
+        config::to_yaml(mine.model) != config::to_yaml(stored.model))
+      throw CheckpointError(path + " is a checkpoint of run '" + stored.run.name + "' (" +
+                            stored.run.task + ", " + stored.model.kind + "), but " +
+                            dir.file("config.yaml") + " describes run '" + mine.run.name + "' (" +
+                            mine.run.task + ", " + mine.model.kind +
+                            "): it was copied from another run; resume that run's own directory");
+  }
   for (const auto& o : overrides) doc.set(o);
   return config::load<ExperimentConfig>(doc);
 }

@@ -5,6 +5,7 @@
 #include <spdlog/spdlog.h>
 #include <sys/stat.h>
 
+#include <cctype>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -118,10 +119,21 @@ void RunDir::truncate_progress(int64_t iteration) const {
   std::string line;
   bool first = true;
   while (std::getline(in, line)) {
-    if (first || std::atoll(line.c_str()) <= iteration) kept += line + "\n";
+    const bool header = !line.empty() && !std::isdigit(static_cast<unsigned char>(line[0]));
+    if (first && !header) kept += progress_header() + "\n";  // a file that lost its header
+    if ((first && header) || (!header && std::atoll(line.c_str()) <= iteration))
+      kept += line + "\n";
     first = false;
   }
+  if (kept.empty()) kept = progress_header() + "\n";  // deleted: the rows are gone, not the schema
   write_file_atomic(file("progress.csv"), kept);
+}
+
+void RunDir::resume(const std::string& config_yaml, int64_t iteration) const {
+  if (!enabled()) return;
+  make_dirs(path_);
+  write_file_atomic(file("config.yaml"), config_yaml);
+  truncate_progress(iteration);
 }
 
 void RunDir::append_progress(const IterationLog& l) const {

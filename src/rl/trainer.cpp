@@ -83,13 +83,13 @@ struct Trainer::Impl {
 
   RunParts parts() { return {*model, *learner, *envs.train, *buf}; }
 
-  // Opens the run directory on the first iteration: fresh (config + CSV header) or resumed (CSV
-  // cut back to the checkpoint's iteration).
+  // Opens the run directory on the first iteration: fresh (config + CSV header) or resumed
+  // (config.yaml with the resume's overrides, CSV cut back to the checkpoint's iteration).
   void open_files() {
     if (files_open) return;
     files_open = true;
     if (resumed)
-      dir.truncate_progress(st.iteration);
+      dir.resume(config_yaml, st.iteration);
     else
       dir.create(config_yaml);
   }

@@ -126,5 +126,21 @@ if [ "$rc" -eq 143 ] && [ -s "$tmp/runs/busy/checkpoint.pt" ] && [ -s "$tmp/runs
 else
   echo "FAIL train: SIGTERM exit $rc"; tail -3 "$tmp/busy.log"; fail=$((fail + 1))
 fi
+# --resume: a checkpoint copied in from another run is refused; a deleted progress.csv comes back
+# with its header; config.yaml holds the resume's overrides
+cp -r "$tmp/runs/busy" "$tmp/runs/mixed" && cp "$tmp/runs/pend/checkpoint.pt" "$tmp/runs/mixed/"
+expect_error "train --resume with another run's checkpoint" "copied from another run" \
+  "$bin" train --resume "$tmp/runs/mixed" --iterations 1
+n=$((n + 1))
+rm "$tmp/runs/busy/progress.csv"
+if "$bin" train --resume "$tmp/runs/busy" --iterations 1 --set ppo.total_timesteps=123456789 \
+  > /dev/null 2>&1 && head -1 "$tmp/runs/busy/progress.csv" | grep -q '^time/iterations,' &&
+  [ "$(wc -l < "$tmp/runs/busy/progress.csv")" -eq 2 ] &&
+  grep -q 'total_timesteps: 123456789' "$tmp/runs/busy/config.yaml"; then
+  echo "ok   train --resume: progress.csv header restored, config.yaml has the overrides"
+else
+  echo "FAIL train --resume: header or config.yaml"; head -2 "$tmp/runs/busy/progress.csv"
+  fail=$((fail + 1))
+fi
 echo "$((n - fail)) passed, $fail failed"
 [ "$fail" -eq 0 ]

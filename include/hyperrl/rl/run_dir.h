@@ -48,8 +48,12 @@ class RunDir {
   /// A fresh run: creates the folder (refusing one that already holds a checkpoint), writes
   /// config.yaml and the progress.csv header.
   void create(const std::string& config_yaml) const;
-  /// A resumed run: cuts progress.csv back to its first `iteration` rows, so rows never repeat.
+  /// A resumed run: cuts progress.csv back to its first `iteration` rows, so rows never repeat
+  /// (its header restored if the file lost it or is gone).
   void truncate_progress(int64_t iteration) const;
+  /// A resumed run: config.yaml rewritten with the config it continues with (the --set overrides
+  /// of the resume included), then truncate_progress(iteration).
+  void resume(const std::string& config_yaml, int64_t iteration) const;
   void append_progress(const IterationLog& l) const;
 
  private:
