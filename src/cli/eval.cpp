@@ -103,7 +103,15 @@ void add_eval_command(CLI::App& app) {
 
     namespace fs = std::filesystem;
     const fs::path out(o->out);
-    fs::create_directories(out / "traces");
+    {  // checked before minutes of flying, not at the first write
+      std::error_code ec;
+      if (fs::exists(out, ec) && !fs::is_directory(out, ec))
+        throw Error("eval: --out " + o->out + " is a file, not a folder");
+      fs::create_directories(out / "traces", ec);
+      if (ec) throw Error("eval: cannot create --out folder " + o->out + ": " + ec.message());
+      if (::access(out.c_str(), W_OK) != 0)
+        throw Error("eval: --out folder " + o->out + " is not writable");
+    }
     const bool tty = isatty(fileno(stderr));
     std::vector<eval::EpisodeRecord> all;
     std::ostringstream sens;

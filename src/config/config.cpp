@@ -20,7 +20,13 @@ static std::string format_problems(const std::vector<Problem>& problems) {
   std::ostringstream out;
   const std::string file = problems.empty() ? std::string("<config>") : problems.front().file;
   out << file << ": " << problems.size() << (problems.size() == 1 ? " problem" : " problems");
-  for (const auto& p : problems) {
+  constexpr std::size_t kShown = 50;  // a file of 400,000 unknown keys must not print 16 MB
+  for (std::size_t i = 0; i < problems.size(); ++i) {
+    const Problem& p = problems[i];
+    if (i == kShown) {
+      out << "\n  ... and " << problems.size() - kShown << " more";
+      break;
+    }
     out << "\n  ";
     if (p.path.empty())
       out << (p.where.empty() ? std::string("file") : p.where);
@@ -159,6 +165,11 @@ void find_duplicate_keys(const YAML::Node& n, const std::string& name, const std
   if (n.IsMap()) {
     std::map<std::string, int> seen;  // key -> line of its first occurrence
     for (const auto& kv : n) {
+      if (!kv.first.IsScalar()) {  // "? [a, b]": a complex key no section of ours can hold
+        out.push_back({name, "line " + std::to_string(kv.first.Mark().line + 1),
+                       path.empty() ? "<top level>" : path, "a key must be a plain name"});
+        continue;
+      }
       const std::string key = kv.first.Scalar();
       const std::string dotted = path.empty() ? key : path + "." + key;
       const int line = kv.first.Mark().line + 1;

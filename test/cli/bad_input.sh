@@ -57,6 +57,8 @@ expect_error "trim --airspeed -1" "--airspeed" "$bin" trim --aircraft "$ac" --ai
 expect_error "turbulence --seconds 1e15" "--seconds" "$bin" turbulence --seconds 1e15 \
   --out "$tmp/gusts.csv"
 [ -e "$tmp/gusts.csv" ] && { echo "FAIL: a refused turbulence wrote its CSV"; fail=$((fail + 1)); }
+expect_error "eval --out FILE" "is a file, not a folder" "$bin" eval "$mlp" --protocol static \
+  --episodes 2 --rows 2 --no-traces --out "$src/README.md"
 # a folder or a device is not a config file (a folder used to train the default MLP)
 expect_error "train FOLDER" "not a regular file" "$bin" train "$src/experiments" --iterations 1
 expect_error "config /dev/zero" "not a regular file" "$bin" config /dev/zero
