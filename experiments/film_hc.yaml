@@ -15,7 +15,7 @@ run:
   torch_threads: 1
 ppo:                   # the quick experiment's settings, run 10x longer with a linear lr (docs/assumptions.md, PPO)
   n_envs: 64
-  n_steps: 64
+  n_steps: 256         # 10.24 s rollouts (64 = 2.56 s was the first choice; A/B: docs/RESULTS.md "Rollout length")
   batch_size: 1024
   n_epochs: 5
   lr: 3.0e-4
