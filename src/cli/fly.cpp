@@ -3,11 +3,12 @@
 // MaxPE — the proof that the artefact a user deploys is the one that was trained. Episode K is the
 // same episode `hyperrl eval` flies as number K of that protocol's set (same set seed).
 #include <cstdio>
-#include <fstream>
 #include <iostream>
+#include <sstream>
 
 #include "commands.h"
 #include "hyperrl/core/error.h"
+#include "hyperrl/core/fs.h"
 #include "hyperrl/env/env_config.h"
 #include "hyperrl/env/episode_runner.h"
 #include "hyperrl/env/flight_env.h"
@@ -54,11 +55,7 @@ void add_fly_command(CLI::App& app) {
     env::FlightVecEnv venv(cfg, eo);
 
     // Closed loop: observation -> exported policy -> environment, once, tracing as it flies.
-    std::ofstream trace;
-    if (!o->trace.empty()) {
-      trace.open(o->trace);
-      if (!trace) throw Error("cannot write trace '" + o->trace + "'");
-    }
+    std::ostringstream trace;  // written whole and atomically at the end (write_file_atomic)
     const auto act = [&](const float* obs, const float* lam, int n, float* actions) {
       policy->act(obs, lam, n, actions);
     };
@@ -70,6 +67,7 @@ void add_fly_command(CLI::App& app) {
                 policy->label().c_str(), o->scenario.c_str(), static_cast<long long>(e.index),
                 e.scenario.c_str(), e.actuator.c_str(), e.lam_bar, static_cast<long long>(e.length),
                 e.cause.c_str());
+    if (!o->trace.empty()) write_file_atomic(o->trace, trace.str());
     std::printf("  MPE %.3f m, MaxPE %.3f m, return %.2f\n", e.mpe, e.maxpe, e.ep_return);
     if (!o->trace.empty())
       std::printf("  trace: %s (%lld steps)\n", o->trace.c_str(), static_cast<long long>(e.length));
