@@ -28,7 +28,17 @@ else
   $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"
 fi
 
-# The pthread OpenBLAS oversubscribes with torch intra-op threads; warn if it would win the alternative.
-if dpkg-query -W -f='${Status}' libopenblas0-pthread 2>/dev/null | grep -q "install ok installed"; then
-  echo "install_deps: warning: libopenblas0-pthread is installed; hyperrl sets OPENBLAS_NUM_THREADS=1 at start" >&2
-fi
+# The BLAS that torch calls is whatever libblas.so.3 the alternatives select. python3-numpy or
+# python3-torch can pull in libopenblas0-pthread, whose priority (100) beats the serial build's
+# (90): select the serial one explicitly (hyperrl also sets one OpenBLAS thread at start, and
+# `hyperrl bench` prints the BLAS it runs).
+arch=$(dpkg-architecture -qDEB_HOST_MULTIARCH 2>/dev/null || echo x86_64-linux-gnu)
+for lib in libblas.so.3 liblapack.so.3 libopenblas.so.0; do
+  serial=/usr/lib/$arch/openblas-serial/$lib
+  if [ -e "$serial" ]; then
+    SUDO=""
+    [ "$(id -u)" -ne 0 ] && SUDO="sudo"
+    $SUDO update-alternatives --set "$lib-$arch" "$serial" > /dev/null
+  fi
+done
+echo "install_deps: libblas.so.3 -> $(readlink -f /usr/lib/$arch/libblas.so.3)"

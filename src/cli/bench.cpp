@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "commands.h"
+#include "hyperrl/core/blas.h"
 #include "hyperrl/core/error.h"
 #include "hyperrl/core/rng.h"
 #include "hyperrl/core/thread_pool.h"
@@ -23,6 +24,8 @@ CLI::App* bench_command(CLI::App& app) {
     return s;
   auto* b = app.add_subcommand("bench", "Throughput benchmarks (numbers, not tests)");
   b->require_subcommand(1);
+  // every figure names the BLAS it was measured with
+  b->parse_complete_callback([] { std::printf("BLAS: %s\n", describe_blas().c_str()); });
   return b;
 }
 

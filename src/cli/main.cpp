@@ -1,5 +1,7 @@
 // The `hyperrl` executable: CLI11 subcommands, one file each in src/cli. Errors a user can fix
 // (hyperrl::Error) are printed as one message with exit code 2; anything else is an internal error.
+#include <spdlog/spdlog.h>
+
 #include <cstdio>
 #include <cstdlib>
 #include <exception>
@@ -7,6 +9,7 @@
 
 #include "commands.h"
 #include "hyperrl/core/allocator.h"
+#include "hyperrl/core/blas.h"
 #include "hyperrl/core/error.h"
 #include "hyperrl/core/log.h"
 #include "hyperrl/core/version.h"
@@ -21,8 +24,10 @@ Globals& globals() {
 int main(int argc, char** argv) {
   hyperrl::tune_allocator();
   // One BLAS thread: torch intra-op threads and our workers are the only parallelism.
+  // OpenBLAS has read its environment before main(): its own API sets the count that holds.
   setenv("OPENBLAS_NUM_THREADS", "1", 0);
   setenv("OMP_NUM_THREADS", "1", 0);
+  hyperrl::set_blas_threads(1);
 
   namespace cli = hyperrl::cli;
   CLI::App app{"hyperrl: hypernetwork-conditioned RL for fault-tolerant fixed-wing flight control"};
@@ -58,6 +63,7 @@ int main(int argc, char** argv) {
   }
   try {
     hyperrl::log::setup(cli::globals().log_level);
+    spdlog::debug("BLAS: {}", hyperrl::describe_blas());
     return cli::globals().action();
   } catch (const hyperrl::Error& e) {
     std::cerr << "error: " << e.what() << "\n";
