@@ -38,7 +38,8 @@ for lib in libblas.so.3 liblapack.so.3 libopenblas.so.0; do
   if [ -e "$serial" ]; then
     SUDO=""
     [ "$(id -u)" -ne 0 ] && SUDO="sudo"
-    $SUDO update-alternatives --set "$lib-$arch" "$serial" > /dev/null
+    $SUDO update-alternatives --set "$lib-$arch" "$serial" > /dev/null ||
+      echo "install_deps: warning: could not select $serial for $lib" >&2
   fi
 done
 echo "install_deps: libblas.so.3 -> $(readlink -f /usr/lib/$arch/libblas.so.3)"
