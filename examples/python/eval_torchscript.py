@@ -4,9 +4,9 @@ through the Python module, and prints its Table I rows (docs/python.md).
 
     PYTHONPATH=build/python /usr/bin/python3 examples/python/eval_torchscript.py \
         --model models/film_hc.pt --protocol static --episodes 1000
-    ./build/src/cli/hyperrl eval models/film_hc.pt --protocol static --episodes 1000 --out /tmp/ev
+    ./build/src/cli/hyperrl eval models/film_hc.pt --protocol static --episodes 1000 --out eval/film_hc_static
     PYTHONPATH=build/python /usr/bin/python3 examples/python/eval_torchscript.py \
-        --model models/film_hc.pt --protocol static --episodes 1000 --compare /tmp/ev/table1.csv
+        --model models/film_hc.pt --protocol static --episodes 1000 --compare eval/film_hc_static/table1.csv
 
 The actor's forward(obs, lam) returns the action mean; the env clips it to [-1, 1]. The observation
 and λ arrays the env returns are views of its buffers, so torch.from_numpy shares them too: no
