@@ -52,8 +52,8 @@ void add_train_command(CLI::App& app) {
     std::unique_ptr<FolderLock> lock;  // one process per run directory, for the whole run
     if (!o->resume.empty()) {
       if (!o->file.empty()) throw Error("give either an experiment file or --resume, not both");
+      cfg = run_experiment(o->resume, o->sets);  // reads only; a missing run creates nothing
       lock = std::make_unique<FolderLock>(o->resume);
-      cfg = run_experiment(o->resume, o->sets);
       trainer = resume_trainer(o->resume, cfg, opts);
     } else {
       if (o->file.empty()) {
