@@ -99,14 +99,14 @@ void add_trim_command(CLI::App& app) {
   auto o = std::make_shared<Opts>();
   auto* sub = app.add_subcommand("trim", "Solve a trim (V, kappa, gamma) and print it as YAML");
   sub->add_option("--aircraft", o->aircraft, "aircraft YAML (configs/aircraft/*.yaml)")->required();
-  auto* v =
-      sub->add_option("--airspeed", o->airspeed, "airspeed V, m/s")->check(CLI::Range(0.1, 200.0));
+  auto* v = sub->add_option("--airspeed", o->airspeed, "airspeed V, m/s")
+                ->check(CLI::Range(sim::TrimBounds::airspeed_min, sim::TrimBounds::airspeed_max));
   sub->add_option("--kappa", o->kappa, "inverse horizontal turn radius, 1/m (> 0 right)")
       ->capture_default_str()
-      ->check(CLI::Range(-1.0, 1.0));  // |κ| ≤ 1 /m: a 1 m turn radius
+      ->check(CLI::Range(-sim::TrimBounds::kappa_max, sim::TrimBounds::kappa_max));
   sub->add_option("--gamma", o->gamma, "flight-path angle, rad (> 0 climb)")
       ->capture_default_str()
-      ->check(CLI::Range(-1.5, 1.5));  // |γ| < π/2
+      ->check(CLI::Range(-sim::TrimBounds::gamma_max, sim::TrimBounds::gamma_max));
   sub->add_option("--stuck", o->stuck,
                   "stuck actuator: right_aileron|left_aileron|rudder=LAMBDA (deflection "
                   "LAMBDA * saturation)");

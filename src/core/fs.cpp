@@ -101,10 +101,9 @@ FolderLock::FolderLock(const std::string& folder) {
                   "; wait for it to end or choose another run.name");
     throw Error("cannot lock " + path + ": " + why);
   }
+  // the holder's pid, for the next one's message only: a failed write leaves the lock intact
   const std::string me = std::to_string(::getpid());
-  if (::ftruncate(fd_, 0) != 0 || ::pwrite(fd_, me.data(), me.size(), 0) < 0) {
-    // the pid is only for the message; the lock itself holds
-  }
+  if (::ftruncate(fd_, 0) == 0) (void)!::pwrite(fd_, me.data(), me.size(), 0);
 }
 
 FolderLock::~FolderLock() {

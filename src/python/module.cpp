@@ -12,6 +12,7 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
+#include <cmath>
 #include <cstdint>
 #include <memory>
 #include <optional>
@@ -472,11 +473,15 @@ The returned arrays view the env's buffers: copy them to keep them past the next
         r.gamma = gamma;
         r.mode = trim_mode_of(stuck);
         r.stuck_lambda = lam;
-        if (!(airspeed > 0.1 && airspeed <= 200.0) || !(kappa >= -1.0 && kappa <= 1.0) ||
-            !(gamma >= -1.5 && gamma <= 1.5) || !(lam >= -1.0 && lam <= 1.0))
-          throw py::value_error(
-              "trim: airspeed in (0.1, 200] m/s, kappa in [-1, 1] 1/m, gamma in [-1.5, 1.5] rad, "
-              "lam in [-1, 1]");
+        using B = sim::TrimBounds;  // a bad request is the caller's ValueError, not a solver error
+        if (!(airspeed >= B::airspeed_min && airspeed <= B::airspeed_max) ||
+            !(std::abs(kappa) <= B::kappa_max) || !(std::abs(gamma) <= B::gamma_max) ||
+            !(std::abs(lam) <= 1.0))
+          throw py::value_error("trim: airspeed in [" + std::to_string(B::airspeed_min) + ", " +
+                                std::to_string(B::airspeed_max) +
+                                "] m/s, |kappa| <= " + std::to_string(B::kappa_max) +
+                                " 1/m, |gamma| <= " + std::to_string(B::gamma_max) +
+                                " rad, |lam| <= 1");
         const sim::TrimResult t = sim::solve_trim(ac, r);
         py::dict d;
         d["airspeed"] = airspeed;

@@ -265,8 +265,14 @@ std::array<double, 7> trim_residual(const Aircraft& ac, const TrimRequest& req, 
 
 TrimResult solve_trim(const Aircraft& ac, const TrimRequest& req, const TrimOptions& opt,
                       const TrimResult* seed) {
-  if (!(req.airspeed > 0))
-    throw SolverError("no trim at " + case_name(req) + ": airspeed must be > 0");
+  using B = TrimBounds;
+  if (!(req.airspeed >= B::airspeed_min && req.airspeed <= B::airspeed_max) ||
+      !(std::abs(req.kappa) <= B::kappa_max) || !(std::abs(req.gamma) <= B::gamma_max) ||
+      !(std::abs(req.stuck_lambda) <= 1.0))
+    throw SolverError("no trim at " + case_name(req) + ": the request must have V in [" +
+                      fmt(B::airspeed_min) + ", " + fmt(B::airspeed_max) +
+                      "] m/s, |kappa| <= " + fmt(B::kappa_max) +
+                      " 1/m, |gamma| <= " + fmt(B::gamma_max) + " rad, |lambda| <= 1");
   // 1) direct solve from the seed (or a generic guess)
   const Z z0 = seed ? z_from_result(req, *seed) : default_guess(ac, req);
   NewtonOut best = newton(ac, req, z0, opt);

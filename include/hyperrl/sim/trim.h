@@ -32,6 +32,14 @@ struct TrimRequest {
   CoeffVector delta_C{};      // constant Δ_C, -
 };
 
+/// The requests solve_trim accepts (the CLI and the Python module take their bounds from here):
+/// V in [airspeed_min, airspeed_max] m/s, |κ| <= kappa_max 1/m (a 1 m turn radius), |γ| <=
+/// gamma_max rad (< π/2), |λ_val| <= 1.
+struct TrimBounds {
+  static constexpr double airspeed_min = 0.1, airspeed_max = 200.0;
+  static constexpr double kappa_max = 1.0, gamma_max = 1.5;
+};
+
 /// Solver settings and the acceptance criteria of report §4.1.
 struct TrimOptions {
   double tolerance = 1e-12;              // Newton stops when max |residual| < tolerance
