@@ -31,7 +31,9 @@ add_test(NAME cli.help COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/help.sh $<TA
 add_test(NAME cli.bad_input COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/bad_input.sh
          $<TARGET_FILE:hyperrl> ${PROJECT_SOURCE_DIR})
 add_test(NAME cli.blas COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/blas.sh $<TARGET_FILE:hyperrl>)
-set_tests_properties(cli.help cli.bad_input cli.blas PROPERTIES LABELS "cli;fast")
+add_test(NAME cli.full_disk COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/full_disk.sh
+         $<TARGET_FILE:hyperrl> ${PROJECT_SOURCE_DIR})
+set_tests_properties(cli.help cli.bad_input cli.blas cli.full_disk PROPERTIES LABELS "cli;fast")
 
 # The Python module (docs/python.md) with Debian's interpreter, and the installed CMake package
 # (docs/cmake_package.md) used by a project outside the tree.

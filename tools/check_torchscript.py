@@ -5,17 +5,35 @@ Loads POLICY.pt with torch.jit.load and compares its actions with the ones the C
 (--io FILE.json: {"obs": [[...]], "lam": [[...]], "expected": [[...]]}). Independently of TorchScript,
 it re-implements the forward in numpy (float64) from the plain weights file and the JSON description
 written beside the module (POLICY.json, POLICY.weights.bin), following the equations in that JSON,
-and compares again. Exit status 0 when both agree within the tolerances, 1 otherwise.
+and compares again. It also checks hyperrl's content seal with Python's own zipfile (every record's
+CRC-32) and hashlib (the SHA-256 in the archive comment over every byte before it). Exit status 0
+when all agree within the tolerances, 1 otherwise.
 
 usage: /usr/bin/python3 tools/check_torchscript.py POLICY.pt --io IO.json [--tol 1e-6] [--tol-plain 1e-5]
 """
 import argparse
+import hashlib
 import json
 import os
 import sys
 
 import numpy as np
 import torch
+import zipfile
+
+SEAL = b"hyperrl-sha256:"
+
+
+def seal_ok(path):
+    """True when every record's CRC-32 holds and the archive comment is the SHA-256 of the rest."""
+    with open(path, "rb") as f:
+        data = f.read()
+    with zipfile.ZipFile(path) as z:
+        if z.testzip() is not None or not z.comment.startswith(SEAL):
+            return False
+        comment = z.comment
+    body = data[:len(data) - len(comment)]
+    return data.endswith(comment) and hashlib.sha256(body).hexdigest().encode() == comment[len(SEAL):]
 
 
 def plain_forward(desc, blob, obs, lam):
@@ -81,10 +99,12 @@ def main():
 
     attrs_ok = (m.architecture == desc["architecture"] and list(m.obs_names) == desc["observation"]["names"]
                 and len(m.action_scales) == desc["dims"]["act"] and m.obs_dim == desc["dims"]["obs"])
-    ok = d_ts <= a.tol and d_plain <= a.tol_plain and attrs_ok
+    sealed = seal_ok(a.policy)
+    ok = d_ts <= a.tol and d_plain <= a.tol_plain and attrs_ok and sealed
     print("%s: %s torch.jit.load max|diff| %.3g (tol %.1g), numpy from weights.bin %.3g (tol %.1g), "
-          "attributes %s -> %s" % (os.path.basename(a.policy), desc["architecture"], d_ts, a.tol, d_plain,
-                                   a.tol_plain, "ok" if attrs_ok else "MISMATCH", "ok" if ok else "FAIL"))
+          "attributes %s, seal %s -> %s" % (os.path.basename(a.policy), desc["architecture"], d_ts, a.tol,
+                                            d_plain, a.tol_plain, "ok" if attrs_ok else "MISMATCH",
+                                            "ok" if sealed else "BAD", "ok" if ok else "FAIL"))
     return 0 if ok else 1
 
 

@@ -15,6 +15,7 @@
 #include "hyperrl/export/metadata.h"
 #include "hyperrl/export/torchscript.h"
 #include "hyperrl/nn/actor_critic.h"
+#include "hyperrl/nn/torchscript_file.h"
 
 namespace hyperrl::cli {
 
@@ -61,7 +62,7 @@ void add_export_command(CLI::App& app) {
     torch::Tensor lam = torch::zeros({64, d.lam});
     for (int64_t i = 0; d.lam > 0 && i < 64; ++i)
       lam[i] = torch::tensor(lams[static_cast<size_t>(i) % lams.size()]);
-    torch::jit::Module m = torch::jit::load(paths.module);
+    torch::jit::Module m = nn::load_torchscript(paths.module);
     const double diff = (m.forward({obs, lam}).toTensor() - p.model->action_mean(obs, lam))
                             .abs()
                             .max()

@@ -3,6 +3,7 @@
 
 #include <fcntl.h>
 #include <sys/file.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <atomic>
@@ -79,6 +80,25 @@ void write_file_atomic(const std::string& path, std::string_view bytes) {
   const std::string why = failed ? errno_text() : "";
   ::close(dfd);
   if (failed) throw CheckpointError("cannot sync the folder of " + path + ": " + why);
+}
+
+void append_file(const std::string& path, std::string_view bytes) {
+  const int fd = ::open(path.c_str(), O_WRONLY | O_APPEND | O_CREAT | O_CLOEXEC, 0644);
+  if (fd < 0) throw CheckpointError("cannot open " + path + " to append: " + errno_text());
+  struct stat st;
+  if (::fstat(fd, &st) != 0) {
+    const std::string why = errno_text();
+    ::close(fd);
+    throw CheckpointError("cannot stat " + path + ": " + why);
+  }
+  try {
+    write_all(fd, bytes.data(), bytes.size(), path);
+  } catch (...) {
+    (void)!::ftruncate(fd, st.st_size);  // no torn row: the file ends where it ended before
+    ::close(fd);
+    throw;
+  }
+  if (::close(fd) != 0) throw CheckpointError("cannot close " + path + ": " + errno_text());
 }
 
 FolderLock::FolderLock(const std::string& folder) {

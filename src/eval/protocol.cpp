@@ -17,6 +17,7 @@
 #include "hyperrl/env/trace.h"
 #include "hyperrl/nn/actor_critic.h"
 #include "hyperrl/nn/fast_actor.h"
+#include "hyperrl/nn/torchscript_file.h"
 
 namespace hyperrl::eval {
 
@@ -93,13 +94,7 @@ std::unique_ptr<Policy> load_policy(const std::string& path) {
   if (!fs::exists(path)) throw CheckpointError("policy '" + path + "' does not exist");
   std::unique_ptr<Policy> policy;
   if (!fs::is_directory(path) && is_torchscript(path)) {
-    torch::jit::Module m;
-    try {
-      m = torch::jit::load(path);
-    } catch (const c10::Error& e) {
-      throw CheckpointError("cannot load TorchScript policy '" + path +
-                            "': " + e.what_without_backtrace());
-    }
+    torch::jit::Module m = nn::load_torchscript(path);
     if (!m.find_method("forward"))
       throw CheckpointError("'" + path +
                             "' is a torch archive without forward(obs, lam), not an exported "

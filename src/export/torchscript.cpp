@@ -12,6 +12,7 @@
 #include <iomanip>
 #include <sstream>
 
+#include "hyperrl/core/archive.h"
 #include "hyperrl/core/error.h"
 #include "hyperrl/core/fs.h"
 #include "hyperrl/nn/actor_critic.h"
@@ -251,7 +252,7 @@ ExportPaths export_snapshot(const nn::ActorSnapshot& a, const ExportMetadata& me
     throw Error("export: cannot serialise '" + p.module +
                 "': " + std::string(e.what_without_backtrace()));
   }
-  write_file_atomic(p.module, archive.str());
+  write_file_atomic(p.module, seal_archive(archive.str()));
 
   // Plain weights: float32 little-endian, tensors concatenated in table order.
   std::vector<NamedMatrix> tensors = actor_tensors(a);

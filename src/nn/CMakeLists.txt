@@ -1,6 +1,7 @@
 # nn: policies and critics in torch::nn, their plain-C++ snapshot, fast forward and analysis.
 add_library(hyperrl_nn STATIC
   actor_critic.cpp   # torch: actor-critics, Gaussian, weight files
+  torchscript_file.cpp  # torch: checked loading of TorchScript files
   layers.cpp         # torch: SnLinear, HyperTrunk, MainNet
   model_config.cpp   # plain: model: section, counts, FLOPs
   snapshot.cpp       # plain: reference forward of a weight snapshot

@@ -14,6 +14,7 @@
 #include <set>
 
 #include "hyperrl/config/config.h"
+#include "hyperrl/core/archive.h"
 #include "hyperrl/core/error.h"
 #include "hyperrl/core/fs.h"
 #include "hyperrl/nn/layers.h"
@@ -278,6 +279,7 @@ struct Decoded {
 };
 
 Decoded decode(const std::vector<char>& bytes, const std::string& what) {
+  verify_archive(std::string_view(bytes.data(), bytes.size()), what);  // before LibTorch reads it
   Decoded d;
   try {
     const c10::IValue top = torch::jit::pickle_load(bytes);
@@ -321,6 +323,10 @@ void copy_tensors(ActorCriticImpl& model, const Decoded& d, const std::string& w
     const c10::IValue v = stored.at(name);
     if (!v.isTensor()) throw CheckpointError(what + ": entry '" + name + "' is not a tensor");
     const torch::Tensor src = v.toTensor();
+    if (src.scalar_type() != tensor.scalar_type() || src.layout() != torch::kStrided)
+      throw CheckpointError(what + ": tensor '" + name + "' has dtype " +
+                            std::string(c10::toString(src.scalar_type())) + ", the model expects " +
+                            std::string(c10::toString(tensor.scalar_type())));
     if (src.sizes() != tensor.sizes())
       throw CheckpointError(what + ": tensor '" + name + "' has shape " + c10::str(src.sizes()) +
                             ", the model expects " + c10::str(tensor.sizes()));
@@ -395,7 +401,9 @@ std::vector<char> serialize_weights(ActorCriticImpl& model) {
   const Dims& d = model.dims();
   top.insert(std::string("dims"), c10::List<int64_t>({d.obs, d.lam, d.act}));
   top.insert(std::string("tensors"), tensors);
-  return torch::jit::pickle_save(c10::IValue(top));
+  const std::vector<char> raw = torch::jit::pickle_save(c10::IValue(top));
+  const std::string sealed = seal_archive(std::string_view(raw.data(), raw.size()));
+  return std::vector<char>(sealed.begin(), sealed.end());
 }
 
 void save_weights(ActorCriticImpl& model, const std::string& path) {

@@ -138,10 +138,7 @@ void RunDir::resume(const std::string& config_yaml, int64_t iteration) const {
 
 void RunDir::append_progress(const IterationLog& l) const {
   if (!enabled()) return;
-  std::ofstream out(file("progress.csv"), std::ios::app);
-  out << progress_row(l) << "\n";
-  out.close();  // a row that did not reach the file is an error, not a silent gap
-  if (!out) throw Error("cannot append to " + file("progress.csv"));
+  append_file(file("progress.csv"), progress_row(l) + "\n");  // a failed row is an error, not a gap
 }
 
 void report_progress(const IterationLog& l, int64_t total_timesteps, int64_t nonfinite_before,

@@ -4,6 +4,7 @@
 #include <cstring>
 #include <sstream>
 
+#include "hyperrl/core/archive.h"
 #include "hyperrl/core/error.h"
 #include "hyperrl/core/fs.h"
 #include "hyperrl/rl/ppo.h"
@@ -31,6 +32,7 @@ std::string tensor_bytes(const torch::Tensor& t) {
 // Loads a checkpoint archive and checks its format tag; c10::Error passes to the caller.
 void open_checkpoint(torch::serialize::InputArchive& ar, const std::string& bytes,
                      const std::string& what) {
+  verify_archive(bytes, what);  // before LibTorch reads a byte of it
   ar.load_from(bytes.data(), bytes.size());
   c10::IValue v;
   ar.read("format", v);
@@ -143,7 +145,7 @@ std::string checkpoint_bytes(const std::string& config_yaml, const TrainState& s
   ar.write("episodes", bytes_tensor(encode_episodes(s.episodes.last)));
   std::ostringstream os;
   ar.save_to(os);
-  return os.str();
+  return seal_archive(os.str());
 }
 
 void load_checkpoint(const std::string& bytes, const std::string& what, TrainState* s,
@@ -152,10 +154,19 @@ void load_checkpoint(const std::string& bytes, const std::string& what, TrainSta
     torch::serialize::InputArchive ar;
     open_checkpoint(ar, bytes, what);
     // A fresh tensor per key: InputArchive::read into a defined tensor would set_() it in place.
-    const auto get = [&](const char* key) {
+    // Kind, dtype and (when given) element count of every entry, before any raw read of it.
+    const auto get = [&](const char* key, torch::ScalarType dtype = torch::kUInt8,
+                         int64_t numel = -1) {
       torch::Tensor x;
       ar.read(key, x);
-      return x;
+      if (x.scalar_type() != dtype || x.layout() != torch::kStrided)
+        throw CheckpointError(what + ": entry '" + key + "' has dtype " +
+                              std::string(c10::toString(x.scalar_type())) + ", expected " +
+                              std::string(c10::toString(dtype)));
+      if (numel >= 0 && x.numel() != numel)
+        throw CheckpointError(what + ": entry '" + key + "' holds " + std::to_string(x.numel()) +
+                              " values, expected " + std::to_string(numel));
+      return x.contiguous();
     };
     torch::Tensor t = get("weights");
     const std::string w = tensor_bytes(t);
@@ -163,30 +174,30 @@ void load_checkpoint(const std::string& bytes, const std::string& what, TrainSta
     run.learner.load_optimizer(tensor_bytes(get("optimizer")));
     run.env.load_state(tensor_bytes(get("env_state")));
     const int64_t N = static_cast<int64_t>(s->row_rng.size());
-    t = get("row_rng");
+    t = get("row_rng", torch::kInt64);
     if (t.dim() != 2 || t.size(0) != N || t.size(1) != 4)
       throw CheckpointError(what + ": holds " + std::to_string(t.size(0)) +
                             " sampling streams, this run has " + std::to_string(N) + " envs");
     for (int64_t i = 0; i < N; ++i)
       s->row_rng[i].set_state(reinterpret_cast<const uint64_t*>(t.data_ptr<int64_t>() + 4 * i));
-    t = get("shuffle_rng");
+    t = get("shuffle_rng", torch::kInt64, 4);
     s->shuffle_rng.set_state(reinterpret_cast<const uint64_t*>(t.data_ptr<int64_t>()));
     t = get("torch_rng");
     at::Generator gen = at::detail::getDefaultCPUGenerator();  // a handle sharing the global state
     gen.set_state(t);
-    t = get("counters");
+    t = get("counters", torch::kInt64, 4);
     const int64_t* c = t.data_ptr<int64_t>();
     s->num_timesteps = c[0];
     s->iteration = c[1];
     s->episodes.total = c[2];
     run.learner.set_n_updates(c[3]);
-    t = get("best_eval");
+    t = get("best_eval", torch::kFloat64, 1);
     s->best_eval = t.data_ptr<double>()[0];
-    t = get("obs0");
+    t = get("obs0", torch::kFloat32);
     if (t.sizes() != run.rollout.obs[0].sizes())
       throw CheckpointError(what + ": observation buffer shape does not match this run");
     run.rollout.obs[0].copy_(t);
-    if (run.rollout.ld > 0) run.rollout.lam[0].copy_(get("lam0"));
+    if (run.rollout.ld > 0) run.rollout.lam[0].copy_(get("lam0", torch::kFloat32));
     s->episodes.last = decode_episodes(tensor_bytes(get("episodes")), what);
   } catch (const c10::Error& e) {
     throw CheckpointError(what + ": unreadable or incomplete checkpoint (" +

@@ -101,6 +101,26 @@ expect_error "fly a Pendulum TorchScript" "is not a CZ-150 path-following policy
   "$bin" fly "$tmp/runs/pend/policy.pt" --scenario static --episode 1
 expect_error "eval Pendulum weights" "is not a CZ-150 path-following policy" \
   "$bin" eval "$tmp/runs/pend/policy.weights" --protocol static --episodes 2 --rows 2 --out "$tmp/e4"
+# a flipped byte in each artefact (LibTorch once read a corrupt archive after freeing it): the seal
+# reports it before LibTorch parses anything
+mkdir -p "$tmp/flip"
+flip() {  # flip FILE OUT: OUT is FILE with the bits of its middle byte inverted
+  cp "$1" "$2"
+  local at=$(($(stat -c %s "$2") / 2))
+  local b
+  b=$(od -An -tu1 -j "$at" -N1 "$2" | tr -d ' ')
+  printf "$(printf '\\%03o' $((b ^ 255)))" | dd of="$2" bs=1 seek="$at" conv=notrunc status=none
+}
+flip "$tmp/runs/pend/policy.weights" "$tmp/flip/policy.weights"
+flip "$tmp/runs/pend/policy.pt" "$tmp/flip/policy.pt"
+expect_error "eval: a flipped byte in a weights file" "corrupt file (SHA-256 differs" \
+  "$bin" eval "$tmp/flip/policy.weights" --protocol static --episodes 2 --rows 2 --out "$tmp/e5"
+expect_error "eval: a flipped byte in a TorchScript file" "corrupt file (SHA-256 differs" \
+  "$bin" eval "$tmp/flip/policy.pt" --protocol static --episodes 2 --rows 2 --out "$tmp/e6"
+cp -r "$tmp/runs/pend" "$tmp/runs/pendflip"
+flip "$tmp/runs/pend/checkpoint.pt" "$tmp/runs/pendflip/checkpoint.pt"
+expect_error "train --resume: a flipped byte in the checkpoint" "corrupt file (SHA-256 differs" \
+  "$bin" train --resume "$tmp/runs/pendflip" --iterations 1
 # two trainings on one run directory: the second is refused while the first holds it; SIGTERM
 # (SLURM's warning before a kill) checkpoints and exits with 128 + 15, as Ctrl-C does with 130
 n=$((n + 1))

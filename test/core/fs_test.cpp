@@ -2,9 +2,11 @@
 // the old file and no temporary file, and the test hook sees the target mid-write.
 #include "hyperrl/core/fs.h"
 
+#include <sys/resource.h>
 #include <unistd.h>
 
 #include <catch2/catch.hpp>
+#include <csignal>
 #include <cstdlib>
 #include <filesystem>
 
@@ -74,4 +76,32 @@ TEST_CASE("a folder lock admits one holder and names it to the next", "[unit]") 
   }
   FolderLock again(dir.string());  // released with its holder
   fs::remove_all(dir.parent_path());
+}
+
+TEST_CASE("append_file: a row that does not fit is cut back, the file ends where it ended",
+          "[unit]") {
+  const fs::path dir =
+      fs::temp_directory_path() / ("hyperrl_append_test_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  const std::string path = (dir / "p.csv").string();
+  append_file(path, "a,b\n");  // created when missing
+  append_file(path, "1,2\n");
+  CHECK(read_file(path) == "a,b\n1,2\n");
+  // A full disk, for this process: files may not grow past 4096 bytes (EFBIG, as ENOSPC).
+  const std::string big(4000, 'x');
+  append_file(path, big + "\n");
+  struct rlimit old;
+  REQUIRE(::getrlimit(RLIMIT_FSIZE, &old) == 0);
+  const auto old_handler = std::signal(SIGXFSZ, SIG_IGN);
+  struct rlimit lim = old;
+  lim.rlim_cur = 4096;
+  REQUIRE(::setrlimit(RLIMIT_FSIZE, &lim) == 0);
+  const std::string before = read_file(path);
+  CHECK_THROWS_WITH(append_file(path, std::string(200, 'y') + "\n"),
+                    Catch::Contains("cannot write " + path));
+  ::setrlimit(RLIMIT_FSIZE, &old);
+  std::signal(SIGXFSZ, old_handler);
+  CHECK(read_file(path) == before);  // part of the row was written, then cut away
+  fs::remove_all(dir);
 }

@@ -15,6 +15,12 @@ namespace hyperrl {
 /// failure (the temporary file is removed), so success always means the whole content is on disk.
 void write_file_atomic(const std::string& path, std::string_view bytes);
 
+/// Appends `bytes` to `path` (created if missing) in one write(2) (O_APPEND). On any failure (a
+/// full disk included) the file is cut back to its previous length, so no torn line is left, and
+/// hyperrl::CheckpointError is thrown. Not synced: the rows it appends are replayed from the last
+/// checkpoint on --resume.
+void append_file(const std::string& path, std::string_view bytes);
+
 /// An exclusive advisory lock (flock(2)) on `folder`/.lock, held until destruction or process exit
 /// (the kernel drops it even on kill -9). The folder is created if needed. A second holder, in this
 /// or another process, gets hyperrl::Error naming the folder and the holder's pid.

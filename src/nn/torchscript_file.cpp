@@ -1,0 +1,25 @@
+// TorchScript files: checked bytes, then torch::jit::load from memory.
+#include "hyperrl/nn/torchscript_file.h"
+
+#include <sstream>
+
+#include "hyperrl/core/archive.h"
+#include "hyperrl/core/error.h"
+#include "hyperrl/core/fs.h"
+
+namespace hyperrl::nn {
+
+torch::jit::Module load_torchscript(const std::string& path) {
+  const std::string bytes = read_file(path);
+  const std::string what = "TorchScript file '" + path + "'";
+  verify_archive(bytes, what);
+  try {
+    std::istringstream in(bytes);
+    return torch::jit::load(in);
+  } catch (const c10::Error& e) {
+    const std::string msg = e.what_without_backtrace();
+    throw CheckpointError("cannot load " + what + ": " + msg.substr(0, msg.find('\n')));
+  }
+}
+
+}  // namespace hyperrl::nn
