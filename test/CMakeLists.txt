@@ -51,13 +51,18 @@ add_test(NAME package.cmake_consumer
                  ${PROJECT_SOURCE_DIR})
 set_tests_properties(package.cmake_consumer PROPERTIES LABELS "package;fast")
 
+if(HYPERRL_FUZZ)
+  add_subdirectory(fuzz)
+endif()
+
 file(GLOB HYPERRL_TORCH_TESTS CONFIGURE_DEPENDS
      ${CMAKE_CURRENT_SOURCE_DIR}/nn/*_test.cpp ${CMAKE_CURRENT_SOURCE_DIR}/rl/*_test.cpp
      ${CMAKE_CURRENT_SOURCE_DIR}/eval/*_test.cpp ${CMAKE_CURRENT_SOURCE_DIR}/export/*_test.cpp)
 if(NOT HYPERRL_TORCH_TESTS)
   return()
 endif()
-add_executable(hyperrl_torch_tests main_test.cpp ${HYPERRL_TORCH_TESTS})
+add_executable(hyperrl_torch_tests main_test.cpp ${HYPERRL_TORCH_TESTS} fuzz/targets.cpp
+                                   fuzz/targets_torch.cpp)
 target_link_libraries(hyperrl_torch_tests PRIVATE hyperrl_tasks hyperrl_eval hyperrl_export hyperrl_rl hyperrl_env
                                                   hyperrl_sim hyperrl_nn Catch2::Catch2)
 target_compile_definitions(hyperrl_torch_tests PRIVATE HYPERRL_SOURCE_DIR="${PROJECT_SOURCE_DIR}"

@@ -339,10 +339,11 @@ class Replay:
             self.check("reward", float(rec["reward"]), r, rec)
             self.check("reward output (float32)", float(np.float32(rec["out_reward"])), float(np.float32(r)),
                        rec, tol=0.5 * float(np.spacing(np.float32(abs(r)))) + TOL)
-            # §8: no row diverged here; airspeed limits, ground contact, then (training) path
-            # error, then time
+            # §8: no row diverged here; airspeed limits, absurd rates or path error (bounds),
+            # ground contact, then (training) path error, then time
             ground = m["ground"] != 0.0 and x[2] >= 0.0
-            ended = (Va < m["airspeed_min"] or Va > m["airspeed_max"] or ground
+            bounds = max(abs(x[9]), abs(x[10]), abs(x[11])) > m["rate_max"] or path_error > m["path_error_max"]
+            ended = (Va < m["airspeed_min"] or Va > m["airspeed_max"] or bounds or ground
                      or path_error > m["path_limit"])
             timeout = not ended and int(float(rec["ep_step"])) >= int(m["episode_steps"])
             self.check("terminated, truncated",

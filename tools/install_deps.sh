@@ -10,6 +10,7 @@ pkgs=(
   python3-torch python3-matplotlib python3-numpy python3-yaml
   clang-format
   pybind11-dev python3-dev     # the Python module (docs/python.md); CMake skips it without them
+  clang-14 libclang-rt-14-dev  # libFuzzer targets (tools/fuzz.sh, docs/hardening.md)
 )
 
 missing=()

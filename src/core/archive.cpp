@@ -146,7 +146,8 @@ ArchiveCheck verify_archive(std::string_view b, const std::string& what) {
   ArchiveCheck out;
   const size_t end = find_end_record(b);
   if (end == std::string_view::npos)
-    throw CheckpointError(what + ": corrupt, truncated or not a PyTorch archive (no ZIP end record in " +
+    throw CheckpointError(what +
+                          ": corrupt, truncated or not a PyTorch archive (no ZIP end record in " +
                           std::to_string(b.size()) + " bytes)");
   const size_t comment_len = le(b, end + 20, 2);
   const std::string_view comment = b.substr(end + kEndSize);
@@ -161,7 +162,8 @@ ArchiveCheck verify_archive(std::string_view b, const std::string& what) {
   }
   // The central directory, from the ZIP64 end record when there is one (LibTorch always writes
   // it), else from the classic record; both must agree where both give a value.
-  uint64_t entries = le(b, end + 10, 2), cd_size = le(b, end + 12, 4), cd_offset = le(b, end + 16, 4);
+  uint64_t entries = le(b, end + 10, 2), cd_size = le(b, end + 12, 4),
+           cd_offset = le(b, end + 16, 4);
   uint64_t cd_end_limit = end;
   if (end >= kZip64LocatorSize && le(b, end - kZip64LocatorSize, 4) == kZip64LocatorSig) {
     const size_t loc = end - kZip64LocatorSize;
@@ -184,11 +186,12 @@ ArchiveCheck verify_archive(std::string_view b, const std::string& what) {
   uint64_t data_end_max = 0;
   for (uint64_t i = 0; i < entries; ++i) {
     need(at, kCentralSize, "central directory");
-    if (le(b, at, 4) != kCentralSig) throw corrupt("bad central directory entry " + std::to_string(i));
+    if (le(b, at, 4) != kCentralSig)
+      throw corrupt("bad central directory entry " + std::to_string(i));
     const uint64_t flags = le(b, at + 8, 2), method = le(b, at + 10, 2), crc = le(b, at + 16, 4),
-                   csize = le(b, at + 20, 4), usize = le(b, at + 24, 4), name_len = le(b, at + 28, 2),
-                   extra_len = le(b, at + 30, 2), comment_len2 = le(b, at + 32, 2),
-                   local = le(b, at + 42, 4);
+                   csize = le(b, at + 20, 4), usize = le(b, at + 24, 4),
+                   name_len = le(b, at + 28, 2), extra_len = le(b, at + 30, 2),
+                   comment_len2 = le(b, at + 32, 2), local = le(b, at + 42, 4);
     need(at + kCentralSize, name_len + extra_len + comment_len2, "central directory");
     const std::string_view name = b.substr(at + kCentralSize, name_len);
     if (csize == 0xFFFFFFFF || usize == 0xFFFFFFFF || local == 0xFFFFFFFF)
@@ -208,7 +211,8 @@ ArchiveCheck verify_archive(std::string_view b, const std::string& what) {
       throw corrupt("local header of record '" + std::string(name) + "' names another record");
     const uint64_t data = local + kLocalSize + name_len + lextra;
     need(data, csize, "record data");
-    if (data + csize > cd_offset) throw corrupt("record '" + std::string(name) + "' overlaps the directory");
+    if (data + csize > cd_offset)
+      throw corrupt("record '" + std::string(name) + "' overlaps the directory");
     // A deflated record's CRC-32 is of its inflated bytes: covered by the seal, not checked here.
     if (method == 0 && crc32(b.substr(data, csize)) != crc)
       throw corrupt("CRC-32 of record '" + std::string(name) + "' differs from the directory's");

@@ -202,6 +202,8 @@ void TerminationConfig::visit(config::Visitor& v) {
   check_order(v, "airspeed_max_mps", airspeed_min_mps, airspeed_max_mps);
   v.field("ground", ground);
   v.field("departure_hold_s", departure_hold_s, non_negative());
+  v.field("rate_max_rad_s", rate_max_rad_s, positive());
+  v.field("path_error_max_m", path_error_max_m, positive());
 }
 
 EpisodeSet EnvConfig::eval_set(Protocol protocol, int64_t count, int64_t first) const {

@@ -23,7 +23,7 @@ EpisodeRecord record_of(const env::EpisodeInfo& info, const std::string& policy,
   r.mpe = info.mpe;
   r.maxpe = info.maxpe;
   r.cause = info.cause;
-  r.diverged = info.cause == "nonfinite" || info.cause == "airspeed";
+  r.diverged = env::is_divergence(info.cause);
   r.departed = info.departed != 0;
   r.length = info.length;
   r.min_airspeed = info.min_airspeed;
@@ -46,21 +46,28 @@ std::map<SummaryKey, Summary> summarise(const std::vector<EpisodeRecord>& record
   for (const auto& [key, rs] : groups) {
     Summary s;
     s.episodes = static_cast<int64_t>(rs.size());
+    // Means over the episodes with a path error (a divergence without a finite step has none:
+    // it is counted in `divergences`, never scored 0).
     double sum_mpe = 0, sum_max = 0;
+    int64_t scored = 0;
     for (const auto* r : rs) {
-      sum_mpe += r->mpe;
-      sum_max += r->maxpe;
-      s.maxpe_worst = std::max(s.maxpe_worst, r->maxpe);
+      if (std::isfinite(r->maxpe)) {
+        sum_mpe += r->mpe;
+        sum_max += r->maxpe;
+        s.maxpe_worst = std::max(s.maxpe_worst, r->maxpe);
+        ++scored;
+      }
       s.divergences += r->diverged ? 1 : 0;
       s.departures += r->departed ? 1 : 0;
       s.ground += r->ground() ? 1 : 0;
     }
-    const double n = static_cast<double>(rs.size());
-    s.mpe_mean = sum_mpe / n;
-    s.maxpe_mean = sum_max / n;
+    const double n = static_cast<double>(scored);
+    s.mpe_mean = scored > 0 ? sum_mpe / n : NAN;
+    s.maxpe_mean = scored > 0 ? sum_max / n : NAN;
     double ss = 0;
-    for (const auto* r : rs) ss += (r->maxpe - s.maxpe_mean) * (r->maxpe - s.maxpe_mean);
-    s.maxpe_sd = rs.size() > 1 ? std::sqrt(ss / (n - 1.0)) : 0.0;
+    for (const auto* r : rs)
+      if (std::isfinite(r->maxpe)) ss += (r->maxpe - s.maxpe_mean) * (r->maxpe - s.maxpe_mean);
+    s.maxpe_sd = scored > 1 ? std::sqrt(ss / (n - 1.0)) : 0.0;
     out[key] = s;
   }
   return out;
@@ -88,6 +95,7 @@ static std::string fmt(double v, int prec = 2) {
   return buf;
 }
 static std::string num(double v) {
+  if (std::isnan(v)) return "nan";  // never "-nan"
   char buf[64];
   std::snprintf(buf, sizeof buf, "%.17g", v);
   return buf;

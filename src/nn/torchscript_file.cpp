@@ -10,8 +10,10 @@
 namespace hyperrl::nn {
 
 torch::jit::Module load_torchscript(const std::string& path) {
-  const std::string bytes = read_file(path);
-  const std::string what = "TorchScript file '" + path + "'";
+  return load_torchscript_bytes(read_file(path), "TorchScript file '" + path + "'");
+}
+
+torch::jit::Module load_torchscript_bytes(const std::string& bytes, const std::string& what) {
   verify_archive(bytes, what);
   try {
     std::istringstream in(bytes);

@@ -91,7 +91,8 @@ std::string progress_row(const IterationLog& l) {
   std::string s;
   for (const Column& c : kColumns) {
     if (&c != kColumns) s += ',';
-    s += fmt_num(c.value(l));
+    const double v = c.value(l);
+    s += std::isnan(v) ? "nan" : fmt_num(v);  // a NaN is a fact (no episode ended), not a gap
   }
   return s;
 }

@@ -12,7 +12,9 @@
 using namespace hyperrl;
 
 namespace {
-std::string fixture() { return read_file(std::string(HYPERRL_SOURCE_DIR) + "/test/data/core/torch_save.pt"); }
+std::string fixture() {
+  return read_file(std::string(HYPERRL_SOURCE_DIR) + "/test/data/core/torch_save.pt");
+}
 }  // namespace
 
 TEST_CASE("CRC-32 and SHA-256 give their published check values", "[unit]") {

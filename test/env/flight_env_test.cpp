@@ -478,6 +478,7 @@ TEST_CASE("Ground contact ends the episode; departures are flagged", "[property]
 
 TEST_CASE("A diverging aircraft is terminated, counted and never produces NaN", "[property]") {
   EnvConfig c;
+  c.termination.rate_max_rad_s = 1e300;  // no `bounds` stop: let the state reach NaN
   sim::Aircraft bad = aircraft();
   bad.p.Jxx = bad.p.Jyy = bad.p.Jzz = 1e-7;  // absurd inertia: RK4 blows up within steps
   bad.p.Jxz = 0.0;
@@ -499,14 +500,74 @@ TEST_CASE("A diverging aircraft is terminated, counted and never produces NaN", 
   int nonfinite = 0;
   for (const auto& f : fin) {
     nonfinite += f.cause == "nonfinite";
-    CHECK(std::isfinite(f.mpe));
+    // its finite steps' path errors; with none (NaN on its first step) there is no score, not 0
+    if (f.cause == "nonfinite" && f.length == 1) {
+      CHECK(std::isnan(f.mpe));
+      CHECK(std::isnan(f.maxpe));
+    } else {
+      CHECK(std::isfinite(f.mpe));
+    }
     CHECK(std::isfinite(f.ep_return));
     // validation ranks a diverged episode below every flown one, whatever its finite-step MaxPE
     const bool diverged = f.cause == "nonfinite" || f.cause == "airspeed";
+    CHECK(is_divergence(f.cause) == diverged);
     CHECK(env.score(f) == (diverged ? -HUGE_VAL : -f.maxpe));
   }
   CHECK(nonfinite > 0);
   CHECK(env.nonfinite_resets() == nonfinite);
+}
+
+TEST_CASE("An absurd finite state is a divergence (cause bounds), caught before NaN",
+          "[property]") {
+  const int n = 16;
+  SECTION("body rates beyond env.termination.rate_max_rad_s") {
+    EnvConfig c;
+    sim::Aircraft bad = aircraft();
+    // a milder version of the airframe above (1e-2 kg m²): rates grow past any physical value
+    // without becoming non-finite within one step (1e-4 and below: mostly non-finite at once)
+    bad.p.Jxx = bad.p.Jyy = bad.p.Jzz = 1e-2;
+    bad.p.Jxz = 0.0;
+    bad = sim::Aircraft(bad.p);
+    FlightVecEnv env(c, bad, options(n, 1));
+    Buffers b(n);
+    env.reset(b.out());
+    Rng r(3, 3);
+    std::vector<float> act(n * kActDim);
+    for (int k = 0; k < 100; ++k) {
+      for (auto& a : act) a = static_cast<float>(r.uniform(-1, 1));
+      env.step(act.data(), b.out());
+    }
+    const auto fin = env.take_finished();
+    REQUIRE(!fin.empty());
+    int bounds = 0;
+    for (const auto& f : fin) {
+      bounds += f.cause == "bounds";
+      CHECK(f.cause != "time_limit");
+      CHECK(f.cause != "nonfinite");
+      if (f.cause == "bounds") {
+        CHECK(is_divergence(f.cause));
+        CHECK(env.score(f) == -HUGE_VAL);
+        CHECK(std::isfinite(f.maxpe));  // a finite state: its path error is scored
+      }
+    }
+    CHECK(bounds > 0);
+  }
+  SECTION("a path error beyond env.termination.path_error_max_m, in evaluation too") {
+    EnvConfig c = quiet_config();
+    c.mode = "eval";
+    c.termination.path_error_max_m = 1e-6;
+    FlightVecEnv env(c, aircraft(), options(n, 1));
+    Buffers b(n);
+    env.reset(b.out());
+    std::vector<float> act(n * kActDim, 0.3f);
+    env.step(act.data(), b.out());
+    const auto fin = env.take_finished();
+    REQUIRE(fin.size() == static_cast<std::size_t>(n));
+    for (const auto& f : fin) {
+      CHECK(f.cause == "bounds");
+      CHECK(f.length == 1);
+    }
+  }
 }
 
 TEST_CASE("Checkpointed state continues bit-exactly", "[property]") {

@@ -120,6 +120,8 @@ void write_meta(const std::string& dir, const FlightVecEnv& env) {
   kv("path_limit", c.mode == "train" ? c.termination.path_error_m : HUGE_VAL);
   kv("airspeed_min", c.termination.airspeed_min_mps);
   kv("airspeed_max", c.termination.airspeed_max_mps);
+  kv("rate_max", c.termination.rate_max_rad_s);
+  kv("path_error_max", c.termination.path_error_max_m);
   const bool dc = c.delta_c.enabled;
   const double mx[6] = {p.dCX_max, p.dCY_max, p.dCZ_max, p.dCl_max, p.dCm_max, p.dCn_max};
   const double rt[6] = {p.dCX_rate, p.dCY_rate, p.dCZ_rate, p.dCl_rate, p.dCm_rate, p.dCn_rate};

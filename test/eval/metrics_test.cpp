@@ -76,6 +76,33 @@ TEST_CASE("eval: departures and ground contacts are counted apart from divergenc
   CHECK(div == 1);  // a ground contact is not a divergence
 }
 
+TEST_CASE("eval: a divergence without a finite step is counted, never scored 0", "[eval]") {
+  EpisodeRecord r;
+  r.policy = "mlp";
+  r.protocol = "nominal";
+  r.actuator = "none";
+  std::vector<EpisodeRecord> recs;
+  for (double e : {3.0, 5.0}) {
+    r.mpe = e / 2;
+    r.maxpe = e;
+    recs.push_back(r);
+  }
+  hyperrl::env::EpisodeInfo info;  // diverged on its first step: no path error
+  info.cause = "bounds";
+  info.mpe = info.maxpe = NAN;
+  info.actuator = "none";
+  recs.push_back(record_of(info, "mlp", "nominal"));
+  CHECK(recs.back().diverged);
+  const Summary& s = summarise(recs).at({"mlp", "nominal", "none"});
+  CHECK(s.episodes == 3);
+  CHECK(s.divergences == 1);
+  CHECK(s.maxpe_mean == Approx(4.0));  // (3 + 5) / 2, not (3 + 5 + 0) / 3
+  CHECK(s.mpe_mean == Approx(2.0));
+  CHECK(s.maxpe_worst == 5.0);
+  CHECK(s.maxpe_sd == Approx(std::sqrt(2.0)));
+  CHECK(episodes_csv(recs).find(",nan,nan,1,bounds,") != std::string::npos);
+}
+
 TEST_CASE("eval: nominal episodes get a table of their own", "[eval]") {
   std::vector<EpisodeRecord> recs = fixture();
   EpisodeRecord n;

@@ -254,7 +254,13 @@ TEST_CASE("the run directory holds config, progress.csv with SB3 keys, checkpoin
         "rollout/mpe_mean", "rollout/maxpe_mean", "rollout/termination_rate"})
     CHECK(header.find(key) != std::string::npos);
   int rows = 0;
-  while (std::getline(csv, line)) ++rows;
+  while (std::getline(csv, line)) {
+    ++rows;
+    // Pendulum has no path: its MPE columns are NaN, written "nan", never an empty cell
+    CHECK(line.find(",nan,") != std::string::npos);
+    CHECK(line.find(",,") == std::string::npos);
+    CHECK(line.back() != ',');
+  }
   CHECK(rows == 3);
   // A second fresh run into the same directory is refused (it would overwrite the run).
   CHECK_THROWS_AS(

@@ -3,8 +3,9 @@
 // one it writes with a SHA-256 of the whole file, kept in the ZIP archive comment (the last field
 // of a ZIP file, which PyTorch, Python's zipfile and unzip ignore), and checks every archive before
 // LibTorch parses a byte of it: the layout (end records, central directory, local headers, every
-// offset inside the file), each stored record's CRC-32 against the central directory, and the seal when
-// there is one. A flipped or missing byte is then a clear "corrupt" error, never a LibTorch crash.
+// offset inside the file), each stored record's CRC-32 against the central directory, and the seal
+// when there is one. A flipped or missing byte is then a clear "corrupt" error, never a LibTorch
+// crash.
 #pragma once
 
 #include <cstdint>

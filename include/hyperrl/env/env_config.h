@@ -191,6 +191,10 @@ struct TerminationConfig {
   double airspeed_max_mps = 60.0;  // terminate above, m/s
   bool ground = true;  // true: reaching altitude 0 (p_d >= 0) ends the episode (cause ground)
   double departure_hold_s = 1.0;  // departure flag: α above the stall angle this long, s (no end)
+  // A finite but absurd state is a divergence too (cause `bounds`): a body rate beyond this (the
+  // airframe's largest in normal flight is about 3 rad/s) or a path error beyond the next.
+  double rate_max_rad_s = 40.0;
+  double path_error_max_m = 5000.0;
 
   void visit(config::Visitor& v);
 };

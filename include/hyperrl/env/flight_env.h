@@ -109,7 +109,7 @@ class FlightVecEnv final : public VecEnv {
   /// diverged episode (non-finite state, airspeed out of range) scores −∞, never its MaxPE over
   /// the finite steps (0 when it diverged at once), so a diverging network is never the best.
   double score(const EpisodeInfo& e) const override {
-    return e.cause == "nonfinite" || e.cause == "airspeed" ? -HUGE_VAL : -e.maxpe;
+    return is_divergence(e.cause) ? -HUGE_VAL : -e.maxpe;
   }
 
   // ---- evaluation support ------------------------------------------------------------------

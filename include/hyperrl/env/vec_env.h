@@ -32,7 +32,7 @@ struct EpisodeInfo {
   int64_t length = 0;      // steps
   double mpe = 0.0;        // mean path error, m (NaN where the task has no path)
   double maxpe = 0.0;      // max path error, m (NaN where the task has no path)
-  std::string cause;       // "time_limit", "path_error", "nonfinite", "airspeed", ...
+  std::string cause;       // "time_limit", "path_error", "nonfinite", "airspeed", "bounds", ...
   std::string scenario;    // "nominal", "stuck_start", "stuck_onset", "flutter", ...
   std::string actuator;    // "none", "right_aileron", "left_aileron", "rudder"
   double lam_bar = 0.0;    // stuck value (or flutter centre), fraction of saturation
@@ -49,6 +49,13 @@ struct EpisodeInfo {
   double mean_excess = NAN;  // mean t̂ᵀṗ − V_nom: along-path ground speed above nominal, m/s
   double mean_along = NAN;   // mean e_along, m
 };
+
+/// True for the causes that end a diverged episode: a non-finite state, an airspeed out of range,
+/// or an absurd finite state (`bounds`). Its MPE/MaxPE are over its finite steps (NaN with none);
+/// tables count it apart and best-checkpoint selection ranks it last.
+inline bool is_divergence(const std::string& cause) {
+  return cause == "nonfinite" || cause == "airspeed" || cause == "bounds";
+}
 
 /// N environments stepped together. step() takes actions [N, act_dim] as sampled (unclipped);
 /// the environment clips them to its action space. Ended rows auto-reset: row r runs episodes

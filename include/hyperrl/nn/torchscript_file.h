@@ -11,5 +11,7 @@ namespace hyperrl::nn {
 /// and only then lets LibTorch load them. Throws hyperrl::CheckpointError for a missing, corrupt
 /// or unloadable file.
 torch::jit::Module load_torchscript(const std::string& path);
+/// The same for bytes already in memory; `what` names them in messages.
+torch::jit::Module load_torchscript_bytes(const std::string& bytes, const std::string& what);
 
 }  // namespace hyperrl::nn

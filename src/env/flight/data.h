@@ -22,7 +22,15 @@
 namespace hyperrl::env::flight {
 
 /// Why a row's last episode ended.
-enum Cause : int32_t { kRunning = 0, kTimeLimit, kPathError, kNonfinite, kAirspeed, kGround };
+enum Cause : int32_t {
+  kRunning = 0,
+  kTimeLimit,
+  kPathError,
+  kNonfinite,
+  kAirspeed,
+  kGround,
+  kBounds
+};
 
 /// Per-episode flight diagnostics of the finite steps (docs/model.md §8): the airspeed and α
 /// extremes, the departure flag, the path error split along the reference's axes, the along-path

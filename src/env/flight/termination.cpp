@@ -24,6 +24,8 @@ const char* cause_name(int32_t c) {
       return "airspeed";
     case kGround:
       return "ground";
+    case kBounds:
+      return "bounds";
     default:
       return "running";
   }
@@ -113,6 +115,10 @@ void finish(const FlightModel& m, FlightData& d, sim::BatchSim& sim, std::size_t
       cause = kNonfinite;
     else if (va < tc.airspeed_min_mps || va > tc.airspeed_max_mps)
       cause = kAirspeed;
+    else if (std::fabs(sim.x[sim::kP][i]) > tc.rate_max_rad_s ||
+             std::fabs(sim.x[sim::kQ][i]) > tc.rate_max_rad_s ||
+             std::fabs(sim.x[sim::kR][i]) > tc.rate_max_rad_s || pe > tc.path_error_max_m)
+      cause = kBounds;
     else if (tc.ground && sim.x[sim::kPd][i] >= 0.0)
       cause = kGround;
     else if (pe > m.path_limit)
@@ -154,8 +160,9 @@ void finish(const FlightModel& m, FlightData& d, sim::BatchSim& sim, std::size_t
     info.index = r.index;
     info.ep_return = r.ret;
     info.length = r.step;
-    info.mpe = r.err.mean();
-    info.maxpe = r.err.max();
+    // no finite step: a divergence has no path error to score (never 0)
+    info.mpe = r.err.count() > 0 ? r.err.mean() : NAN;
+    info.maxpe = r.err.count() > 0 ? r.err.max() : NAN;
     info.cause = cause_name(cause);
     info.scenario = to_string(r.spec.scenario);
     info.actuator = actuator_name(r.spec.actuator);

@@ -1,0 +1,31 @@
+#!/usr/bin/env bash
+# tools/sanitize.sh asan|tsan [ctest args...]: builds and runs a sanitizer suite (docs/hardening.md).
+#   asan  AddressSanitizer + UndefinedBehaviorSanitizer (GCC), the whole default suite except the
+#         tests that load hyperrl into another program (the Python module into Debian's python3,
+#         the installed package into a consumer build), which an instrumented build cannot serve.
+#   tsan  ThreadSanitizer (GCC) on the plain tests (core, config, sim, env: the thread pool and the
+#         batched env); LibTorch is not instrumented, so its tests would report its own threads.
+# Any sanitizer report fails the test that made it (halt_on_error / exitcode).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+kind=${1:?usage: tools/sanitize.sh asan|tsan [ctest args...]}
+shift
+# -Werror stays with the release build: GCC's -Wmaybe-uninitialized fires inside Eigen's AVX-512
+# intrinsics under -fsanitize (not our code).
+export CXXFLAGS="${CXXFLAGS//-Werror/}"
+case "$kind" in
+  asan)
+    cmake --preset asan > /dev/null
+    cmake --build build-asan -j2
+    export ASAN_OPTIONS=halt_on_error=1:detect_leaks=0:abort_on_error=0
+    export UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1
+    ctest --test-dir build-asan -LE slow -E '^(python|package)\.' --output-on-failure "$@"
+    ;;
+  tsan)
+    cmake --preset tsan > /dev/null
+    cmake --build build-tsan -j2 --target hyperrl_tests
+    export TSAN_OPTIONS=halt_on_error=1:second_deadlock_stack=1
+    ctest --test-dir build-tsan -R '^fast\.' --output-on-failure "$@"
+    ;;
+  *) echo "tools/sanitize.sh: unknown suite '$kind' (asan or tsan)" >&2; exit 2 ;;
+esac
