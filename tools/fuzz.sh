@@ -8,7 +8,8 @@ cd "$(dirname "$0")/.."
 seconds=${1:-30}
 [ $# -gt 0 ] && shift
 command -v clang++-14 > /dev/null || { echo "tools/fuzz.sh: needs clang-14 and libclang-rt-14-dev (tools/install_deps.sh)" >&2; exit 2; }
-export CXXFLAGS="${CXXFLAGS//-Werror/}"
+cxxflags=${CXXFLAGS:-}
+export CXXFLAGS="${cxxflags//-Werror/}"
 cmake --preset fuzz -DHYPERRL_FUZZ_SECONDS="$seconds" > /dev/null
 cmake --build build-fuzz -j2 --target fuzz_targets
 export ASAN_OPTIONS=detect_leaks=0

@@ -12,7 +12,8 @@ kind=${1:?usage: tools/sanitize.sh asan|tsan [ctest args...]}
 shift
 # -Werror stays with the release build: GCC's -Wmaybe-uninitialized fires inside Eigen's AVX-512
 # intrinsics under -fsanitize (not our code).
-export CXXFLAGS="${CXXFLAGS//-Werror/}"
+cxxflags=${CXXFLAGS:-}
+export CXXFLAGS="${cxxflags//-Werror/}"
 case "$kind" in
   asan)
     cmake --preset asan > /dev/null

@@ -93,7 +93,8 @@ TEST_CASE("eval: a divergence without a finite step is counted, never scored 0",
   info.actuator = "none";
   recs.push_back(record_of(info, "mlp", "nominal"));
   CHECK(recs.back().diverged);
-  const Summary& s = summarise(recs).at({"mlp", "nominal", "none"});
+  const auto all = summarise(recs);
+  const Summary& s = all.at({"mlp", "nominal", "none"});
   CHECK(s.episodes == 3);
   CHECK(s.divergences == 1);
   CHECK(s.maxpe_mean == Approx(4.0));  // (3 + 5) / 2, not (3 + 5 + 0) / 3
