@@ -21,6 +21,12 @@ torch::jit::Module load_torchscript_bytes(const std::string& bytes, const std::s
   } catch (const c10::Error& e) {
     const std::string msg = e.what_without_backtrace();
     throw CheckpointError("cannot load " + what + ": " + msg.substr(0, msg.find('\n')));
+  } catch (const std::exception& e) {
+    // e.g. the TorchScript compiler's error on damaged code in an unsealed (pre-seal) file, whose
+    // deflated code records the layout check cannot CRC (found by fuzz_torchscript)
+    const std::string msg = e.what();
+    throw CheckpointError("cannot load " + what +
+                          " (corrupt code record?): " + msg.substr(0, msg.find('\n')));
   }
 }
 

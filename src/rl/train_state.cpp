@@ -202,6 +202,11 @@ void load_checkpoint(const std::string& bytes, const std::string& what, TrainSta
   } catch (const c10::Error& e) {
     throw CheckpointError(what + ": unreadable or incomplete checkpoint (" +
                           e.what_without_backtrace() + ")");
+  } catch (const CheckpointError&) {
+    throw;
+  } catch (const std::exception& e) {  // LibTorch's non-c10 errors (e.g. damaged TorchScript code)
+    const std::string msg = e.what();
+    throw CheckpointError(what + ": unreadable checkpoint (" + msg.substr(0, msg.find('\n')) + ")");
   }
 }
 
@@ -215,6 +220,11 @@ std::string checkpoint_config_yaml(const std::string& path) {
     return v.toStringRef();
   } catch (const c10::Error& e) {
     throw CheckpointError(path + ": unreadable checkpoint (" + e.what_without_backtrace() + ")");
+  } catch (const CheckpointError&) {
+    throw;
+  } catch (const std::exception& e) {
+    const std::string msg = e.what();
+    throw CheckpointError(path + ": unreadable checkpoint (" + msg.substr(0, msg.find('\n')) + ")");
   }
 }
 

@@ -6,11 +6,13 @@
 set(HYPERRL_FUZZ_SECONDS 30 CACHE STRING "Seconds each fuzz target runs under CTest")
 set(HYPERRL_FUZZ_TARGETS experiment_file overrides aircraft_file archive weights torchscript)
 add_custom_target(fuzz_targets)
+add_library(hyperrl_fuzz_bodies OBJECT targets.cpp targets_torch.cpp)  # compiled once for all six
+target_link_libraries(hyperrl_fuzz_bodies PUBLIC hyperrl_tasks hyperrl_rl hyperrl_nn hyperrl_env
+                                                 hyperrl_sim hyperrl_config hyperrl_core)
 foreach(t ${HYPERRL_FUZZ_TARGETS})
-  add_executable(fuzz_${t} libfuzzer_main.cpp targets.cpp targets_torch.cpp)
+  add_executable(fuzz_${t} libfuzzer_main.cpp)
   target_compile_definitions(fuzz_${t} PRIVATE HYPERRL_FUZZ_TARGET=${t})
-  target_link_libraries(fuzz_${t} PRIVATE hyperrl_tasks hyperrl_rl hyperrl_nn hyperrl_env
-                                          hyperrl_sim hyperrl_config hyperrl_core)
+  target_link_libraries(fuzz_${t} PRIVATE hyperrl_fuzz_bodies)
   target_link_options(fuzz_${t} PRIVATE -fsanitize=fuzzer)
   add_dependencies(fuzz_targets fuzz_${t})
   add_test(NAME fuzz.${t}

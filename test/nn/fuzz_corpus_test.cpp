@@ -21,9 +21,12 @@ namespace {
 
 const std::map<std::string, void (*)(std::string_view)>& targets() {
   static const std::map<std::string, void (*)(std::string_view)> t = {
-      {"experiment_file", &fuzz::experiment_file}, {"overrides", &fuzz::overrides},
-      {"aircraft_file", &fuzz::aircraft_file},     {"archive", &fuzz::archive},
-      {"weights", &fuzz::weights},                 {"torchscript", &fuzz::torchscript}};
+      {"experiment_file", &fuzz::experiment_file},
+      {"overrides", &fuzz::overrides},
+      {"aircraft_file", &fuzz::aircraft_file},
+      {"archive", &fuzz::archive},
+      {"weights", &fuzz::weights},
+      {"torchscript", &fuzz::torchscript}};
   return t;
 }
 
