@@ -37,5 +37,6 @@ void add_fly_command(CLI::App& app);           // src/cli/fly.cpp
 void add_turbulence_command(CLI::App& app);    // src/cli/turbulence.cpp
 void add_simulate_command(CLI::App& app);      // src/cli/simulate.cpp
 void add_bench_env_command(CLI::App& app);     // src/cli/bench_env.cpp
+void add_bench_train_command(CLI::App& app);   // src/cli/bench_train.cpp
 
 }  // namespace hyperrl::cli

@@ -2,6 +2,7 @@
 // and resumed Trainers on them.
 #include "env_registry.h"
 
+#include "embedded.h"
 #include "hyperrl/core/error.h"
 #include "hyperrl/env/flight_env.h"
 #include "hyperrl/env/pendulum.h"
@@ -52,6 +53,15 @@ rl::TrainEnvs make_train_envs(const ExperimentConfig& cfg) {
 std::unique_ptr<rl::Trainer> make_trainer(const ExperimentConfig& cfg, rl::TrainerOptions opts) {
   rl::TrainEnvs envs = make_train_envs(cfg);
   return std::make_unique<rl::Trainer>(cfg, config::to_yaml(cfg), std::move(envs), std::move(opts));
+}
+
+ExperimentConfig load_experiment(const std::string& file,
+                                 const std::vector<std::string>& overrides) {
+  if (!file.empty()) return config::load_file<ExperimentConfig>(file, overrides);
+  config::Document doc =
+      config::Document::parse(embedded_experiment("quick"), "<built-in experiments/quick.yaml>");
+  for (const auto& s : overrides) doc.set(s);
+  return config::load<ExperimentConfig>(doc);
 }
 
 ExperimentConfig run_experiment(const std::string& run_dir,

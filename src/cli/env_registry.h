@@ -12,6 +12,11 @@
 
 namespace hyperrl::cli {
 
+/// The experiment in `file` with `overrides` applied; an empty `file` is the built-in
+/// experiments/quick.yaml. Throws config::ConfigError with file, line, key and value.
+ExperimentConfig load_experiment(const std::string& file,
+                                 const std::vector<std::string>& overrides = {});
+
 /// The training env (ppo.n_envs rows on run.train_set()) and, when ppo.eval_every > 0, the
 /// validation env (eval.episodes rows on eval.validation_set(); flight: mode "eval", sharing the
 /// training env's solved trims).

@@ -47,6 +47,7 @@ int main(int argc, char** argv) {
   cli::add_export_command(app);
   cli::add_bench_policy_command(app);
   cli::add_bench_ppo_command(app);
+  cli::add_bench_train_command(app);
   cli::add_fly_command(app);
   cli::add_turbulence_command(app);
   cli::add_simulate_command(app);

@@ -8,7 +8,6 @@
 #include <iostream>
 
 #include "commands.h"
-#include "embedded.h"
 #include "env_registry.h"
 #include "hyperrl/core/error.h"
 #include "hyperrl/core/fs.h"
@@ -56,14 +55,7 @@ void add_train_command(CLI::App& app) {
       lock = std::make_unique<FolderLock>(o->resume);
       trainer = resume_trainer(o->resume, cfg, opts);
     } else {
-      if (o->file.empty()) {
-        config::Document doc = config::Document::parse(embedded_experiment("quick"),
-                                                       "<built-in experiments/quick.yaml>");
-        for (const auto& s : o->sets) doc.set(s);
-        cfg = config::load<ExperimentConfig>(doc);
-      } else {
-        cfg = config::load_file<ExperimentConfig>(o->file, o->sets);
-      }
+      cfg = load_experiment(o->file, o->sets);
       opts.run_dir = cfg.run.out_dir + "/" + cfg.run.name;
       lock = std::make_unique<FolderLock>(opts.run_dir);
       trainer = make_trainer(cfg, opts);
