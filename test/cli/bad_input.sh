@@ -2,11 +2,7 @@
 # Bad command-line input gets a clear error and a non-zero exit, never a silent default or a
 # pooled result (issue 16): each case must fail and name the problem.
 set -u
-bin=$(realpath "$1")
-src=$(realpath "$2")
-tmp=$(mktemp -d)
-trap 'rm -rf "$tmp"' EXIT
-fail=0 n=0
+source "$(dirname "$0")/common.sh"
 # expect_error NAME SUBSTRING CMD...: CMD exits non-zero and its output contains SUBSTRING
 expect_error() {
   local name=$1 want=$2
@@ -164,5 +160,4 @@ else
   echo "FAIL train --resume: header or config.yaml"; head -2 "$tmp/runs/busy/progress.csv"
   fail=$((fail + 1))
 fi
-echo "$((n - fail)) passed, $fail failed"
-[ "$fail" -eq 0 ]
+finish

@@ -4,11 +4,7 @@
 # with EFBIG exactly where ENOSPC would fail it): every writer must report the failure, exit
 # non-zero, print no success line, and leave the files of the earlier run byte for byte as they were.
 set -u
-bin=$(realpath "$1")
-src=$(realpath "$2")
-tmp=$(mktemp -d)
-trap 'rm -rf "$tmp"' EXIT
-fail=0 n=0
+source "$(dirname "$0")/common.sh"
 # full KIB CMD...: CMD with every file it writes limited to KIB KiB
 full() {
   local kib=$1
@@ -67,5 +63,4 @@ check "eval on a full disk" "$tmp/ev" "File too large" full 4 "${ev[@]}" --seed 
 check "export on a full disk" "$tmp/ex" "File too large" full 8 "$bin" export "$run" --out "$tmp/ex/p.pt"
 check "turbulence on a full disk" "$tmp/ex" "File too large" \
   full 8 "$bin" turbulence --seconds 600 --out "$tmp/ex/p.pt.json"
-echo "$((n - fail)) passed, $fail failed"
-[ "$fail" -eq 0 ]
+finish

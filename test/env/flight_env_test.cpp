@@ -476,26 +476,39 @@ TEST_CASE("Ground contact ends the episode; departures are flagged", "[property]
   }
 }
 
+namespace {
+// The airframe with every moment of inertia J (kg m²) and no product of inertia.
+sim::Aircraft with_inertia(double J) {
+  sim::Aircraft a = aircraft();
+  a.p.Jxx = a.p.Jyy = a.p.Jzz = J;
+  a.p.Jxz = 0.0;
+  return sim::Aircraft(a.p);
+}
+// Resets `env`, then `steps` steps of uniform random actions in [-1, 1]; `after` runs after each.
+template <class F>
+void fly_random(FlightVecEnv& env, Buffers& b, int steps, F after) {
+  env.reset(b.out());
+  Rng r(3, 3);
+  std::vector<float> act(b.obs.size() / kObsDim * kActDim);
+  for (int k = 0; k < steps; ++k) {
+    for (auto& a : act) a = static_cast<float>(r.uniform(-1, 1));
+    env.step(act.data(), b.out());
+    after();
+  }
+}
+}  // namespace
+
 TEST_CASE("A diverging aircraft is terminated, counted and never produces NaN", "[property]") {
   EnvConfig c;
   c.termination.rate_max_rad_s = 1e300;  // no `bounds` stop: let the state reach NaN
-  sim::Aircraft bad = aircraft();
-  bad.p.Jxx = bad.p.Jyy = bad.p.Jzz = 1e-7;  // absurd inertia: RK4 blows up within steps
-  bad.p.Jxz = 0.0;
-  bad = sim::Aircraft(bad.p);
   const int n = 16;
-  FlightVecEnv env(c, bad, options(n, 1));
+  FlightVecEnv env(c, with_inertia(1e-7), options(n, 1));  // absurd: RK4 blows up within steps
   Buffers b(n);
-  env.reset(b.out());
-  Rng r(3, 3);
-  std::vector<float> act(n * kActDim);
-  for (int k = 0; k < 100; ++k) {
-    for (auto& a : act) a = static_cast<float>(r.uniform(-1, 1));
-    env.step(act.data(), b.out());
+  fly_random(env, b, 100, [&] {
     for (float v : b.obs) REQUIRE(std::isfinite(v));
     for (float v : b.fobs) REQUIRE(std::isfinite(v));
     for (float v : b.rew) REQUIRE(std::isfinite(v));
-  }
+  });
   const auto fin = env.take_finished();
   int nonfinite = 0;
   for (const auto& f : fin) {
@@ -522,21 +535,11 @@ TEST_CASE("An absurd finite state is a divergence (cause bounds), caught before 
   const int n = 16;
   SECTION("body rates beyond env.termination.rate_max_rad_s") {
     EnvConfig c;
-    sim::Aircraft bad = aircraft();
     // a milder version of the airframe above (1e-2 kg m²): rates grow past any physical value
     // without becoming non-finite within one step (1e-4 and below: mostly non-finite at once)
-    bad.p.Jxx = bad.p.Jyy = bad.p.Jzz = 1e-2;
-    bad.p.Jxz = 0.0;
-    bad = sim::Aircraft(bad.p);
-    FlightVecEnv env(c, bad, options(n, 1));
+    FlightVecEnv env(c, with_inertia(1e-2), options(n, 1));
     Buffers b(n);
-    env.reset(b.out());
-    Rng r(3, 3);
-    std::vector<float> act(n * kActDim);
-    for (int k = 0; k < 100; ++k) {
-      for (auto& a : act) a = static_cast<float>(r.uniform(-1, 1));
-      env.step(act.data(), b.out());
-    }
+    fly_random(env, b, 100, [] {});
     const auto fin = env.take_finished();
     REQUIRE(!fin.empty());
     int bounds = 0;
