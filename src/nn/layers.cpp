@@ -139,18 +139,24 @@ torch::Tensor MainNetImpl::forward(const torch::Tensor& x, const torch::Tensor& 
                                   mod.size(1) == modulation_dim()),
               "MainNet: modulation must be [B, ", modulation_dim(), "]");
   torch::Tensor h = x;
-  int64_t offset = 0;
   const size_t hidden = layers.size() - 1;
+  // The modulation's per-layer parts as one split, not a narrow each: its backward concatenates
+  // their gradients once instead of zero-filling a full [B, modulation_dim] tensor per part and
+  // summing them (the same values; 3 % of a FiLM + HC update's CPU went to those zero fills).
+  std::vector<int64_t> sizes;
+  for (size_t l = 0; l < hidden && (film || lora); ++l) {
+    const int64_t w = options.hidden()[l];
+    if (film) sizes.insert(sizes.end(), {w, w});  // scale, shift
+    if (lora) sizes.push_back(options.rank());
+  }
+  const std::vector<torch::Tensor> parts =
+      sizes.empty() ? std::vector<torch::Tensor>{} : mod.split_with_sizes(sizes, 1);
   for (size_t l = 0; l < hidden; ++l) {
     torch::Tensor z = layers[l]->forward(h);
-    const int64_t w = options.hidden()[l];
     if (film) {
-      z = torch::addcmul(mod.narrow(1, offset + w, w), mod.narrow(1, offset, w), z);  // t + s ⊙ z
-      offset += 2 * w;
+      z = torch::addcmul(parts[2 * l + 1], parts[2 * l], z);  // t + s ⊙ z
     } else if (lora) {
-      const int64_t r = options.rank();
-      z = torch::addmm(z, h.mm(lora_v[l]) * mod.narrow(1, offset, r), lora_u[l].t());
-      offset += r;
+      z = torch::addmm(z, h.mm(lora_v[l]) * parts[l], lora_u[l].t());
     }
     h = torch::tanh(z);
   }
