@@ -105,3 +105,5 @@ env:
     airspeed_max_mps: 60.0
     ground: true              # altitude 0 ends the episode (cause ground)
     departure_hold_s: 1.0     # departure flag: α above the stall angle this long (or V_r < V_stall)
+    rate_max_rad_s: 40.0      # a body rate beyond this ends the episode as a divergence (cause bounds)
+    path_error_max_m: 5000.0  # so does a path error beyond this, in evaluation too

@@ -2,6 +2,7 @@
 // and `bench sim`: aircraft-steps/s of the full batched RK4 step (median of several trials).
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <ctime>
 #include <iostream>
@@ -18,6 +19,13 @@
 #include "hyperrl/sim/trim.h"
 
 namespace hyperrl::cli {
+
+double median(std::vector<double> v) {
+  if (v.empty()) return NAN;
+  std::sort(v.begin(), v.end());
+  const size_t n = v.size();
+  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
 
 CLI::App* bench_command(CLI::App& app) {
   for (CLI::App* s : app.get_subcommands([](CLI::App* a) { return a->get_name() == "bench"; }))
@@ -92,9 +100,7 @@ void add_bench_sim_command(CLI::App& app) {
     }
     std::size_t bad = 0;
     for (std::size_t i = 0; i < n; ++i) bad += batch.nonfinite[i];
-    std::vector<double> sorted = rates;
-    std::sort(sorted.begin(), sorted.end());
-    const double median = sorted[sorted.size() / 2];
+    const double rate = median(rates);
     std::printf(
         "bench sim: %s, N = %zu (padded %zu), threads = %d, delay = %s, outputs = %s, "
         "%ld steps x %d trials\n",
@@ -102,10 +108,9 @@ void add_bench_sim_command(CLI::App& app) {
         o->no_outputs ? "off" : "on", steps, o->trials);
     std::printf("trials [M aircraft-steps/s]:");
     for (double r : rates) std::printf(" %.2f", r / 1e6);
-    std::sort(cpu_rates.begin(), cpu_rates.end());
-    const double cpu_median = cpu_rates[cpu_rates.size() / 2];
-    std::printf("\naircraft-steps/s (median): %.4g  (%.1f ns per aircraft-step per thread)\n",
-                median, 1e9 * o->threads / median);
+    const double cpu_median = median(cpu_rates);
+    std::printf("\naircraft-steps/s (median): %.4g  (%.1f ns per aircraft-step per thread)\n", rate,
+                1e9 * o->threads / rate);
     std::printf(
         "aircraft-steps per CPU-second (median): %.4g  (%.1f ns of CPU per aircraft-step)\n",
         cpu_median, 1e9 / cpu_median);

@@ -44,8 +44,7 @@ double time_us(const std::function<void()>& fn, int trials, double min_s = 0.05)
     for (int64_t i = 0; i < iters; ++i) fn();
     us.push_back(std::chrono::duration<double, std::micro>(clock::now() - t0).count() / iters);
   }
-  std::sort(us.begin(), us.end());
-  return us[us.size() / 2];
+  return median(us);
 }
 
 nn::ModelConfig parse_arch(const std::string& a) {

@@ -5,6 +5,7 @@
 #include <CLI/CLI.hpp>
 #include <functional>
 #include <string>
+#include <vector>
 
 namespace hyperrl::cli {
 
@@ -27,7 +28,9 @@ void add_report_command(CLI::App& app);  // src/cli/report.cpp
 void add_trim_command(CLI::App& app);    // src/cli/trim.cpp
 void add_train_command(CLI::App& app);   // src/cli/train.cpp
 /// The `bench` parent command, created on first call; each area adds its own `bench <what>` to it.
-CLI::App* bench_command(CLI::App& app);        // src/cli/bench.cpp
+CLI::App* bench_command(CLI::App& app);  // src/cli/bench.cpp
+/// The median of a benchmark's trials (the mean of the middle two for an even count).
+double median(std::vector<double> v);          // src/cli/bench.cpp
 void add_bench_sim_command(CLI::App& app);     // src/cli/bench.cpp
 void add_info_command(CLI::App& app);          // src/cli/info.cpp
 void add_export_command(CLI::App& app);        // src/cli/export.cpp

@@ -28,7 +28,7 @@ check() {
   local why=""
   [ "$rc" -eq 0 ] && why="exit 0"
   grep -qF -- "$want" <<<"$out" || why="$why; no '$want' in the output"
-  grep -qE '^(trained|exported|wrote)' <<<"$out" && why="$why; a success line after the failure"
+  grep -qE "$success" <<<"$out" && why="$why; a success line after the failure"
   [ "$before" = "$after" ] || why="$why; earlier files changed"
   find "$dir" -name '*.tmp.*' | grep -q . && why="$why; temporary files left"
   if [ -n "$why" ]; then
@@ -37,9 +37,19 @@ check() {
     echo "ok   $name"
   fi
 }
+# What each command prints when it succeeds (train, export, turbulence; eval's table and its
+# "[eval] wrote"). Every first, successful run below must match it, so its absence means something.
+success='^(trained |exported |wrote |\[eval\] wrote |\| policy \|)'
+first() {  # first NAME CMD...: CMD succeeds and prints a success line
+  local name=$1 out
+  shift
+  if ! out=$("$@" 2>&1) || ! grep -qE "$success" <<<"$out"; then
+    echo "FAIL: the first $name (or its success line)"; echo "$out" | tail -3; exit 1
+  fi
+}
 tr=("$bin" train --set run.out_dir="$tmp/runs" --set run.name=r --set ppo.total_timesteps=4096
     --set ppo.n_steps=64 --set ppo.n_envs=16)
-"${tr[@]}" > "$tmp/train.log" 2>&1 || { echo "FAIL: the first training"; cat "$tmp/train.log"; exit 1; }
+first training "${tr[@]}"
 run=$tmp/runs/r
 check "train --resume on a full disk" "$run" "File too large" \
   full 16 "${tr[@]}" --resume "$run" --set ppo.total_timesteps=8192
@@ -57,9 +67,10 @@ else
   echo "FAIL the run does not resume after the full disk"; fail=$((fail + 1))
 fi
 ev=("$bin" eval "$src/models/mlp.weights" --protocol static --episodes 40 --rows 4 --out "$tmp/ev")
-"${ev[@]}" > /dev/null 2>&1 || { echo "FAIL: the first evaluation"; exit 1; }
+first evaluation "${ev[@]}"
 check "eval on a full disk" "$tmp/ev" "File too large" full 4 "${ev[@]}" --seed 9
-"$bin" export "$run" --out "$tmp/ex/p.pt" > /dev/null 2>&1 || { echo "FAIL: the first export"; exit 1; }
+first export "$bin" export "$run" --out "$tmp/ex/p.pt"
+first turbulence "$bin" turbulence --seconds 600 --out "$tmp/ex/p.pt.json"
 check "export on a full disk" "$tmp/ex" "File too large" full 8 "$bin" export "$run" --out "$tmp/ex/p.pt"
 check "turbulence on a full disk" "$tmp/ex" "File too large" \
   full 8 "$bin" turbulence --seconds 600 --out "$tmp/ex/p.pt.json"

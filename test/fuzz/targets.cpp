@@ -4,7 +4,7 @@
 #include <exception>
 #include <typeinfo>
 
-#include "../../src/cli/experiment.h"
+#include "experiment.h"  // src/cli, through hyperrl_tasks
 #include "hyperrl/config/config.h"
 #include "hyperrl/core/archive.h"
 #include "hyperrl/core/error.h"
