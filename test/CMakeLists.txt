@@ -34,6 +34,10 @@ add_test(NAME cli.blas COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/blas.sh $<TA
 add_test(NAME cli.full_disk COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/full_disk.sh
          $<TARGET_FILE:hyperrl> ${PROJECT_SOURCE_DIR})
 set_tests_properties(cli.help cli.bad_input cli.blas cli.full_disk PROPERTIES LABELS "cli;fast")
+# Data-parallel training over loopback: 2 ranks against 1 process, resume, lost ranks (≈ 40 s).
+add_test(NAME cli.distributed COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/distributed.sh
+         $<TARGET_FILE:hyperrl> ${PROJECT_SOURCE_DIR})
+set_tests_properties(cli.distributed PROPERTIES LABELS "cli;dist" TIMEOUT 300 RUN_SERIAL ON)
 
 # The Python module (docs/python.md) with Debian's interpreter, and the installed CMake package
 # (docs/cmake_package.md) used by a project outside the tree.

@@ -7,21 +7,35 @@
 #include "hyperrl/env/flight_env.h"
 #include "hyperrl/env/pendulum.h"
 #include "hyperrl/rl/run_dir.h"
+#include "hyperrl/rl/world.h"
 
 namespace hyperrl::cli {
 
 namespace {
 
-rl::TrainEnvs flight_envs(const ExperimentConfig& cfg) {
+// This process's rows of the training batch and the episodes they run.
+struct TrainShare {
+  int num_envs;
+  env::EpisodeSet episodes;
+  bool validates;  // rank 0 (or a single process) runs the validation set
+};
+
+TrainShare train_share(const ExperimentConfig& cfg, const rl::World* world) {
+  if (world == nullptr || world->single()) return {cfg.ppo.n_envs, cfg.run.train_set(), true};
+  const rl::RowShare s = rl::row_share(cfg.ppo.n_envs, world->rank(), world->size());
+  return {static_cast<int>(s.rows), cfg.run.train_set().shard(s.base, s.total), world->rank() == 0};
+}
+
+rl::TrainEnvs flight_envs(const ExperimentConfig& cfg, const TrainShare& share) {
   rl::TrainEnvs envs;
   env::FlightEnvOptions o;
-  o.num_envs = cfg.ppo.n_envs;
-  o.episodes = cfg.run.train_set();
+  o.num_envs = share.num_envs;
+  o.episodes = share.episodes;
   o.threads = cfg.run.threads;
   env::EnvConfig ec = cfg.env;
   ec.mode = "train";
   auto train = std::make_unique<env::FlightVecEnv>(ec, o);
-  if (cfg.ppo.eval_every > 0) {
+  if (cfg.ppo.eval_every > 0 && share.validates) {
     env::FlightEnvOptions v;
     v.num_envs = cfg.eval.episodes;
     v.episodes = cfg.eval.validation_set();
@@ -34,11 +48,12 @@ rl::TrainEnvs flight_envs(const ExperimentConfig& cfg) {
   return envs;
 }
 
-rl::TrainEnvs pendulum_envs(const ExperimentConfig& cfg) {
+rl::TrainEnvs pendulum_envs(const ExperimentConfig& cfg, const TrainShare& share) {
   rl::TrainEnvs envs;
   envs.train = std::make_unique<env::PendulumVecEnv>(
-      cfg.ppo.n_envs, static_cast<uint64_t>(cfg.run.seed), cfg.pendulum);
-  if (cfg.ppo.eval_every > 0)
+      share.num_envs, static_cast<uint64_t>(cfg.run.seed), cfg.pendulum);
+  envs.train->set_episodes(share.episodes);
+  if (cfg.ppo.eval_every > 0 && share.validates)
     envs.validation = std::make_unique<env::PendulumVecEnv>(
         cfg.eval.episodes, static_cast<uint64_t>(cfg.eval.seed), cfg.pendulum);
   return envs;
@@ -46,12 +61,13 @@ rl::TrainEnvs pendulum_envs(const ExperimentConfig& cfg) {
 
 }  // namespace
 
-rl::TrainEnvs make_train_envs(const ExperimentConfig& cfg) {
-  return cfg.run.task == "pendulum" ? pendulum_envs(cfg) : flight_envs(cfg);
+rl::TrainEnvs make_train_envs(const ExperimentConfig& cfg, const rl::World* world) {
+  const TrainShare share = train_share(cfg, world);
+  return cfg.run.task == "pendulum" ? pendulum_envs(cfg, share) : flight_envs(cfg, share);
 }
 
 std::unique_ptr<rl::Trainer> make_trainer(const ExperimentConfig& cfg, rl::TrainerOptions opts) {
-  rl::TrainEnvs envs = make_train_envs(cfg);
+  rl::TrainEnvs envs = make_train_envs(cfg, opts.world.get());
   return std::make_unique<rl::Trainer>(cfg, config::to_yaml(cfg), std::move(envs), std::move(opts));
 }
 

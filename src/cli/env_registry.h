@@ -19,11 +19,13 @@ ExperimentConfig load_experiment(const std::string& file,
 
 /// The training env (ppo.n_envs rows on run.train_set()) and, when ppo.eval_every > 0, the
 /// validation env (eval.episodes rows on eval.validation_set(); flight: mode "eval", sharing the
-/// training env's solved trims).
-rl::TrainEnvs make_train_envs(const ExperimentConfig& cfg);
+/// training env's solved trims). As rank r of a `world` of several: the rank's share of the rows
+/// (rl::row_share) on the matching shard of the training stream, and the validation env on rank 0
+/// only.
+rl::TrainEnvs make_train_envs(const ExperimentConfig& cfg, const rl::World* world = nullptr);
 
-/// A new run of `cfg` on the environments it names; config.yaml and the checkpoints hold
-/// config::to_yaml(cfg).
+/// A new run of `cfg` on the environments it names (as opts.world's rank, when given);
+/// config.yaml and the checkpoints hold config::to_yaml(cfg).
 std::unique_ptr<rl::Trainer> make_trainer(const ExperimentConfig& cfg,
                                           rl::TrainerOptions opts = {});
 

@@ -1,6 +1,9 @@
 // `hyperrl train [EXPERIMENT.yaml] [--set k=v]... [--resume runs/NAME]`: PPO training on the
 // environments the task registry builds (docs/model.md §9 Policies and PPO), then the TorchScript
-// export of the final actor as policy.pt in the run directory.
+// export of the final actor as policy.pt in the run directory. Launched by torchrun-style tools or
+// srun, each process is one rank of a data-parallel world (docs/distributed.md); rank 0 owns the
+// run directory and the export.
+#include <spdlog/spdlog.h>
 #include <unistd.h>
 
 #include <atomic>
@@ -15,6 +18,7 @@
 #include "hyperrl/export/torchscript.h"
 #include "hyperrl/nn/actor_critic.h"
 #include "hyperrl/rl/trainer.h"
+#include "hyperrl/rl/world.h"
 #include "hyperrl/sim/aircraft.h"
 
 namespace hyperrl::cli {
@@ -30,6 +34,9 @@ void add_train_command(CLI::App& app) {
     std::vector<std::string> sets;
     std::string resume;
     int64_t iterations = -1;
+    int rank = -1, world_size = -1, master_port = -1;
+    std::string master_addr;
+    double dist_timeout = -1;
   };
   auto o = std::make_shared<Opts>();
   auto* sub = app.add_subcommand(
@@ -41,23 +48,65 @@ void add_train_command(CLI::App& app) {
   sub->add_option("--resume", o->resume, "continue the run in this directory from its checkpoint");
   sub->add_option("--iterations", o->iterations,
                   "stop after this many iterations (checkpointed; continue with --resume)");
+  const char* dist = "Distributed (default: torchrun's or SLURM's variables)";
+  sub->add_option("--world-size", o->world_size, "ranks in the data-parallel world")
+      ->group(dist)
+      ->check(CLI::Range(1, 1 << 20));
+  sub->add_option("--rank", o->rank, "this process's rank, 0 .. world size - 1")->group(dist);
+  sub->add_option("--master-addr", o->master_addr, "rank 0's address (default 127.0.0.1)")
+      ->group(dist);
+  sub->add_option("--master-port", o->master_port, "rank 0's rendezvous port (default 29500)")
+      ->group(dist)
+      ->check(CLI::Range(1, 65535));
+  sub->add_option("--dist-timeout", o->dist_timeout,
+                  "seconds a rank may stay silent before the run ends (default 300)")
+      ->group(dist)
+      ->check(CLI::Range(1.0, 86400.0));
   on_run(sub, [o] {
     rl::TrainerOptions opts;
     const bool tty = ::isatty(STDOUT_FILENO) != 0;
     opts.progress_line = tty;
     opts.log_iterations = !tty;
+    // Where this process sits: flags over torchrun's variables over SLURM's.
+    rl::WorldSpec spec = rl::world_from_environment();
+    if (o->world_size > 0 || o->rank >= 0) {
+      if (o->world_size < 0 || o->rank < 0) throw Error("--world-size and --rank go together");
+      if (o->rank >= o->world_size)
+        throw Error("--rank " + std::to_string(o->rank) + " is not in a world of " +
+                    std::to_string(o->world_size));
+      spec.size = o->world_size;
+      spec.rank = o->rank;
+      spec.source = "flags";
+    }
+    if (!o->master_addr.empty()) spec.master_addr = o->master_addr;
+    if (o->master_port > 0) spec.master_port = o->master_port;
+    if (o->dist_timeout > 0) spec.timeout_s = o->dist_timeout;
     ExperimentConfig cfg;
-    std::unique_ptr<rl::Trainer> trainer;
-    std::unique_ptr<FolderLock> lock;  // one process per run directory, for the whole run
     if (!o->resume.empty()) {
       if (!o->file.empty()) throw Error("give either an experiment file or --resume, not both");
       cfg = run_experiment(o->resume, o->sets);  // reads only; a missing run creates nothing
-      lock = std::make_unique<FolderLock>(o->resume);
-      trainer = resume_trainer(o->resume, cfg, opts);
     } else {
       cfg = load_experiment(o->file, o->sets);
+    }
+    if (spec.size > 1) {
+      rl::row_share(cfg.ppo.n_envs, spec.rank, spec.size);  // before anyone waits for anyone
+      opts.world = std::make_shared<rl::World>(spec);
+      spdlog::info("distributed: {}, {} of ppo.n_envs = {} envs", spec.describe(),
+                   cfg.ppo.n_envs / spec.size, cfg.ppo.n_envs);
+      if (spec.rank > 0) {  // rank 0 reports for the world
+        opts.progress_line = opts.log_iterations = false;
+        spdlog::set_level(spdlog::level::warn);
+      }
+    }
+    const bool root = spec.rank == 0;
+    std::unique_ptr<rl::Trainer> trainer;
+    std::unique_ptr<FolderLock> lock;  // one run per run directory (rank 0 holds it for the world)
+    if (!o->resume.empty()) {
+      if (root) lock = std::make_unique<FolderLock>(o->resume);
+      trainer = resume_trainer(o->resume, cfg, opts);
+    } else {
       opts.run_dir = cfg.run.out_dir + "/" + cfg.run.name;
-      lock = std::make_unique<FolderLock>(opts.run_dir);
+      if (root) lock = std::make_unique<FolderLock>(opts.run_dir);
       trainer = make_trainer(cfg, opts);
     }
     // Ctrl-C, or SIGTERM (what SLURM sends before it kills a job): finish the current iteration,
@@ -67,6 +116,7 @@ void add_train_command(CLI::App& app) {
     trainer->train(o->iterations, [] { return g_signal.load() != 0; });
     std::signal(SIGINT, SIG_DFL);
     std::signal(SIGTERM, SIG_DFL);
+    if (!root) return g_signal ? 128 + g_signal.load() : 0;
     const auto& dims = trainer->model()->dims();
     // The flight task records its observation layout, scales and action scaling in the module.
     exporter::ExportMetadata meta =

@@ -70,8 +70,8 @@ PendulumVecEnv::PendulumVecEnv(int num_envs, uint64_t seed, PendulumConfig cfg)
 }
 
 void PendulumVecEnv::start_episode(int row) {
-  const int64_t index = set_.first + row + started_[row] * n_;
-  if (set_.bounded() && index >= set_.first + set_.count) {
+  const int64_t index = set_.episode_of(row, started_[row], n_);
+  if (set_.past_end(index)) {
     active_[row] = 0;
     return;
   }
@@ -197,7 +197,9 @@ void PendulumVecEnv::load_state(const std::string& blob) {
                           " envs, this env has " + std::to_string(n_));
   int64_t set[4];
   get(blob, pos, set, 4);
-  set_ = EpisodeSet{static_cast<Protocol>(set[0]), static_cast<uint64_t>(set[1]), set[2], set[3]};
+  // the share of a larger batch (row_base, world_rows) is this env's, not the state's
+  set_ = EpisodeSet{static_cast<Protocol>(set[0]), static_cast<uint64_t>(set[1]), set[2], set[3]}
+             .shard(set_.row_base, set_.world_rows);
   get(blob, pos, th_.data(), n_);
   get(blob, pos, thdot_.data(), n_);
   get(blob, pos, t_.data(), n_);

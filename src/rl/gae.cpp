@@ -54,4 +54,24 @@ double explained_variance(const float* y_pred, const float* y_true, int64_t n) {
   return 1.0 - vd / vy;
 }
 
+void explained_variance_sums(const float* y_pred, const float* y_true, int64_t n, double sums[5]) {
+  for (int k = 0; k < 5; ++k) sums[k] = 0.0;
+  sums[0] = static_cast<double>(n);
+  for (int64_t i = 0; i < n; ++i) {
+    const double y = y_true[i], d = y - y_pred[i];
+    sums[1] += y;
+    sums[2] += y * y;
+    sums[3] += d;
+    sums[4] += d * d;
+  }
+}
+
+double explained_variance_from_sums(const double s[5]) {
+  if (s[0] <= 0.0) return std::numeric_limits<double>::quiet_NaN();
+  const double vy = s[2] / s[0] - (s[1] / s[0]) * (s[1] / s[0]);
+  const double vd = s[4] / s[0] - (s[3] / s[0]) * (s[3] / s[0]);
+  if (vy <= 0.0) return std::numeric_limits<double>::quiet_NaN();
+  return 1.0 - vd / vy;
+}
+
 }  // namespace hyperrl::rl

@@ -90,12 +90,18 @@ struct PpoLearner::Impl {
   PpoConfig cfg;
   std::vector<torch::Tensor> params;
   std::unique_ptr<torch::optim::Adam> adam;
+  std::shared_ptr<World> world;  // null or single: one process
+  RowShare share;
+  bool distributed() const { return world && !world->single(); }
 };
 
-PpoLearner::PpoLearner(std::shared_ptr<nn::ActorCriticImpl> model, const PpoConfig& cfg)
+PpoLearner::PpoLearner(std::shared_ptr<nn::ActorCriticImpl> model, const PpoConfig& cfg,
+                       std::shared_ptr<World> world, RowShare share)
     : impl_(std::make_unique<Impl>()) {
   impl_->model = std::move(model);
   impl_->cfg = cfg;
+  impl_->world = std::move(world);
+  impl_->share = share;
   impl_->params = impl_->model->parameters();
   impl_->adam = std::make_unique<torch::optim::Adam>(
       impl_->params, torch::optim::AdamOptions(cfg.lr).eps(cfg.adam_eps));
@@ -127,6 +133,90 @@ bool PpoLearner::minibatch_step(const RolloutTensors& mb, LossTerms* terms) {
   return true;
 }
 
+bool PpoLearner::world_minibatch_step(const RolloutTensors& data, const std::vector<int64_t>& local,
+                                      int64_t world_size, LossTerms* terms) {
+  const PpoConfig& c = impl_->cfg;
+  World& world = *impl_->world;
+  const double M = static_cast<double>(world_size);
+  const bool mine = !local.empty();
+  RolloutTensors mb;
+  nn::Evaluation ev;
+  torch::Tensor ratio;
+  // 1. This rank's samples: Σ A, Σ A², Σ KL term, Σ clipped, in float64; then the world's.
+  auto stats = torch::zeros({4}, torch::kFloat64);
+  if (mine) {
+    const torch::Tensor idx = torch::from_blob(const_cast<int64_t*>(local.data()),
+                                               {static_cast<int64_t>(local.size())}, torch::kInt64);
+    mb = data.index(idx);
+    ev = impl_->model->evaluate(mb.obs, mb.lam, mb.actions);
+    ratio = torch::exp(ev.log_prob - mb.old_log_prob);
+    torch::NoGradGuard ng;
+    const torch::Tensor a = mb.advantages.to(torch::kFloat64);
+    const torch::Tensor log_ratio = ev.log_prob - mb.old_log_prob;
+    stats[0] = a.sum();
+    stats[1] = (a * a).sum();
+    stats[2] = ((torch::exp(log_ratio) - 1) - log_ratio).to(torch::kFloat64).sum();
+    stats[3] = (torch::abs(ratio - 1) > c.clip_range).to(torch::kFloat64).sum();
+  }
+  world.allreduce_sum(stats, "the minibatch statistics all-reduce");
+  const double* st = stats.data_ptr<double>();
+  const double approx_kl = st[2] / M;
+  terms->approx_kl = torch::tensor(approx_kl, torch::kFloat64);
+  terms->clip_fraction = torch::tensor(st[3] / M, torch::kFloat64);
+  // 2. This rank's share of the world's mean losses: its samples' sums over the world's count.
+  torch::Tensor pg = torch::zeros({}), vl = torch::zeros({}), el = torch::zeros({});
+  if (mine) {
+    torch::Tensor adv = mb.advantages;
+    if (c.normalize_advantage && world_size > 1) {
+      const double mean = st[0] / M;
+      const double var = std::max(0.0, (st[1] - st[0] * st[0] / M) / (M - 1.0));
+      adv = (adv - mean) / (std::sqrt(var) + 1e-8);
+    }
+    pg = -torch::min(adv * ratio, adv * torch::clamp(ratio, 1 - c.clip_range, 1 + c.clip_range))
+              .sum();
+    const torch::Tensor values = ev.value.flatten();
+    torch::Tensor values_pred = values;
+    if (c.clip_range_vf > 0.0)
+      values_pred =
+          mb.old_values + torch::clamp(values - mb.old_values, -c.clip_range_vf, c.clip_range_vf);
+    vl = (mb.returns - values_pred).pow(2).sum();
+    el = -ev.entropy.sum();
+  }
+  const bool step = !(c.target_kl > 0.0 && approx_kl > 1.5 * c.target_kl);
+  // 3. The gradients (when stepping) and the three loss sums, summed over the world at once.
+  std::vector<torch::Tensor> parts;
+  if (step) {
+    impl_->adam->zero_grad();
+    if (mine) ((pg + c.ent_coef * el + c.vf_coef * vl) / M).backward();
+    for (torch::Tensor& p : impl_->params) {
+      if (!p.grad().defined()) p.mutable_grad() = torch::zeros_like(p);
+      parts.push_back(p.grad().reshape({-1}));
+    }
+  }
+  parts.push_back(torch::stack({pg.detach(), vl.detach(), el.detach()}).to(torch::kFloat32));
+  torch::Tensor flat = torch::cat(parts);
+  world.allreduce_sum(flat, step ? "the gradient all-reduce" : "the loss all-reduce");
+  const int64_t tail = flat.numel() - 3;
+  terms->policy_loss = flat[tail] / M;
+  terms->value_loss = flat[tail + 1] / M;
+  terms->entropy_loss = flat[tail + 2] / M;
+  terms->loss =
+      terms->policy_loss + c.ent_coef * terms->entropy_loss + c.vf_coef * terms->value_loss;
+  if (!step) return false;
+  {
+    torch::NoGradGuard ng;
+    int64_t off = 0;
+    for (torch::Tensor& p : impl_->params) {
+      const int64_t k = p.numel();
+      p.grad().copy_(flat.narrow(0, off, k).view_as(p));
+      off += k;
+    }
+  }
+  clip_grad_norm(impl_->params, c.max_grad_norm);
+  impl_->adam->step();
+  return true;
+}
+
 UpdateStats PpoLearner::update(const RolloutTensors& data, double progress_remaining,
                                const Permutation& permute) {
   const auto t0 = std::chrono::steady_clock::now();
@@ -135,7 +225,15 @@ UpdateStats PpoLearner::update(const RolloutTensors& data, double progress_remai
   s.learning_rate = learning_rate(c, progress_remaining);
   set_learning_rate(s.learning_rate);
   impl_->model->train();
-  const int64_t n = data.size();
+  const bool dist = impl_->distributed();
+  const RowShare& share = impl_->share;
+  // one process: the rollout's samples; a world: the world's T · share.total, this rank's rows
+  // being [share.base, share.base + share.rows) of every step
+  if (dist && (share.rows <= 0 || data.size() % share.rows != 0))
+    throw Error("ppo: " + std::to_string(data.size()) + " samples are not whole steps of " +
+                std::to_string(share.rows) + " rows");
+  const int64_t n = dist ? data.size() / share.rows * share.total : data.size();
+  std::vector<int64_t> local;
   double pg = 0, vl = 0, el = 0, cf = 0;
   int64_t count = 0;
   bool keep_going = true;
@@ -150,9 +248,19 @@ UpdateStats PpoLearner::update(const RolloutTensors& data, double progress_remai
     int64_t kl_count = 0;
     for (int64_t start = 0; start < n; start += c.batch_size) {
       const int64_t len = std::min<int64_t>(c.batch_size, n - start);
-      const RolloutTensors mb = data.index(idx_all.narrow(0, start, len));
       LossTerms t;
-      const bool stepped = minibatch_step(mb, &t);
+      bool stepped = false;
+      if (dist) {
+        local.clear();
+        for (int64_t k = start; k < start + len; ++k) {
+          const int64_t g = perm[static_cast<size_t>(k)];
+          const int64_t row = g % share.total - share.base;
+          if (row >= 0 && row < share.rows) local.push_back(g / share.total * share.rows + row);
+        }
+        stepped = world_minibatch_step(data, local, len, &t);
+      } else {
+        stepped = minibatch_step(data.index(idx_all.narrow(0, start, len)), &t);
+      }
       pg += t.policy_loss.item<double>();
       vl += t.value_loss.item<double>();
       el += t.entropy_loss.item<double>();

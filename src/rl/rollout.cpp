@@ -109,7 +109,7 @@ void EpisodeWindow::fill(IterationLog* l) const {
 
 CollectTimes collect_rollout(env::VecEnv& env, nn::ActorCriticImpl& model, ActorForward& actor,
                              bool fast, std::vector<Rng>& row_rng, RolloutBuffer& buf,
-                             EpisodeWindow& episodes) {
+                             std::vector<EndedEpisode>& ended) {
   CollectTimes times;
   const int64_t T = buf.T, N = buf.N, od = buf.od, ld = buf.ld, ad = buf.ad;
   if (fast) actor.sync();
@@ -159,7 +159,7 @@ CollectTimes collect_rollout(env::VecEnv& env, nn::ActorCriticImpl& model, Actor
                               buf.final_lam.begin() + (i + 1) * ld);
       }
     }
-    for (auto& info : env.take_finished()) episodes.add(std::move(info));
+    for (auto& info : env.take_finished()) ended.push_back({t, std::move(info)});
     times.env_s += seconds_since(t0);
   }
   return times;

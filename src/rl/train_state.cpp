@@ -116,21 +116,78 @@ std::deque<env::EpisodeInfo> decode_episodes(const std::string& bytes, const std
   return out;
 }
 
+namespace {
+
+// A rank's own parts, decoded: env state, sampling streams [n, 4], obs0 [n, od], lam0 [n, ld].
+struct RankParts {
+  std::string env_state;
+  torch::Tensor row_rng, obs0, lam0;
+};
+
+RankParts decode_rank_state(const std::string& bytes, const RunParts& run,
+                            const std::string& what) {
+  Reader r{bytes, what};
+  RankParts p;
+  p.env_state = r.get_str();
+  const int64_t n = run.rollout.N, od = run.rollout.od, ld = run.rollout.ld;
+  const auto take = [&](torch::Tensor t) {
+    const auto k = static_cast<size_t>(t.numel() * t.element_size());
+    r.need(k);
+    std::memcpy(t.data_ptr(), bytes.data() + r.pos, k);
+    r.pos += k;
+    return t;
+  };
+  p.row_rng = take(torch::empty({n, 4}, torch::kInt64));
+  p.obs0 = take(torch::empty({n, od}, torch::kFloat32));
+  if (ld > 0) p.lam0 = take(torch::empty({n, ld}, torch::kFloat32));
+  if (r.pos != bytes.size()) throw CheckpointError(what + ": trailing bytes in a rank's state");
+  return p;
+}
+
+std::string env_state_key(int rank) {
+  return rank == 0 ? "env_state" : "env_state_" + std::to_string(rank);
+}
+
+}  // namespace
+
+std::string rank_state(const TrainState& s, const RunParts& run) {
+  std::string b;
+  put_str(b, run.env.save_state());
+  for (const Rng& g : s.row_rng)
+    b.append(reinterpret_cast<const char*>(g.state()), 4 * sizeof(uint64_t));
+  const auto raw = [&](const torch::Tensor& t) {
+    const torch::Tensor c = t.contiguous();
+    b.append(static_cast<const char*>(c.data_ptr()),
+             static_cast<size_t>(c.numel() * c.element_size()));
+  };
+  raw(run.rollout.obs[0]);
+  if (run.rollout.ld > 0) raw(run.rollout.lam[0]);
+  return b;
+}
+
 std::string checkpoint_bytes(const std::string& config_yaml, const TrainState& s,
-                             const RunParts& run) {
+                             const RunParts& run, const std::vector<std::string>& ranks) {
+  if (ranks.empty()) throw Error("checkpoint_bytes: no rank state");
+  std::vector<RankParts> parts;
+  for (size_t r = 0; r < ranks.size(); ++r)
+    parts.push_back(decode_rank_state(ranks[r], run, "rank " + std::to_string(r) + "'s state"));
+  const auto rows = [&](torch::Tensor RankParts::*field) {
+    std::vector<torch::Tensor> v;
+    for (const RankParts& p : parts) v.push_back(p.*field);
+    return torch::cat(v);
+  };
   torch::serialize::OutputArchive ar;
   ar.write("format", c10::IValue(std::string(kCheckpointFormat)));
   ar.write("config", c10::IValue(config_yaml));
   const std::vector<char> w = nn::serialize_weights(run.model);
   ar.write("weights", bytes_tensor(std::string(w.begin(), w.end())));
   ar.write("optimizer", bytes_tensor(run.learner.save_optimizer()));
-  ar.write("env_state", bytes_tensor(run.env.save_state()));
+  for (size_t r = 0; r < parts.size(); ++r)
+    ar.write(env_state_key(static_cast<int>(r)), bytes_tensor(parts[r].env_state));
+  if (parts.size() > 1)
+    ar.write("world_size", torch::tensor({static_cast<int64_t>(parts.size())}, torch::kInt64));
   // Every random stream: action noise per row, minibatch shuffling, torch's global generator.
-  const int64_t N = static_cast<int64_t>(s.row_rng.size());
-  auto rr = torch::empty({N, 4}, torch::kInt64);
-  for (int64_t i = 0; i < N; ++i)
-    std::memcpy(rr.data_ptr<int64_t>() + 4 * i, s.row_rng[i].state(), 4 * sizeof(uint64_t));
-  ar.write("row_rng", rr);
+  ar.write("row_rng", rows(&RankParts::row_rng));
   auto sr = torch::empty({4}, torch::kInt64);
   std::memcpy(sr.data_ptr<int64_t>(), s.shuffle_rng.state(), 4 * sizeof(uint64_t));
   ar.write("shuffle_rng", sr);
@@ -140,8 +197,8 @@ std::string checkpoint_bytes(const std::string& config_yaml, const TrainState& s
                          torch::kInt64));
   ar.write("best_eval", torch::tensor({s.best_eval}, torch::kFloat64));
   // The next rollout's first observation, and the recent training episodes.
-  ar.write("obs0", run.rollout.obs[0].clone());
-  if (run.rollout.ld > 0) ar.write("lam0", run.rollout.lam[0].clone());
+  ar.write("obs0", rows(&RankParts::obs0));
+  if (run.rollout.ld > 0) ar.write("lam0", rows(&RankParts::lam0));
   ar.write("episodes", bytes_tensor(encode_episodes(s.episodes.last)));
   std::ostringstream os;
   ar.save_to(os);
@@ -149,7 +206,7 @@ std::string checkpoint_bytes(const std::string& config_yaml, const TrainState& s
 }
 
 void load_checkpoint(const std::string& bytes, const std::string& what, TrainState* s,
-                     const RunParts& run) {
+                     const RunParts& run, int rank, int world_size) {
   try {
     torch::serialize::InputArchive ar;
     open_checkpoint(ar, bytes, what);
@@ -172,14 +229,31 @@ void load_checkpoint(const std::string& bytes, const std::string& what, TrainSta
     const std::string w = tensor_bytes(t);
     nn::deserialize_weights(run.model, std::vector<char>(w.begin(), w.end()), what);
     run.learner.load_optimizer(tensor_bytes(get("optimizer")));
-    run.env.load_state(tensor_bytes(get("env_state")));
-    const int64_t N = static_cast<int64_t>(s->row_rng.size());
+    // The world that wrote it: one process writes no world_size entry.
+    int64_t written_by = 1;
+    {
+      torch::Tensor ws;
+      if (ar.try_read("world_size", ws)) {
+        if (ws.scalar_type() != torch::kInt64 || ws.numel() != 1)
+          throw CheckpointError(what + ": entry 'world_size' is malformed");
+        written_by = ws.data_ptr<int64_t>()[0];
+      }
+    }
+    if (written_by != world_size)
+      throw CheckpointError(what + ": written by a world of " + std::to_string(written_by) +
+                            " rank(s), this run has " + std::to_string(world_size) +
+                            ": resume with the same world size");
+    run.env.load_state(tensor_bytes(get(env_state_key(rank).c_str())));
+    // The row-wise parts hold the world's rows; this rank's are [base, base + N).
+    const int64_t N = static_cast<int64_t>(s->row_rng.size()), base = rank * N;
     t = get("row_rng", torch::kInt64);
-    if (t.dim() != 2 || t.size(0) != N || t.size(1) != 4)
+    if (t.dim() != 2 || t.size(0) != N * world_size || t.size(1) != 4)
       throw CheckpointError(what + ": holds " + std::to_string(t.size(0)) +
-                            " sampling streams, this run has " + std::to_string(N) + " envs");
+                            " sampling streams, this run has " + std::to_string(N * world_size) +
+                            " envs");
     for (int64_t i = 0; i < N; ++i)
-      s->row_rng[i].set_state(reinterpret_cast<const uint64_t*>(t.data_ptr<int64_t>() + 4 * i));
+      s->row_rng[i].set_state(
+          reinterpret_cast<const uint64_t*>(t.data_ptr<int64_t>() + 4 * (base + i)));
     t = get("shuffle_rng", torch::kInt64, 4);
     s->shuffle_rng.set_state(reinterpret_cast<const uint64_t*>(t.data_ptr<int64_t>()));
     t = get("torch_rng");
@@ -194,10 +268,15 @@ void load_checkpoint(const std::string& bytes, const std::string& what, TrainSta
     t = get("best_eval", torch::kFloat64, 1);
     s->best_eval = t.data_ptr<double>()[0];
     t = get("obs0", torch::kFloat32);
-    if (t.sizes() != run.rollout.obs[0].sizes())
+    if (t.dim() != 2 || t.size(0) != N * world_size || t.size(1) != run.rollout.od)
       throw CheckpointError(what + ": observation buffer shape does not match this run");
-    run.rollout.obs[0].copy_(t);
-    if (run.rollout.ld > 0) run.rollout.lam[0].copy_(get("lam0", torch::kFloat32));
+    run.rollout.obs[0].copy_(t.narrow(0, base, N));
+    if (run.rollout.ld > 0) {
+      t = get("lam0", torch::kFloat32);
+      if (t.dim() != 2 || t.size(0) != N * world_size || t.size(1) != run.rollout.ld)
+        throw CheckpointError(what + ": failure-vector buffer shape does not match this run");
+      run.rollout.lam[0].copy_(t.narrow(0, base, N));
+    }
     s->episodes.last = decode_episodes(tensor_bytes(get("episodes")), what);
   } catch (const c10::Error& e) {
     throw CheckpointError(what + ": unreadable or incomplete checkpoint (" +

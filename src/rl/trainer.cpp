@@ -12,6 +12,8 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
+#include <deque>
 #include <limits>
 #include <mutex>
 #include <thread>
@@ -25,6 +27,7 @@
 #include "hyperrl/rl/ppo.h"
 #include "hyperrl/rl/rollout.h"
 #include "hyperrl/rl/train_state.h"
+#include "hyperrl/rl/world.h"
 
 namespace hyperrl::rl {
 
@@ -39,6 +42,35 @@ constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 // Random-stream keys (hyperrl::Rng(seed, stream)); env episodes use streams [0, 2^40).
 constexpr uint64_t kSamplingStream = 1ULL << 40;  // + row
 constexpr uint64_t kShuffleStream = 1ULL << 41;
+
+// The episodes of one rollout with their steps, as bytes for the world's all-gather.
+std::string encode_ended(const std::vector<EndedEpisode>& ended) {
+  std::deque<env::EpisodeInfo> infos;
+  std::string out;
+  const uint64_t n = ended.size();
+  out.append(reinterpret_cast<const char*>(&n), sizeof n);
+  for (const EndedEpisode& e : ended) {
+    out.append(reinterpret_cast<const char*>(&e.step), sizeof e.step);
+    infos.push_back(e.info);
+  }
+  return out + encode_episodes(infos);
+}
+
+std::vector<EndedEpisode> decode_ended(const std::string& bytes, int rank) {
+  const std::string what = "rank " + std::to_string(rank) + "'s episodes";
+  uint64_t n = 0;
+  if (bytes.size() < sizeof n) throw Error(what + ": truncated");
+  std::memcpy(&n, bytes.data(), sizeof n);
+  if (bytes.size() < sizeof n + n * sizeof(int64_t)) throw Error(what + ": truncated");
+  std::vector<EndedEpisode> out(n);
+  for (uint64_t i = 0; i < n; ++i)
+    std::memcpy(&out[i].step, bytes.data() + sizeof n + i * sizeof(int64_t), sizeof(int64_t));
+  const std::deque<env::EpisodeInfo> infos =
+      decode_episodes(bytes.substr(sizeof n + n * sizeof(int64_t)), what);
+  if (infos.size() != n) throw Error(what + ": count mismatch");
+  for (uint64_t i = 0; i < n; ++i) out[i].info = infos[i];
+  return out;
+}
 
 }  // namespace
 
@@ -70,6 +102,9 @@ struct Trainer::Impl {
   TrainerOptions opts;
   RunDir dir;
   TrainEnvs envs;
+  std::shared_ptr<World> world;  // a world of one for a single process
+  RowShare share;                // this rank's rows of ppo.n_envs
+  std::vector<EndedEpisode> ended;
   std::shared_ptr<nn::ActorCriticImpl> model;
   std::unique_ptr<PpoLearner> learner;
   std::unique_ptr<ThreadPool> pool;
@@ -82,6 +117,49 @@ struct Trainer::Impl {
   int64_t nonfinite_logged = 0;  // the env's non-finite reset count at the last report
 
   RunParts parts() { return {*model, *learner, *envs.train, *buf}; }
+  bool root() const { return world->rank() == 0; }
+  bool saving() const { return !opts.run_dir.empty(); }  // the same on every rank
+
+  // Rank 0's parameters on every rank (at the start and after a resume).
+  void broadcast_parameters() {
+    if (world->single()) return;
+    torch::NoGradGuard ng;
+    std::vector<torch::Tensor> flat;
+    const std::vector<torch::Tensor> params = model->parameters();
+    for (const torch::Tensor& p : params) flat.push_back(p.detach().reshape({-1}));
+    torch::Tensor all = torch::cat(flat);
+    world->broadcast(all, 0, "the parameter broadcast");
+    int64_t off = 0;
+    for (const torch::Tensor& p : params) {
+      p.detach().copy_(all.narrow(0, off, p.numel()).view_as(p));
+      off += p.numel();
+    }
+  }
+
+  // The rollout's episodes into the window, in the order one process stepping all of the world's
+  // rows would have seen them: by step, then by row (ranks hold consecutive rows).
+  void add_episodes() {
+    if (world->single()) {
+      for (EndedEpisode& e : ended) st.episodes.add(std::move(e.info));
+      return;
+    }
+    const std::vector<std::string> all =
+        world->allgather(encode_ended(ended), "the episode all-gather");
+    std::vector<std::vector<EndedEpisode>> per;
+    for (int r = 0; r < world->size(); ++r) {
+      per.push_back(decode_ended(all[r], r));
+      for (EndedEpisode& e : per.back()) e.info.row += r * share.rows;
+    }
+    std::vector<size_t> at(per.size(), 0);
+    for (;;) {
+      int best = -1;
+      for (int r = 0; r < static_cast<int>(per.size()); ++r)
+        if (at[r] < per[r].size() && (best < 0 || per[r][at[r]].step < per[best][at[best]].step))
+          best = r;
+      if (best < 0) break;
+      st.episodes.add(std::move(per[best][at[best]++].info));
+    }
+  }
 
   // Opens the run directory on the first iteration: fresh (config + CSV header) or resumed
   // (config.yaml with the resume's overrides, CSV cut back to the checkpoint's iteration).
@@ -127,30 +205,42 @@ Trainer::Trainer(LearnerConfig cfg, std::string config_yaml, TrainEnvs envs, Tra
   m.cfg = std::move(cfg);
   m.config_yaml = std::move(config_yaml);
   m.opts = std::move(opts);
-  m.dir = RunDir(m.opts.run_dir);
+  m.world = m.opts.world ? m.opts.world : std::make_shared<World>();
+  m.dir = RunDir(m.root() ? m.opts.run_dir : "");  // rank 0 writes the run directory
   configure_threads(m.cfg.run);
   if (!envs.train) throw Error("trainer: no training environment");
   m.envs = std::move(envs);
   env::VecEnv& env = *m.envs.train;
-  if (env.num_envs() != m.cfg.ppo.n_envs)
+  m.share = row_share(m.cfg.ppo.n_envs, m.world->rank(), m.world->size());
+  if (env.num_envs() != m.share.rows)
     throw Error("ppo.n_envs = " + std::to_string(m.cfg.ppo.n_envs) + " but the environment has " +
-                std::to_string(env.num_envs()) + " rows");
-  if (m.cfg.ppo.eval_every <= 0) m.envs.validation.reset();
+                std::to_string(env.num_envs()) + " rows" +
+                (m.world->single()
+                     ? std::string()
+                     : " (this rank's share is " + std::to_string(m.share.rows) + ")"));
+  if (!m.world->single() &&
+      (env.episodes().row_base != m.share.base || env.episodes().world_rows != m.share.total))
+    throw Error("trainer: " + m.world->spec().describe() + " must run rows [" +
+                std::to_string(m.share.base) + ", " + std::to_string(m.share.base + m.share.rows) +
+                ") of " + std::to_string(m.share.total) + " (EpisodeSet::shard)");
+  if (m.cfg.ppo.eval_every <= 0 || !m.root()) m.envs.validation.reset();
   const nn::Dims dims{env.obs_dim(), env.lam_dim(), env.act_dim()};
   // Network initialisation draws from torch's global generator, seeded by the run seed.
   torch::manual_seed(static_cast<uint64_t>(m.cfg.run.seed));
   m.model = nn::make_actor_critic(m.cfg.model, dims);
-  m.learner = std::make_unique<PpoLearner>(m.model, m.cfg.ppo);
+  m.learner = std::make_unique<PpoLearner>(m.model, m.cfg.ppo, m.world, m.share);
   m.pool = std::make_unique<ThreadPool>(m.cfg.run.threads);
   m.actor = std::make_unique<ActorForward>(m.model, *m.pool);
   const uint64_t seed = static_cast<uint64_t>(m.cfg.run.seed);
-  for (int i = 0; i < env.num_envs(); ++i) m.st.row_rng.emplace_back(seed, kSamplingStream + i);
+  for (int i = 0; i < env.num_envs(); ++i)
+    m.st.row_rng.emplace_back(seed, kSamplingStream + static_cast<uint64_t>(m.share.base + i));
   m.st.shuffle_rng = Rng(seed, kShuffleStream);
   m.buf = std::make_unique<RolloutBuffer>(m.cfg.ppo.n_steps, env);
   env::StepOutputs out;
   out.obs = m.buf->obs_at(0);
   out.lam = m.buf->lam_at(0);
   env.reset(out);
+  m.broadcast_parameters();
 }
 
 Trainer::~Trainer() = default;
@@ -165,10 +255,11 @@ IterationLog Trainer::iterate() {
   m.open_files();
   IterationLog log;
   // 1. Collect a rollout, then the batched value pass and the time-limit bootstrap.
-  const CollectTimes ct =
-      collect_rollout(*m.envs.train, *m.model, *m.actor, ppo.rollout_inference == "fast",
-                      st.row_rng, b, st.episodes);
-  st.num_timesteps += b.T * b.N;
+  m.ended.clear();
+  const CollectTimes ct = collect_rollout(*m.envs.train, *m.model, *m.actor,
+                                          ppo.rollout_inference == "fast", st.row_rng, b, m.ended);
+  m.add_episodes();
+  st.num_timesteps += b.T * m.share.total;
   if (ppo.reward_scale != 1.0) b.rewards.mul_(static_cast<float>(ppo.reward_scale));
   log.rollout_s = ct.env_s;
   log.inference_s = ct.inference_s + evaluate_rollout(*m.model, ppo.gamma, b);
@@ -179,8 +270,18 @@ IterationLog Trainer::iterate() {
               b.last_values.data_ptr<float>(), ppo.gamma, ppo.gae_lambda,
               b.advantages.data_ptr<float>(), b.returns.data_ptr<float>());
   const RolloutTensors data = b.samples();
-  log.explained_variance =
-      explained_variance(b.values.data_ptr<float>(), b.returns.data_ptr<float>(), S);
+  // the world's explained variance and non-finite count: one all-reduce of sums
+  double sums[6];
+  explained_variance_sums(b.values.data_ptr<float>(), b.returns.data_ptr<float>(), S, sums);
+  sums[5] = static_cast<double>(m.envs.train->nonfinite_resets());
+  if (m.world->single()) {
+    log.explained_variance =
+        explained_variance(b.values.data_ptr<float>(), b.returns.data_ptr<float>(), S);
+  } else {
+    torch::Tensor t = torch::from_blob(sums, {6}, torch::kFloat64);
+    m.world->allreduce_sum(t, "the rollout statistics all-reduce");
+    log.explained_variance = explained_variance_from_sums(sums);
+  }
   log.gae_s = seconds_since(t0);
   // 3. Update.
   const double progress_remaining =
@@ -215,7 +316,7 @@ IterationLog Trainer::iterate() {
   log.learning_rate = u.learning_rate;
   log.n_updates = u.n_updates;
   log.eval_return_mean = log.eval_mpe_mean = log.eval_maxpe_mean = kNaN;
-  log.nonfinite_resets = m.envs.train->nonfinite_resets();
+  log.nonfinite_resets = static_cast<int64_t>(sums[5]);
   // 5. Validate on the fixed set and keep the best model.
   if (m.envs.validation && (st.iteration % ppo.eval_every == 0 || finished())) {
     const double score = m.validate(&log);
@@ -227,7 +328,7 @@ IterationLog Trainer::iterate() {
   }
   m.dir.append_progress(log);
   // 6. Checkpoint on schedule.
-  if (m.dir.enabled() && ppo.checkpoint_every > 0 && st.iteration % ppo.checkpoint_every == 0)
+  if (m.saving() && ppo.checkpoint_every > 0 && st.iteration % ppo.checkpoint_every == 0)
     save_checkpoint(m.dir.file("checkpoint.pt"));
   report_progress(log, ppo.total_timesteps, m.nonfinite_logged,
                   {m.opts.progress_line, m.opts.log_iterations});
@@ -240,38 +341,55 @@ void Trainer::train(int64_t max_iterations, const std::function<bool()>& should_
   m.t_start = Clock::now();
   m.start_timesteps = m.st.num_timesteps;
   spdlog::info(
-      "training {} ({}, {} parameters) on {} for {} steps: {} envs x {} steps, batch {}, {} epochs",
+      "training {} ({}, {} parameters) on {} for {} steps: {} envs x {} steps, batch {}, {} "
+      "epochs{}",
       m.cfg.run.name, m.model->architecture(), m.model->parameter_count().real, m.cfg.run.task,
-      m.cfg.ppo.total_timesteps, m.buf->N, m.buf->T, m.cfg.ppo.batch_size, m.cfg.ppo.n_epochs);
+      m.cfg.ppo.total_timesteps, m.share.total, m.buf->T, m.cfg.ppo.batch_size, m.cfg.ppo.n_epochs,
+      m.world->single()
+          ? std::string()
+          : "; " + m.world->spec().describe() + ", rows [" + std::to_string(m.share.base) + ", " +
+                std::to_string(m.share.base + m.share.rows) + ")");
   int64_t done = 0;
-  while (!finished() && (max_iterations < 0 || done < max_iterations) &&
-         !(should_stop && should_stop())) {
+  // a stop asked of any rank stops every rank after the same iteration
+  const auto stop = [&] {
+    return m.world->any(should_stop && should_stop(), "the stop-signal all-reduce");
+  };
+  while (!finished() && (max_iterations < 0 || done < max_iterations) && !stop()) {
     iterate();
     ++done;
   }
   if (m.opts.progress_line) std::printf("\n");
   spdlog::info("{} training episodes; {} ended by a non-finite state", m.st.episodes.total,
                m.envs.train->nonfinite_resets());
-  if (!m.dir.enabled()) return;
+  if (!m.saving()) return;
   m.open_files();
-  save_checkpoint(m.dir.file("checkpoint.pt"));
+  save_checkpoint(m.opts.run_dir + "/checkpoint.pt");
+  if (!m.root()) return;
   nn::save_weights(*m.model, m.dir.file("policy.weights"));
   spdlog::info("run directory {}: checkpoint.pt, policy.weights{}", m.dir.path(),
                m.dir.has("best.weights") ? ", best.weights" : "");
 }
 
 std::string Trainer::checkpoint_bytes() const {
-  return rl::checkpoint_bytes(impl_->config_yaml, impl_->st, impl_->parts());
+  Impl& m = *impl_;
+  const std::string mine = rank_state(m.st, m.parts());
+  if (m.world->single()) return rl::checkpoint_bytes(m.config_yaml, m.st, m.parts(), {mine});
+  const std::vector<std::string> all = m.world->allgather(mine, "the checkpoint gather");
+  if (!m.root()) return {};
+  return rl::checkpoint_bytes(m.config_yaml, m.st, m.parts(), all);
 }
 
 void Trainer::load_checkpoint_bytes(const std::string& bytes, const std::string& what) {
-  rl::load_checkpoint(bytes, what, &impl_->st, impl_->parts());
-  impl_->resumed = true;
-  impl_->nonfinite_logged = impl_->envs.train->nonfinite_resets();
+  Impl& m = *impl_;
+  rl::load_checkpoint(bytes, what, &m.st, m.parts(), m.world->rank(), m.world->size());
+  m.broadcast_parameters();
+  m.resumed = true;
+  m.nonfinite_logged = m.envs.train->nonfinite_resets();
 }
 
 void Trainer::save_checkpoint(const std::string& path) const {
-  write_file_atomic(path, checkpoint_bytes());
+  const std::string bytes = checkpoint_bytes();  // collective in a world
+  if (impl_->root()) write_file_atomic(path, bytes);
 }
 
 void Trainer::load_checkpoint(const std::string& path) {

@@ -29,5 +29,9 @@ void add_time_limit_bootstrap(float* rewards, const int64_t* idx, const float* f
 /// SB3's explained_variance: 1 − Var[y_true − y_pred] / Var[y_true]; NaN when Var[y_true] = 0.
 /// Accumulated in double.
 double explained_variance(const float* y_pred, const float* y_true, int64_t n);
+/// The same from sums that add over the parts of a split sample (a world's ranks): sums[0..4] =
+/// n, Σy, Σy², Σd, Σd² with d = y_true − y_pred.
+void explained_variance_sums(const float* y_pred, const float* y_true, int64_t n, double sums[5]);
+double explained_variance_from_sums(const double sums[5]);
 
 }  // namespace hyperrl::rl

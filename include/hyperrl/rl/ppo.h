@@ -15,6 +15,7 @@
 #include "hyperrl/core/rng.h"
 #include "hyperrl/nn/actor_critic.h"
 #include "hyperrl/rl/ppo_config.h"
+#include "hyperrl/rl/world.h"
 
 namespace hyperrl::rl {
 
@@ -87,9 +88,18 @@ using Permutation = std::function<std::vector<int64_t>(int64_t n)>;
 std::vector<int64_t> random_permutation(int64_t n, Rng& rng);
 
 /// PPO's learner: owns the Adam optimiser over all of the model's parameters.
+///
+/// In a world of several ranks (`world`, with this rank's `share` of the env rows), `data` holds
+/// this rank's rows of the world's rollout (t-major, share.rows per step). Every rank draws the
+/// same permutation of the world's T · share.total samples and takes its own samples of each
+/// minibatch; the minibatch's advantage mean and standard deviation, approx-KL and clip fraction
+/// are the world's (one all-reduce of sums), each rank's loss is its samples' share of the world's
+/// mean loss, and the gradients are summed over ranks (one all-reduce) before the clip and the Adam
+/// step: the same update as one process over the whole rollout, up to float summation order.
 class PpoLearner {
  public:
-  PpoLearner(std::shared_ptr<nn::ActorCriticImpl> model, const PpoConfig& cfg);
+  PpoLearner(std::shared_ptr<nn::ActorCriticImpl> model, const PpoConfig& cfg,
+             std::shared_ptr<World> world = nullptr, RowShare share = {});
   ~PpoLearner();
 
   /// n_epochs passes over `data` in minibatches of batch_size taken in the order `permute` gives
@@ -100,6 +110,11 @@ class PpoLearner {
   /// One minibatch: loss, KL check, backward, clip, Adam step. Returns false (no step taken) when
   /// the target-KL stop fires. Terms of the minibatch go to `terms` either way.
   bool minibatch_step(const RolloutTensors& mb, LossTerms* terms);
+
+  /// The world's minibatch: this rank's samples `local` (indices into `data`, possibly none) of a
+  /// minibatch of `world_size` samples. Collective: every rank calls it for every minibatch.
+  bool world_minibatch_step(const RolloutTensors& data, const std::vector<int64_t>& local,
+                            int64_t world_size, LossTerms* terms);
 
   /// Sets the learning rate of every parameter group.
   void set_learning_rate(double lr);

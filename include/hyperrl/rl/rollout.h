@@ -74,11 +74,17 @@ struct CollectTimes {
   double env_s = 0, inference_s = 0;
 };
 
+/// An episode that ended during a rollout, with the rollout step it ended on.
+struct EndedEpisode {
+  int64_t step = 0;
+  env::EpisodeInfo info;
+};
+
 /// Collects one rollout of buf.T steps from buf.obs[0] ("fast" or torch forward), sampling row i's
-/// actions from row_rng[i]; finished episodes go to `episodes`.
+/// actions from row_rng[i]; the episodes that end are appended to `ended` in the order they end.
 CollectTimes collect_rollout(env::VecEnv& env, nn::ActorCriticImpl& model, ActorForward& actor,
                              bool fast, std::vector<Rng>& row_rng, RolloutBuffer& buf,
-                             EpisodeWindow& episodes);
+                             std::vector<EndedEpisode>& ended);
 
 /// The batched torch pass over the rollout: old log-probs and values, the last values, and the
 /// time-limit bootstrap folded into the rewards (SB3: r += γ V(final_obs), float32). Returns s.

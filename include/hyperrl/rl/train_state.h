@@ -35,14 +35,22 @@ struct RunParts {
   RolloutBuffer& rollout;  // its obs[0] / lam[0] start the next rollout
 };
 
+/// What one rank of a world holds of its own rows: its env's state, its rows' sampling streams
+/// and the next rollout's first observation (and λ) of its rows. Bytes, to travel between ranks.
+std::string rank_state(const TrainState& s, const RunParts& run);
+
 /// The checkpoint of a run (a torch archive; `config_yaml` is stored for resume and read back by
-/// checkpoint_config_yaml, declared in trainer.h).
+/// checkpoint_config_yaml, declared in trainer.h). `ranks` holds every rank's rank_state in rank
+/// order (one entry: a single process, the same entries as before worlds existed); the row-wise
+/// parts are stored as the world's rows, the env states one entry per rank.
 std::string checkpoint_bytes(const std::string& config_yaml, const TrainState& s,
-                             const RunParts& run);
-/// Restores a run from checkpoint bytes. Throws hyperrl::CheckpointError, naming `what`, on bytes
-/// that are not a checkpoint of this format or do not fit the run (row count, shapes).
+                             const RunParts& run, const std::vector<std::string>& ranks);
+/// Restores a run from checkpoint bytes: rank `rank` of a world of `world_size` takes its env
+/// state and its rows [rows.base, rows.base + rows.rows). Throws hyperrl::CheckpointError, naming
+/// `what`, on bytes that are not a checkpoint of this format or do not fit the run (world size,
+/// row count, shapes).
 void load_checkpoint(const std::string& bytes, const std::string& what, TrainState* s,
-                     const RunParts& run);
+                     const RunParts& run, int rank = 0, int world_size = 1);
 
 /// The episode records as bytes and back (every field, `cause` and the labels included).
 std::string encode_episodes(const std::deque<env::EpisodeInfo>& episodes);

@@ -20,11 +20,17 @@ class ActorCriticImpl;
 
 namespace hyperrl::rl {
 
+class World;
+
 /// How a Trainer reports and where it writes.
 struct TrainerOptions {
   std::string run_dir;          // run directory; "" writes nothing (tests, benchmarks)
   bool progress_line = false;   // one updating terminal line (for a TTY)
   bool log_iterations = false;  // one plain log line per iteration (when not a TTY)
+  // The data-parallel world this Trainer is one rank of (null: a single process). Every rank gets
+  // the same config and run_dir; rank 0 alone writes the run directory and validates. The train
+  // env holds this rank's share of ppo.n_envs rows (rl::row_share) on run.train_set().shard(...).
+  std::shared_ptr<World> world;
 };
 
 /// The environments of a run, built from its config by the caller (the CLI's registry): `train`
@@ -66,9 +72,13 @@ class Trainer {
   void train(int64_t max_iterations = -1, const std::function<bool()>& should_stop = {});
 
   /// The complete training state (weights, optimiser, every RNG, counters, env state, config).
+  /// In a world: collective (every rank calls it); rank 0 gets the world's checkpoint, the other
+  /// ranks an empty string.
   std::string checkpoint_bytes() const;
+  /// Every rank of a world loads the same bytes (its own share of them); the parameters are then
+  /// broadcast from rank 0.
   void load_checkpoint_bytes(const std::string& bytes, const std::string& what = "<bytes>");
-  /// Atomic save to a file, and the load of one.
+  /// Atomic save to a file (rank 0 writes; collective in a world), and the load of one.
   void save_checkpoint(const std::string& path) const;
   void load_checkpoint(const std::string& path);
 

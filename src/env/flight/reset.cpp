@@ -49,8 +49,9 @@ void reset_row(const FlightModel& m, FlightData& d, sim::BatchSim& sim, std::siz
   const EnvConfig& cfg = m.cfg;
   const EpisodeSet& set = d.set;
   RowMeta& r = d.meta[i];
-  const int64_t index = set.first + static_cast<int64_t>(i) + r.started * static_cast<int64_t>(m.N);
-  if (set.bounded() && index >= set.first + set.count) {
+  const int64_t index =
+      set.episode_of(static_cast<int64_t>(i), r.started, static_cast<int64_t>(m.N));
+  if (set.past_end(index)) {
     park_row(m, d, sim, i);
     return;
   }

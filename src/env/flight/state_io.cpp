@@ -53,7 +53,9 @@ void load_state(const FlightModel& m, FlightData& d, sim::BatchSim& sim, const s
                           std::to_string(head[1]) + ", expected " + std::to_string(m.N) + ")");
   int64_t set[4];
   get(blob, at, set, 4);
-  d.set = EpisodeSet{static_cast<Protocol>(set[0]), static_cast<uint64_t>(set[1]), set[2], set[3]};
+  // the share of a larger batch (row_base, world_rows) is this env's, not the state's
+  d.set = EpisodeSet{static_cast<Protocol>(set[0]), static_cast<uint64_t>(set[1]), set[2], set[3]}
+              .shard(d.set.row_base, d.set.world_rows);
   get(blob, at, d.bytes(), d.size_bytes());
   get(blob, at, d.meta.data(), m.P);
   get(blob, at, d.paths.data(), m.P);
