@@ -38,6 +38,12 @@ set_tests_properties(cli.help cli.bad_input cli.blas cli.full_disk PROPERTIES LA
 add_test(NAME cli.distributed COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/distributed.sh
          $<TARGET_FILE:hyperrl> ${PROJECT_SOURCE_DIR})
 set_tests_properties(cli.distributed PROPERTIES LABELS "cli;dist" TIMEOUT 300 RUN_SERIAL ON)
+# A real one-node SLURM (slurmctld + slurmd as root, loopback) running the two SLURM examples
+# (≈ 20 s). Not in the default suite: `ctest -L cluster` (.ci/run runs it); skipped (77) without
+# slurm-wlm or root.
+add_test(NAME cluster.slurm COMMAND bash ${PROJECT_SOURCE_DIR}/tools/slurm_local.sh $<TARGET_FILE:hyperrl>)
+set_tests_properties(cluster.slurm PROPERTIES LABELS "cluster" TIMEOUT 600 RUN_SERIAL ON
+                     SKIP_RETURN_CODE 77)
 
 # The Python module (docs/python.md) with Debian's interpreter, and the installed CMake package
 # (docs/cmake_package.md) used by a project outside the tree.

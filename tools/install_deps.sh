@@ -11,6 +11,8 @@ pkgs=(
   clang-format
   pybind11-dev python3-dev     # the Python module (docs/python.md); CMake skips it without them
   clang-14 libclang-rt-14-dev  # libFuzzer targets (tools/fuzz.sh, docs/hardening.md)
+  libgloo-dev                  # Gloo's headers, which LibTorch's c10d headers include (docs/distributed.md)
+  slurm-wlm                    # slurmctld/slurmd/sbatch for the one-node cluster test (tools/slurm_local.sh)
 )
 
 missing=()

@@ -20,7 +20,7 @@ case "$kind" in
     cmake --build build-asan -j2
     export ASAN_OPTIONS=halt_on_error=1:detect_leaks=0:abort_on_error=0
     export UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1
-    ctest --test-dir build-asan -LE slow -E '^(python|package)\.' --output-on-failure "$@"
+    ctest --test-dir build-asan -LE 'slow|cluster' -E '^(python|package)\.' --output-on-failure "$@"
     ;;
   tsan)
     cmake --preset tsan > /dev/null

@@ -70,7 +70,8 @@ std::string first_slurm_host(const std::string& nodelist) {
   const std::size_t open = entry.find('[');
   if (open == std::string::npos) return entry;
   const std::size_t close = entry.find(']', open);
-  if (close == std::string::npos) throw Error("distributed: malformed SLURM node list '" + nodelist + "'");
+  if (close == std::string::npos)
+    throw Error("distributed: malformed SLURM node list '" + nodelist + "'");
   // the first number of the first range, its zero padding kept ("[07-09,12]" -> "07")
   const std::string ranges = entry.substr(open + 1, close - open - 1);
   const std::size_t stop = ranges.find_first_of("-,");
@@ -87,17 +88,22 @@ WorldSpec world_from_environment(const std::function<const char*(const char*)>& 
     s.source = "torchrun variables";
     s.size = static_cast<int>(parse_int("WORLD_SIZE", var("WORLD_SIZE"), 1, kMaxRanks));
     s.rank = static_cast<int>(parse_int("RANK", var("RANK"), 0, s.size - 1));
-    if (const char* v = var("LOCAL_RANK")) s.local_rank = static_cast<int>(parse_int("LOCAL_RANK", v, 0, kMaxRanks));
+    if (const char* v = var("LOCAL_RANK"))
+      s.local_rank = static_cast<int>(parse_int("LOCAL_RANK", v, 0, kMaxRanks));
     if (const char* v = var("MASTER_ADDR")) s.master_addr = v;
-    if (const char* v = var("MASTER_PORT")) s.master_port = static_cast<int>(parse_int("MASTER_PORT", v, 1, 65535));
+    if (const char* v = var("MASTER_PORT"))
+      s.master_port = static_cast<int>(parse_int("MASTER_PORT", v, 1, 65535));
   } else if (var("SLURM_STEP_ID") != nullptr && var("SLURM_PROCID") != nullptr) {
     // inside an srun step; a batch script's own shell (no step) is one process
     s.source = "SLURM";
     const char* n = var("SLURM_STEP_NUM_TASKS") ? var("SLURM_STEP_NUM_TASKS") : var("SLURM_NTASKS");
-    if (n == nullptr) throw Error("distributed: SLURM_PROCID is set but neither SLURM_STEP_NUM_TASKS nor SLURM_NTASKS");
+    if (n == nullptr)
+      throw Error(
+          "distributed: SLURM_PROCID is set but neither SLURM_STEP_NUM_TASKS nor SLURM_NTASKS");
     s.size = static_cast<int>(parse_int("SLURM_STEP_NUM_TASKS", n, 1, kMaxRanks));
     s.rank = static_cast<int>(parse_int("SLURM_PROCID", var("SLURM_PROCID"), 0, s.size - 1));
-    if (const char* v = var("SLURM_LOCALID")) s.local_rank = static_cast<int>(parse_int("SLURM_LOCALID", v, 0, kMaxRanks));
+    if (const char* v = var("SLURM_LOCALID"))
+      s.local_rank = static_cast<int>(parse_int("SLURM_LOCALID", v, 0, kMaxRanks));
     if (const char* v = var("MASTER_ADDR")) {
       s.master_addr = v;
     } else {
@@ -105,7 +111,9 @@ WorldSpec world_from_environment(const std::function<const char*(const char*)>& 
       if (list == nullptr) list = var("SLURM_JOB_NODELIST");
       if (list == nullptr) list = var("SLURM_NODELIST");
       if (list == nullptr && s.size > 1)
-        throw Error("distributed: SLURM gives no node list (SLURM_JOB_NODELIST) and MASTER_ADDR is not set");
+        throw Error(
+            "distributed: SLURM gives no node list (SLURM_JOB_NODELIST) and MASTER_ADDR is not "
+            "set");
       if (list != nullptr) s.master_addr = first_slurm_host(list);
     }
     if (const char* v = var("MASTER_PORT")) {
@@ -115,16 +123,18 @@ WorldSpec world_from_environment(const std::function<const char*(const char*)>& 
       s.master_port = 29500 + static_cast<int>(parse_int("SLURM_JOB_ID", id, 0, INT64_MAX) % 10000);
     }
   }
-  if (const char* v = var("HYPERRL_DIST_TIMEOUT")) s.timeout_s = parse_seconds("HYPERRL_DIST_TIMEOUT", v);
+  if (const char* v = var("HYPERRL_DIST_TIMEOUT"))
+    s.timeout_s = parse_seconds("HYPERRL_DIST_TIMEOUT", v);
   return s;
 }
 
 RowShare row_share(int64_t total, int rank, int size, const std::string& what) {
   if (size < 1 || rank < 0 || rank >= size)
-    throw Error("distributed: rank " + std::to_string(rank) + " is not in a world of " + std::to_string(size));
+    throw Error("distributed: rank " + std::to_string(rank) + " is not in a world of " +
+                std::to_string(size));
   if (total % size != 0)
-    throw Error(what + " = " + std::to_string(total) + " does not split evenly over " + std::to_string(size) +
-                " ranks: make it a multiple of the world size");
+    throw Error(what + " = " + std::to_string(total) + " does not split evenly over " +
+                std::to_string(size) + " ranks: make it a multiple of the world size");
   RowShare r;
   r.total = total;
   r.rows = total / size;
@@ -165,9 +175,10 @@ World::World(const WorldSpec& spec) : spec_(spec) {
     so.timeout = timeout;
     impl_->store = c10::make_intrusive<c10d::TCPStore>(spec.master_addr, so);
   } catch (const std::exception& e) {
-    throw Error("distributed: " + spec.describe() + ": the rendezvous at " + spec.master_addr + ":" +
-                std::to_string(spec.master_port) + " failed within " + std::to_string(spec.timeout_s) +
-                " s (" + (spec.rank == 0 ? "is the port in use? set MASTER_PORT" : "is rank 0 running?") +
+    throw Error("distributed: " + spec.describe() + ": the rendezvous at " + spec.master_addr +
+                ":" + std::to_string(spec.master_port) + " failed within " +
+                std::to_string(spec.timeout_s) + " s (" +
+                (spec.rank == 0 ? "is the port in use? set MASTER_PORT" : "is rank 0 running?") +
                 "): " + first_line(e.what()));
   }
   try {
@@ -181,13 +192,17 @@ World::World(const WorldSpec& spec) : spec_(spec) {
     else
       opts->devices.push_back(c10d::ProcessGroupGloo::createDefaultDevice());
     opts->threads = 1;  // collectives are issued one at a time
-    impl_->pg = c10::make_intrusive<c10d::ProcessGroupGloo>(impl_->store, spec.rank, spec.size, opts);
+    impl_->pg =
+        c10::make_intrusive<c10d::ProcessGroupGloo>(impl_->store, spec.rank, spec.size, opts);
   } catch (const std::exception& e) {
-    throw Error("distributed: " + spec.describe() + ": joining the Gloo group failed: " + first_line(e.what()));
+    throw Error("distributed: " + spec.describe() +
+                ": joining the Gloo group failed: " + first_line(e.what()));
   }
 #else
-  throw Error("distributed: this hyperrl was built without Gloo (libgloo-dev missing at configure time); "
-              "a world of " + std::to_string(spec.size) + " ranks needs it: run tools/install_deps.sh and rebuild");
+  throw Error(
+      "distributed: this hyperrl was built without Gloo (libgloo-dev missing at configure time); "
+      "a world of " +
+      std::to_string(spec.size) + " ranks needs it: run tools/install_deps.sh and rebuild");
 #endif
 }
 
@@ -195,8 +210,8 @@ namespace {
 [[noreturn]] void lost(const WorldSpec& s, const char* what, const std::exception& e) {
   throw Error("distributed: " + s.describe() + ": " + what +
               " failed: another rank exited or did not answer within " +
-              std::to_string(static_cast<int64_t>(s.timeout_s)) + " s (see that rank's log): " +
-              first_line(e.what()));
+              std::to_string(static_cast<int64_t>(s.timeout_s)) +
+              " s (see that rank's log): " + first_line(e.what()));
 }
 }  // namespace
 

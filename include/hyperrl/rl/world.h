@@ -23,7 +23,7 @@ struct WorldSpec {
   int local_rank = 0;
   std::string master_addr = "127.0.0.1";
   int master_port = 29500;
-  double timeout_s = 300.0;   // rendezvous and every collective; a rank silent longer ends the run
+  double timeout_s = 300.0;  // rendezvous and every collective; a rank silent longer ends the run
   std::string source = "single process";  // what set it: "torchrun variables", "SLURM", "flags"
 
   /// "rank 1 of 2 (SLURM; master node01:29731)".
