@@ -134,16 +134,18 @@ bool PpoLearner::minibatch_step(const RolloutTensors& mb, LossTerms* terms) {
 }
 
 bool PpoLearner::world_minibatch_step(const RolloutTensors& data, const std::vector<int64_t>& local,
-                                      int64_t world_size, LossTerms* terms) {
+                                      int64_t world_size, const double adv_sums[2],
+                                      LossTerms* terms) {
   const PpoConfig& c = impl_->cfg;
   World& world = *impl_->world;
   const double M = static_cast<double>(world_size);
   const bool mine = !local.empty();
+  const bool kl_stop = c.target_kl > 0.0;
   RolloutTensors mb;
   nn::Evaluation ev;
   torch::Tensor ratio;
-  // 1. This rank's samples: Σ A, Σ A², Σ KL term, Σ clipped, in float64; then the world's.
-  auto stats = torch::zeros({4}, torch::kFloat64);
+  // This rank's Σ KL term and Σ clipped, in float64 (the world's: summed over the ranks).
+  auto diag = torch::zeros({2}, torch::kFloat64);
   if (mine) {
     const torch::Tensor idx = torch::from_blob(const_cast<int64_t*>(local.data()),
                                                {static_cast<int64_t>(local.size())}, torch::kInt64);
@@ -151,25 +153,23 @@ bool PpoLearner::world_minibatch_step(const RolloutTensors& data, const std::vec
     ev = impl_->model->evaluate(mb.obs, mb.lam, mb.actions);
     ratio = torch::exp(ev.log_prob - mb.old_log_prob);
     torch::NoGradGuard ng;
-    const torch::Tensor a = mb.advantages.to(torch::kFloat64);
     const torch::Tensor log_ratio = ev.log_prob - mb.old_log_prob;
-    stats[0] = a.sum();
-    stats[1] = (a * a).sum();
-    stats[2] = ((torch::exp(log_ratio) - 1) - log_ratio).to(torch::kFloat64).sum();
-    stats[3] = (torch::abs(ratio - 1) > c.clip_range).to(torch::kFloat64).sum();
+    diag[0] = ((torch::exp(log_ratio) - 1) - log_ratio).to(torch::kFloat64).sum();
+    diag[1] = (torch::abs(ratio - 1) > c.clip_range).to(torch::kFloat64).sum();
   }
-  world.allreduce_sum(stats, "the minibatch statistics all-reduce");
-  const double* st = stats.data_ptr<double>();
-  const double approx_kl = st[2] / M;
-  terms->approx_kl = torch::tensor(approx_kl, torch::kFloat64);
-  terms->clip_fraction = torch::tensor(st[3] / M, torch::kFloat64);
-  // 2. This rank's share of the world's mean losses: its samples' sums over the world's count.
+  // The KL stop decides before the step, so it needs the world's KL first: one more collective.
+  bool step = true;
+  if (kl_stop) {
+    world.allreduce_sum(diag, "the KL all-reduce");
+    step = !(diag[0].item<double>() / M > 1.5 * c.target_kl);
+  }
+  // This rank's share of the world's mean losses: its samples' sums over the world's count.
   torch::Tensor pg = torch::zeros({}), vl = torch::zeros({}), el = torch::zeros({});
   if (mine) {
     torch::Tensor adv = mb.advantages;
     if (c.normalize_advantage && world_size > 1) {
-      const double mean = st[0] / M;
-      const double var = std::max(0.0, (st[1] - st[0] * st[0] / M) / (M - 1.0));
+      const double mean = adv_sums[0] / M;
+      const double var = std::max(0.0, (adv_sums[1] - adv_sums[0] * mean) / (M - 1.0));
       adv = (adv - mean) / (std::sqrt(var) + 1e-8);
     }
     pg = -torch::min(adv * ratio, adv * torch::clamp(ratio, 1 - c.clip_range, 1 + c.clip_range))
@@ -182,8 +182,8 @@ bool PpoLearner::world_minibatch_step(const RolloutTensors& data, const std::vec
     vl = (mb.returns - values_pred).pow(2).sum();
     el = -ev.entropy.sum();
   }
-  const bool step = !(c.target_kl > 0.0 && approx_kl > 1.5 * c.target_kl);
-  // 3. The gradients (when stepping) and the three loss sums, summed over the world at once.
+  // The gradients (when stepping), the loss sums and (without the KL stop) the diagnostics,
+  // summed over the world in one all-reduce.
   std::vector<torch::Tensor> parts;
   if (step) {
     impl_->adam->zero_grad();
@@ -194,14 +194,18 @@ bool PpoLearner::world_minibatch_step(const RolloutTensors& data, const std::vec
     }
   }
   parts.push_back(torch::stack({pg.detach(), vl.detach(), el.detach()}).to(torch::kFloat32));
+  if (!kl_stop) parts.push_back(diag.to(torch::kFloat32));
   torch::Tensor flat = torch::cat(parts);
   world.allreduce_sum(flat, step ? "the gradient all-reduce" : "the loss all-reduce");
-  const int64_t tail = flat.numel() - 3;
+  const int64_t tail = flat.numel() - (kl_stop ? 3 : 5);
   terms->policy_loss = flat[tail] / M;
   terms->value_loss = flat[tail + 1] / M;
   terms->entropy_loss = flat[tail + 2] / M;
   terms->loss =
       terms->policy_loss + c.ent_coef * terms->entropy_loss + c.vf_coef * terms->value_loss;
+  const torch::Tensor world_diag = kl_stop ? diag : flat.narrow(0, tail + 3, 2).to(torch::kFloat64);
+  terms->approx_kl = world_diag[0] / M;
+  terms->clip_fraction = world_diag[1] / M;
   if (!step) return false;
   {
     torch::NoGradGuard ng;
@@ -226,6 +230,7 @@ UpdateStats PpoLearner::update(const RolloutTensors& data, double progress_remai
   set_learning_rate(s.learning_rate);
   impl_->model->train();
   const bool dist = impl_->distributed();
+  const double world_s0 = dist ? impl_->world->collective_seconds() : 0.0;
   const RowShare& share = impl_->share;
   // one process: the rollout's samples; a world: the world's T · share.total, this rank's rows
   // being [share.base, share.base + share.rows) of every step
@@ -244,6 +249,24 @@ UpdateStats PpoLearner::update(const RolloutTensors& data, double progress_remai
                   " entries, expected " + std::to_string(n));
     const torch::Tensor idx_all =
         torch::from_blob(const_cast<int64_t*>(perm.data()), {n}, torch::kInt64);
+    // A world: the advantages' Σ A and Σ A² of every minibatch of the epoch (they do not change
+    // during the update), summed over the ranks in one all-reduce.
+    torch::Tensor adv_sums;
+    if (dist) {
+      const int64_t K = (n + c.batch_size - 1) / c.batch_size;
+      adv_sums = torch::zeros({K, 2}, torch::kFloat64);
+      double* as = adv_sums.data_ptr<double>();
+      const float* adv = data.advantages.data_ptr<float>();
+      for (int64_t k = 0; k < n; ++k) {
+        const int64_t g = perm[static_cast<size_t>(k)];
+        const int64_t row = g % share.total - share.base;
+        if (row < 0 || row >= share.rows) continue;
+        const double a = adv[g / share.total * share.rows + row];
+        as[2 * (k / c.batch_size)] += a;
+        as[2 * (k / c.batch_size) + 1] += a * a;
+      }
+      impl_->world->allreduce_sum(adv_sums, "the advantage statistics all-reduce");
+    }
     double kl_sum = 0;
     int64_t kl_count = 0;
     for (int64_t start = 0; start < n; start += c.batch_size) {
@@ -257,7 +280,8 @@ UpdateStats PpoLearner::update(const RolloutTensors& data, double progress_remai
           const int64_t row = g % share.total - share.base;
           if (row >= 0 && row < share.rows) local.push_back(g / share.total * share.rows + row);
         }
-        stepped = world_minibatch_step(data, local, len, &t);
+        stepped = world_minibatch_step(
+            data, local, len, adv_sums.data_ptr<double>() + 2 * (start / c.batch_size), &t);
       } else {
         stepped = minibatch_step(data.index(idx_all.narrow(0, start, len)), &t);
       }
@@ -292,6 +316,7 @@ UpdateStats PpoLearner::update(const RolloutTensors& data, double progress_remai
   }
   s.n_updates = n_updates_;
   s.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  if (dist) s.world_seconds = impl_->world->collective_seconds() - world_s0;
   return s;
 }
 

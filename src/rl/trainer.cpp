@@ -114,7 +114,8 @@ struct Trainer::Impl {
   bool resumed = false, files_open = false;
   Clock::time_point t_start = Clock::now();
   int64_t start_timesteps = 0;
-  int64_t nonfinite_logged = 0;  // the env's non-finite reset count at the last report
+  int64_t nonfinite_logged = 0;             // the env's non-finite reset count at the last report
+  double update_s = 0, update_world_s = 0;  // this process's updates, and their collectives
 
   RunParts parts() { return {*model, *learner, *envs.train, *buf}; }
   bool root() const { return world->rank() == 0; }
@@ -289,6 +290,8 @@ IterationLog Trainer::iterate() {
   const UpdateStats u = m.learner->update(
       data, progress_remaining, [&](int64_t n) { return random_permutation(n, st.shuffle_rng); });
   log.update_s = u.seconds;
+  m.update_s += u.seconds;
+  m.update_world_s += u.world_seconds;
   // A non-finite parameter ends the run here, before anything of this iteration is written: the
   // last checkpoint and best.weights stay those of the last finite network.
   for (const torch::Tensor& p : m.model->parameters())
@@ -361,6 +364,12 @@ void Trainer::train(int64_t max_iterations, const std::function<bool()>& should_
   if (m.opts.progress_line) std::printf("\n");
   spdlog::info("{} training episodes; {} ended by a non-finite state", m.st.episodes.total,
                m.envs.train->nonfinite_resets());
+  if (!m.world->single())
+    spdlog::info(
+        "distributed: {:.2f} s of {:.2f} s of updates in the all-reduces ({:.1f} %), {:.2f} s in "
+        "all collectives of the {:.2f} s run",
+        m.update_world_s, m.update_s, 100.0 * m.update_world_s / std::max(m.update_s, 1e-9),
+        m.world->collective_seconds(), seconds_since(m.t_start));
   if (!m.saving()) return;
   m.open_files();
   save_checkpoint(m.opts.run_dir + "/checkpoint.pt");

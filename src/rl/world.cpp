@@ -207,6 +207,14 @@ World::World(const WorldSpec& spec) : spec_(spec) {
 }
 
 namespace {
+// Adds the wall time of its scope to a counter.
+struct Timed {
+  double& total;
+  std::chrono::steady_clock::time_point t0 = std::chrono::steady_clock::now();
+  ~Timed() {
+    total += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  }
+};
 [[noreturn]] void lost(const WorldSpec& s, const char* what, const std::exception& e) {
   throw Error("distributed: " + s.describe() + ": " + what +
               " failed: another rank exited or did not answer within " +
@@ -218,6 +226,7 @@ namespace {
 void World::allreduce_sum(torch::Tensor& t, const char* what) {
   if (single()) return;
 #ifdef HYPERRL_WITH_GLOO
+  Timed timed{seconds_};
   try {
     std::vector<at::Tensor> v{t};
     impl_->pg->allreduce(v)->wait();
@@ -233,6 +242,7 @@ void World::allreduce_sum(torch::Tensor& t, const char* what) {
 void World::broadcast(torch::Tensor& t, int root, const char* what) {
   if (single()) return;
 #ifdef HYPERRL_WITH_GLOO
+  Timed timed{seconds_};
   try {
     std::vector<at::Tensor> v{t};
     c10d::BroadcastOptions o;
@@ -267,6 +277,7 @@ std::vector<std::string> World::allgather(const std::string& bytes, const char* 
   if (!bytes.empty()) std::memcpy(mine.data_ptr<uint8_t>(), bytes.data(), bytes.size());
   std::vector<std::string> out(static_cast<std::size_t>(size()));
 #ifdef HYPERRL_WITH_GLOO
+  Timed timed{seconds_};
   try {
     std::vector<std::vector<at::Tensor>> outputs(1);
     for (int r = 0; r < size(); ++r) outputs[0].push_back(torch::empty({max}, torch::kUInt8));
@@ -285,6 +296,7 @@ std::vector<std::string> World::allgather(const std::string& bytes, const char* 
 void World::barrier(const char* what) {
   if (single()) return;
 #ifdef HYPERRL_WITH_GLOO
+  Timed timed{seconds_};
   try {
     impl_->pg->barrier()->wait();
   } catch (const std::exception& e) {

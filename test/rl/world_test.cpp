@@ -82,9 +82,12 @@ TEST_CASE("world: torchrun's and SLURM's variables", "[rl]") {
     CHECK(s.rank == 0);
   }
   SECTION("torchrun") {
-    const rl::WorldSpec s = rl::world_from_environment(
-        env_of({{"RANK", "3"}, {"WORLD_SIZE", "4"}, {"LOCAL_RANK", "1"}, {"MASTER_ADDR", "n7"},
-                {"MASTER_PORT", "1234"}, {"HYPERRL_DIST_TIMEOUT", "12.5"}}));
+    const rl::WorldSpec s = rl::world_from_environment(env_of({{"RANK", "3"},
+                                                               {"WORLD_SIZE", "4"},
+                                                               {"LOCAL_RANK", "1"},
+                                                               {"MASTER_ADDR", "n7"},
+                                                               {"MASTER_PORT", "1234"},
+                                                               {"HYPERRL_DIST_TIMEOUT", "12.5"}}));
     CHECK(s.rank == 3);
     CHECK(s.size == 4);
     CHECK(s.local_rank == 1);
@@ -94,10 +97,14 @@ TEST_CASE("world: torchrun's and SLURM's variables", "[rl]") {
     CHECK(s.source == "torchrun variables");
   }
   SECTION("SLURM inside an srun step: the master is the first node, the port from the job id") {
-    const rl::WorldSpec s = rl::world_from_environment(
-        env_of({{"SLURM_STEP_ID", "0"}, {"SLURM_PROCID", "1"}, {"SLURM_STEP_NUM_TASKS", "2"},
-                {"SLURM_NTASKS", "8"}, {"SLURM_LOCALID", "1"},
-                {"SLURM_JOB_NODELIST", "gpu[003-004]"}, {"SLURM_JOB_ID", "123456"}}));
+    const rl::WorldSpec s =
+        rl::world_from_environment(env_of({{"SLURM_STEP_ID", "0"},
+                                           {"SLURM_PROCID", "1"},
+                                           {"SLURM_STEP_NUM_TASKS", "2"},
+                                           {"SLURM_NTASKS", "8"},
+                                           {"SLURM_LOCALID", "1"},
+                                           {"SLURM_JOB_NODELIST", "gpu[003-004]"},
+                                           {"SLURM_JOB_ID", "123456"}}));
     CHECK(s.rank == 1);
     CHECK(s.size == 2);  // the step's tasks, not the allocation's
     CHECK(s.local_rank == 1);
@@ -116,8 +123,8 @@ TEST_CASE("world: torchrun's and SLURM's variables", "[rl]") {
                       Catch::Contains("RANK='2' is not an integer in [0, 1]"));
     CHECK_THROWS_WITH(rl::world_from_environment(env_of({{"RANK", "0"}})),
                       Catch::Contains("must be set together"));
-    CHECK_THROWS_WITH(rl::world_from_environment(env_of({{"RANK", "0"}, {"WORLD_SIZE", "2"},
-                                                         {"MASTER_PORT", "70000"}})),
+    CHECK_THROWS_WITH(rl::world_from_environment(
+                          env_of({{"RANK", "0"}, {"WORLD_SIZE", "2"}, {"MASTER_PORT", "70000"}})),
                       Catch::Contains("MASTER_PORT='70000'"));
     CHECK_THROWS_WITH(rl::world_from_environment(env_of({{"HYPERRL_DIST_TIMEOUT", "-1"}})),
                       Catch::Contains("HYPERRL_DIST_TIMEOUT"));
@@ -183,7 +190,8 @@ TEST_CASE("world: a rank that leaves is an error naming the collective on the ot
         }
       },
       5);
-  CHECK_THAT(message, Catch::Contains("rank 0 of 2") && Catch::Contains("the gradient all-reduce") &&
+  CHECK_THAT(message, Catch::Contains("rank 0 of 2") &&
+                          Catch::Contains("the gradient all-reduce") &&
                           Catch::Contains("another rank exited or did not answer within 5 s"));
 }
 
@@ -248,8 +256,8 @@ TEST_CASE("world: a 2-rank PPO update is the single learner's over the whole rol
       return p;
     };
   };
-  const rl::RolloutTensors whole = rollout(T, od, ad), part[2] = {rollout(T, od, ad, 0),
-                                                                  rollout(T, od, ad, 1)};
+  const rl::RolloutTensors whole = rollout(T, od, ad),
+                           part[2] = {rollout(T, od, ad, 0), rollout(T, od, ad, 1)};
   for (const double target_kl : {0.0, 0.004}) {
     for (const double clip_vf : {0.0, 0.1}) {
       CAPTURE(target_kl, clip_vf);

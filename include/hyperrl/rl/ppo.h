@@ -78,6 +78,7 @@ struct UpdateStats {
   int64_t minibatch_steps = 0;        // optimiser steps taken in this update
   bool early_stopped = false;         // the target-KL stop fired
   double seconds = 0.0;               // wall time of the update
+  double world_seconds = 0.0;         // ... of it in the world's collectives (0 for one process)
 };
 
 /// Returns a permutation of [0, n) for one epoch.
@@ -112,9 +113,12 @@ class PpoLearner {
   bool minibatch_step(const RolloutTensors& mb, LossTerms* terms);
 
   /// The world's minibatch: this rank's samples `local` (indices into `data`, possibly none) of a
-  /// minibatch of `world_size` samples. Collective: every rank calls it for every minibatch.
+  /// minibatch of `world_size` samples whose advantages sum to adv_sums[0] (squares: adv_sums[1])
+  /// over the world. Collective: every rank calls it for every minibatch. One all-reduce (the
+  /// gradients, the loss sums, approx-KL and clip fraction); two with the KL stop, whose decision
+  /// needs the world's KL before the step.
   bool world_minibatch_step(const RolloutTensors& data, const std::vector<int64_t>& local,
-                            int64_t world_size, LossTerms* terms);
+                            int64_t world_size, const double adv_sums[2], LossTerms* terms);
 
   /// Sets the learning rate of every parameter group.
   void set_learning_rate(double lr);

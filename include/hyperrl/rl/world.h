@@ -78,11 +78,14 @@ class World {
   std::vector<std::string> allgather(const std::string& bytes, const char* what);
   /// Waits for every rank.
   void barrier(const char* what);
+  /// Wall seconds spent in collectives so far (the transfer and any wait for a slower rank).
+  double collective_seconds() const { return seconds_; }
 
  private:
   struct Impl;
   WorldSpec spec_;
   std::unique_ptr<Impl> impl_;
+  double seconds_ = 0.0;
 };
 
 }  // namespace hyperrl::rl
