@@ -34,10 +34,11 @@ add_test(NAME cli.blas COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/blas.sh $<TA
 add_test(NAME cli.full_disk COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/full_disk.sh
          $<TARGET_FILE:hyperrl> ${PROJECT_SOURCE_DIR})
 set_tests_properties(cli.help cli.bad_input cli.blas cli.full_disk PROPERTIES LABELS "cli;fast")
-# Data-parallel training over loopback: 2 ranks against 1 process, resume, lost ranks (≈ 40 s).
+# Data-parallel training over loopback: 2 ranks against 1 process, resume, lost ranks (≈ 40 s;
+# the limit leaves room for the ASan build, several times slower).
 add_test(NAME cli.distributed COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/distributed.sh
          $<TARGET_FILE:hyperrl> ${PROJECT_SOURCE_DIR})
-set_tests_properties(cli.distributed PROPERTIES LABELS "cli;dist" TIMEOUT 300 RUN_SERIAL ON)
+set_tests_properties(cli.distributed PROPERTIES LABELS "cli;dist" TIMEOUT 1200 RUN_SERIAL ON)
 # A real one-node SLURM (slurmctld + slurmd as root, loopback) running the two SLURM examples
 # (≈ 20 s). Not in the default suite: `ctest -L cluster` (.ci/run runs it); skipped (77) without
 # slurm-wlm or root.

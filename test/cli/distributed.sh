@@ -71,11 +71,11 @@ else
 fi
 
 # 4. Refused before anyone waits: an uneven split, a resume with another world size, half a flag pair.
-expect() {  # expect NAME WANT CMD...: CMD fails within 20 s naming WANT
+expect() {  # expect NAME WANT CMD...: CMD fails within 60 s naming WANT
   local name=$1 want=$2
   shift 2
   local out rc
-  out=$(timeout 20 "$@" 2>&1)
+  out=$(timeout 60 "$@" 2>&1)
   rc=$?
   if [ "$rc" -ne 0 ] && [ "$rc" -ne 124 ] && grep -qF -- "$want" <<<"$out"; then
     ok "$name"
@@ -105,7 +105,7 @@ for how in KILL STOP; do
   "$bin" train "${fset[@]}" "${long[@]}" --set run.name=$name --world-size 2 --rank 1 \
     --master-port "$port" --dist-timeout 5 > $name.1.log 2>&1 &
   r1=$!
-  for _ in $(seq 200); do  # until two iterations are checkpointed
+  for _ in $(seq 1200); do  # until two iterations are checkpointed (≤ 120 s: ASan builds are slow)
     [ "$(wc -l 2> /dev/null < runs/$name/progress.csv || echo 0)" -ge 3 ] && break
     sleep 0.1
   done
