@@ -29,7 +29,7 @@ cleanup() {
 trap cleanup EXIT
 free_port() { python3 -c 'import socket; s = socket.socket(); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])'; }
 host=$(hostname -s)
-mkdir -p "$d/state" "$d/spool" "$d/work"
+mkdir -p "$d/state" "$d/spool" "$d/jobs"
 cat > "$d/slurm.conf" <<EOF
 ClusterName=hyperrl-local
 SlurmctldHost=$host(127.0.0.1)
@@ -83,19 +83,19 @@ export HYPERRL=$hyperrl
 cd "$root"
 
 # 1. One data-parallel training of 2 ranks (the example's 2 nodes become 2 tasks on this node).
-tiny=(--set run.out_dir="$d/work/runs" --set run.name=ddp --set ppo.n_envs=16 --set ppo.batch_size=256
+tiny=(--set run.out_dir="$d/jobs/runs" --set run.name=ddp --set ppo.n_envs=16 --set ppo.batch_size=256
   --set ppo.total_timesteps=2048 --set ppo.eval_every=1 --set eval.episodes=4)
 sbatch --wait --quiet --nodes=1 --ntasks=2 --ntasks-per-node=2 --cpus-per-task=1 \
   --output="$d/ddp.out" tools/train_ddp.slurm "${tiny[@]}"
 rc=$?
-run=$d/work/runs/ddp
+run=$d/jobs/runs/ddp
 if [ "$rc" -eq 0 ] && grep -q "distributed: rank 0 of 2 (SLURM" "$d/ddp.out" &&
   [ "$(wc -l < "$run/progress.csv")" -eq 3 ] && [ -f "$run/policy.pt" ] && [ -f "$run/best.weights" ]; then
   ok "train_ddp.slurm: 2 SLURM ranks trained 2 iterations into one run directory"
 else
   bad "train_ddp.slurm (sbatch exit $rc)" "$d/ddp.out" "$d/slurmd.log"
 fi
-if "$hyperrl" eval "$run" --episodes 4 --rows 4 --protocol nominal --no-traces --out "$d/work/eval" \
+if "$hyperrl" eval "$run" --episodes 4 --rows 4 --protocol nominal --no-traces --out "$d/jobs/eval" \
   > "$d/eval.out" 2>&1; then
   ok "hyperrl eval reads the SLURM run directory"
 else
@@ -103,19 +103,19 @@ else
 fi
 
 # 2. The rank sweep as an array of 2 tiny tasks, then its collect step.
-sweep=(--seeds 1 --out "$d/work/sweep" --episodes 4 --set ppo.n_envs=8 --set ppo.batch_size=256
+sweep=(--seeds 1 --out "$d/jobs/sweep" --episodes 4 --set ppo.n_envs=8 --set ppo.batch_size=256
   --set ppo.total_timesteps=1024 --set ppo.eval_every=0 4 8)
 sbatch --wait --quiet --array=0-1 --ntasks=1 --cpus-per-task=1 --mem=400M --output="$d/sweep-%a.out" \
   tools/rank_sweep.slurm "${sweep[@]}"
 rc=$?
-if [ "$rc" -eq 0 ] && [ -f "$d/work/sweep/runs/lora4_s1/policy.weights" ] &&
-  [ -f "$d/work/sweep/runs/lora8_s1/policy.weights" ]; then
+if [ "$rc" -eq 0 ] && [ -f "$d/jobs/sweep/runs/lora4_s1/policy.weights" ] &&
+  [ -f "$d/jobs/sweep/runs/lora8_s1/policy.weights" ]; then
   ok "rank_sweep.slurm: the 2 array tasks trained lora4_s1 and lora8_s1"
 else
   bad "rank_sweep.slurm (sbatch exit $rc)" "$d"/sweep-*.out
 fi
 if tools/rank_sweep.sh "${sweep[@]}" --collect > "$d/collect.out" 2>&1 &&
-  [ -f "$d/work/sweep/report/table3.md" ]; then
+  [ -f "$d/jobs/sweep/report/table3.md" ]; then
   ok "rank_sweep.sh --collect: Table III from the array's runs"
 else
   bad "rank_sweep.sh --collect" "$d/collect.out"

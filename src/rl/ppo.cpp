@@ -238,7 +238,7 @@ UpdateStats PpoLearner::update(const RolloutTensors& data, double progress_remai
     throw Error("ppo: " + std::to_string(data.size()) + " samples are not whole steps of " +
                 std::to_string(share.rows) + " rows");
   const int64_t n = dist ? data.size() / share.rows * share.total : data.size();
-  std::vector<int64_t> local;
+  std::vector<int64_t> local, local_of;
   double pg = 0, vl = 0, el = 0, cf = 0;
   int64_t count = 0;
   bool keep_going = true;
@@ -249,10 +249,12 @@ UpdateStats PpoLearner::update(const RolloutTensors& data, double progress_remai
                   " entries, expected " + std::to_string(n));
     const torch::Tensor idx_all =
         torch::from_blob(const_cast<int64_t*>(perm.data()), {n}, torch::kInt64);
-    // A world: the advantages' Σ A and Σ A² of every minibatch of the epoch (they do not change
-    // during the update), summed over the ranks in one all-reduce.
+    // A world: where each of the epoch's samples sits in this rank's data (−1: another rank's),
+    // and the advantages' Σ A and Σ A² of every minibatch of the epoch (they do not change during
+    // the update), summed over the ranks in one all-reduce.
     torch::Tensor adv_sums;
     if (dist) {
+      local_of.assign(static_cast<size_t>(n), -1);
       const int64_t K = (n + c.batch_size - 1) / c.batch_size;
       adv_sums = torch::zeros({K, 2}, torch::kFloat64);
       double* as = adv_sums.data_ptr<double>();
@@ -261,9 +263,10 @@ UpdateStats PpoLearner::update(const RolloutTensors& data, double progress_remai
         const int64_t g = perm[static_cast<size_t>(k)];
         const int64_t row = g % share.total - share.base;
         if (row < 0 || row >= share.rows) continue;
-        const double a = adv[g / share.total * share.rows + row];
-        as[2 * (k / c.batch_size)] += a;
-        as[2 * (k / c.batch_size) + 1] += a * a;
+        const int64_t i = g / share.total * share.rows + row;
+        local_of[static_cast<size_t>(k)] = i;
+        as[2 * (k / c.batch_size)] += adv[i];
+        as[2 * (k / c.batch_size) + 1] += static_cast<double>(adv[i]) * adv[i];
       }
       impl_->world->allreduce_sum(adv_sums, "the advantage statistics all-reduce");
     }
@@ -275,11 +278,9 @@ UpdateStats PpoLearner::update(const RolloutTensors& data, double progress_remai
       bool stepped = false;
       if (dist) {
         local.clear();
-        for (int64_t k = start; k < start + len; ++k) {
-          const int64_t g = perm[static_cast<size_t>(k)];
-          const int64_t row = g % share.total - share.base;
-          if (row >= 0 && row < share.rows) local.push_back(g / share.total * share.rows + row);
-        }
+        for (int64_t k = start; k < start + len; ++k)
+          if (local_of[static_cast<size_t>(k)] >= 0)
+            local.push_back(local_of[static_cast<size_t>(k)]);
         stepped = world_minibatch_step(
             data, local, len, adv_sums.data_ptr<double>() + 2 * (start / c.batch_size), &t);
       } else {

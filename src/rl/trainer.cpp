@@ -271,17 +271,19 @@ IterationLog Trainer::iterate() {
               b.last_values.data_ptr<float>(), ppo.gamma, ppo.gae_lambda,
               b.advantages.data_ptr<float>(), b.returns.data_ptr<float>());
   const RolloutTensors data = b.samples();
-  // the world's explained variance and non-finite count: one all-reduce of sums
-  double sums[6];
-  explained_variance_sums(b.values.data_ptr<float>(), b.returns.data_ptr<float>(), S, sums);
-  sums[5] = static_cast<double>(m.envs.train->nonfinite_resets());
+  // a world's explained variance and non-finite count: one all-reduce of sums
+  log.nonfinite_resets = m.envs.train->nonfinite_resets();
   if (m.world->single()) {
     log.explained_variance =
         explained_variance(b.values.data_ptr<float>(), b.returns.data_ptr<float>(), S);
   } else {
+    double sums[6];
+    explained_variance_sums(b.values.data_ptr<float>(), b.returns.data_ptr<float>(), S, sums);
+    sums[5] = static_cast<double>(log.nonfinite_resets);
     torch::Tensor t = torch::from_blob(sums, {6}, torch::kFloat64);
     m.world->allreduce_sum(t, "the rollout statistics all-reduce");
     log.explained_variance = explained_variance_from_sums(sums);
+    log.nonfinite_resets = static_cast<int64_t>(sums[5]);
   }
   log.gae_s = seconds_since(t0);
   // 3. Update.
@@ -319,7 +321,6 @@ IterationLog Trainer::iterate() {
   log.learning_rate = u.learning_rate;
   log.n_updates = u.n_updates;
   log.eval_return_mean = log.eval_mpe_mean = log.eval_maxpe_mean = kNaN;
-  log.nonfinite_resets = static_cast<int64_t>(sums[5]);
   // 5. Validate on the fixed set and keep the best model.
   if (m.envs.validation && (st.iteration % ppo.eval_every == 0 || finished())) {
     const double score = m.validate(&log);
