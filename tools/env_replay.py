@@ -175,7 +175,14 @@ class Replay:
         i = segment_at(path, tau)
         seg = path[i]
         p_ref, chi_ref, tangent = point_on(seg, self.m["airspeed_nom"], tau)
-        trim = self.prims[seg["prim"]]
+        trim = dict(self.prims[seg["prim"]])
+        # roll-in: during the first roll_in s of path time of a segment after the first, the trim
+        # references are the previous segment's moved a fraction (τ − t0) / roll_in towards these
+        roll_in = self.m.get("roll_in", 0.0)
+        if roll_in > 0 and i > 0 and tau - seg["t0"] < roll_in:
+            w = (tau - seg["t0"]) / roll_in
+            prev = self.prims[path[i - 1]["prim"]]
+            trim = {k: prev[k] + w * (trim[k] - prev[k]) for k in trim}
         return {"seg": i, "kappa": seg["kappa"], "gamma": seg["gamma"], "p_ref": p_ref,
                 "chi_ref": chi_ref, "tangent": tangent,
                 "psi_ref": chi_ref - trim["chi_minus_psi"], "phi_ref": trim["phi"],

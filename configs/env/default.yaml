@@ -60,6 +60,7 @@ env:
     k_s: 0.5
     rate_min: 0.0
     rate_max: 2.0
+    roll_in_s: 0.0            # trim references blend in from the previous segment's over this path time, s (0: step)
   scenario:
     p_nominal: 0.2
     p_stuck_start: 0.4

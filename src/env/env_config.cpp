@@ -107,6 +107,7 @@ void VirtualVehicleConfig::visit(config::Visitor& v) {
   v.field("k_s", k_s, non_negative());
   v.field("rate_min", rate_min, range(0, 1));
   v.field("rate_max", rate_max, range(1, 10));
+  v.field("roll_in_s", roll_in_s, range(0, 10));
 }
 
 VirtualVehicleConfig::Weights VirtualVehicleConfig::weights() const {

@@ -72,6 +72,7 @@ void write_meta(const std::string& dir, const FlightVecEnv& env) {
   kv("k_s", c.virtual_vehicle.k_s);
   kv("rate_min", c.virtual_vehicle.rate_min);
   kv("rate_max", c.virtual_vehicle.rate_max);
+  kv("roll_in", c.virtual_vehicle.roll_in_s);
   // the law of docs/model.md §4 as weights of (t̂ᵀv_I / V, 1, Ṽ_r / V); the tailwind test of
   // flight_env_test.cpp checks each law against its closed-form lag
   const VirtualVehicleConfig::Weights w = c.virtual_vehicle.weights();
@@ -299,5 +300,6 @@ TEST_CASE("Golden replay recorder (run by test/env/replay.sh)", "[.env_replay]")
   c.noise.airspeed_filter_s = 0.0;  // the raw airspeed
   c.reward.stall_margin_weight = 0.5;
   c.reward.stall_margin_alpha_rad = 0.05;  // the α margin binds in some steps of the record
+  c.virtual_vehicle.roll_in_s = 1.5;       // the trim references blend in over 1.5 s of path time
   record(dir + "/sparse", c, EpisodeSet{Protocol::kFlutter, 12, 0, -1}, 6, 330);
 }

@@ -104,6 +104,10 @@ struct VirtualVehicleConfig {
   double k_s = 0.5;              // along-track gain, 1/s
   double rate_min = 0.0;         // lower clip of dτ/dt, -
   double rate_max = 2.0;         // upper clip of dτ/dt, -
+  // The trim references (φ, θ, ω, δ, f, χ − ψ) of a segment after the first blend in linearly
+  // from the previous segment's over this much path time, s; 0: they step at the segment change
+  // (the paper's concatenated primitives). docs/model.md §4.
+  double roll_in_s = 0.0;
 
   /// The law as the weights of (t̂ᵀv_I / V_nom, 1, Ṽ_r / V_nom) in dτ/dt (the only place a law
   /// name becomes numbers).

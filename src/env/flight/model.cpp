@@ -67,6 +67,7 @@ FlightModel::FlightModel(const EnvConfig& c, const sim::Aircraft& a, std::size_t
   k.w_air = w.air;
   k.ks = vv.k_s;
   k.rmin = cfg.virtual_vehicle.rate_min;
+  k.roll_in = cfg.virtual_vehicle.roll_in_s;
   k.rmax = cfg.virtual_vehicle.rate_max;
   const std::array<double, kObsDim> sc = obs_scales(cfg.obs_scale, ac);
   for (int j = 0; j < kObsDim; ++j) k.inv_obs[j] = 1.0 / sc[j];

@@ -35,6 +35,7 @@ struct Consts {
   double dt, V, ks, rmin, rmax;  // step s, nominal airspeed m/s, gain 1/s, rate limits -
   // dτ/dt = w_progress t̂ᵀv_I / V + w_clock + w_air Ṽ_r / V + k_s e_along / V (docs/model.md §4)
   double w_progress, w_clock, w_air;
+  double roll_in;  // path time over which a segment's trim references blend in, s (0: step)
   // observation and noise (docs/model.md §6, §3)
   double inv_obs[kObsDim];  // 1 / scale of each entry
   double sig[14];           // noise σ: ω(3), V, φ, θ, ψ, χ, x, y, z, f(3) (0 with noise off)

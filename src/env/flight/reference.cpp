@@ -1,7 +1,8 @@
 // Reference stage (docs/model.md §4 Paths and the virtual vehicle): the virtual vehicle's path
 // time τ_{k+1} = τ_k + Δt clip(w_p t̂ᵀv_I / V + w_c + w_a Ṽ_r / V + k_s e_along / V, r_min, r_max)
 // (progress: w = (1, 0, 0); clock: (0, 1, 0); blend: (w, 1 − w, 0); airspeed: (1, 1, −1)), segment
-// changes, and the closed-form reference point, course and tangent at τ.
+// changes (with the optional roll-in of the trim references), and the closed-form reference point,
+// course and tangent at τ.
 #include <cmath>
 
 #include "../vmath.h"
@@ -53,6 +54,20 @@ struct SampleKernel {
   }
 };
 
+// The trim references of row i: trim a, or a + w (b − a) during a roll-in (0 <= w < 1).
+void set_trim(FlightData& d, std::size_t i, const sim::TrimResult& a,
+              const sim::TrimResult* b = nullptr, double w = 0.0) {
+  const auto mix = [&](double x, double y) { return b ? x + w * (y - x) : x; };
+  d.ref_phi[i] = mix(a.phi, b ? b->phi : 0.0);
+  d.ref_theta[i] = mix(a.theta, b ? b->theta : 0.0);
+  const int rates[3] = {sim::kP, sim::kQ, sim::kR};
+  for (int j = 0; j < 3; ++j) d.ref_omega[j][i] = mix(a.x[rates[j]], b ? b->x[rates[j]] : 0.0);
+  for (int j = 0; j < 4; ++j) d.ref_cmd[j][i] = mix(a.cmd[j], b ? b->cmd[j] : 0.0);
+  for (int j = 0; j < 3; ++j)
+    d.ref_f[j][i] = mix(a.specific_force[j], b ? b->specific_force[j] : 0.0);
+  d.ref_chi_psi[i] = mix(a.chi_minus_psi, b ? b->chi_minus_psi : 0.0);
+}
+
 }  // namespace
 
 void load_segment(const FlightModel& m, FlightData& d, std::size_t i, int s) {
@@ -72,15 +87,7 @@ void load_segment(const FlightModel& m, FlightData& d, std::size_t i, int s) {
   d.seg_sin_gamma[i] = std::sin(g.gamma);
   d.seg_vh[i] = V * std::cos(g.gamma);
   d.seg_vz[i] = -V * std::sin(g.gamma);
-  const sim::TrimResult& t = pr.trim;
-  d.ref_phi[i] = t.phi;
-  d.ref_theta[i] = t.theta;
-  d.ref_omega[0][i] = t.x[sim::kP];
-  d.ref_omega[1][i] = t.x[sim::kQ];
-  d.ref_omega[2][i] = t.x[sim::kR];
-  for (int j = 0; j < 4; ++j) d.ref_cmd[j][i] = t.cmd[j];
-  for (int j = 0; j < 3; ++j) d.ref_f[j][i] = t.specific_force[j];
-  d.ref_chi_psi[i] = t.chi_minus_psi;
+  set_trim(d, i, pr.trim);
   d.meta[i].seg = s;
 }
 
@@ -105,6 +112,22 @@ void advance_reference(const FlightModel& m, FlightData& d, const sim::BatchSim&
   const double* end = d.seg_end;
   for (std::size_t i = b; i < e; ++i) {
     if (tau[i] >= end[i]) load_segment(m, d, i, find_segment(d.paths[i], tau[i], d.meta[i].seg));
+  }
+  // roll-in: after a segment change the trim references move from the previous segment's to this
+  // one's over c.roll_in of path time (τ moves at most Δt · rate_max a step, so the step that
+  // leaves the window is inside the second test and writes this segment's trim exactly)
+  if (c.roll_in <= 0.0) return;
+  const double window = c.roll_in + 2.0 * c.dt * c.rmax;
+  for (std::size_t i = b; i < e; ++i) {
+    const int s = d.meta[i].seg;
+    const double into = tau[i] - d.seg_t0[i];
+    if (s == 0 || into >= window) continue;
+    const Segment* seg = d.paths[i].seg;
+    const sim::TrimResult& now = (*m.prims)[seg[s].prim].trim;
+    if (into < c.roll_in)
+      set_trim(d, i, (*m.prims)[seg[s - 1].prim].trim, &now, into / c.roll_in);
+    else
+      set_trim(d, i, now);
   }
 }
 
