@@ -101,4 +101,13 @@ foreach(tag ${HYPERRL_TORCH_TAGS})
     set_tests_properties(torch.${tag} PROPERTIES LABELS "torch;${tag}")
   endif()
 endforeach()
+# Debian's serial OpenBLAS, the libblas.so.3 install_deps selects, is built without locking: two
+# threads in GEMM at once corrupt each other's results (measured: 3-9 of 80 PPO updates). hyperrl
+# never calls BLAS from two threads at once, but torch.rl's world tests run two ranks in one
+# process: they run on the thread-safe pthread build, one thread (install_deps installs it).
+set(HYPERRL_PTHREAD_BLAS /usr/lib/${CMAKE_LIBRARY_ARCHITECTURE}/openblas-pthread)
+if(TEST torch.rl AND EXISTS ${HYPERRL_PTHREAD_BLAS}/libblas.so.3)
+  set_tests_properties(torch.rl PROPERTIES ENVIRONMENT
+                       "LD_LIBRARY_PATH=${HYPERRL_PTHREAD_BLAS};OPENBLAS_NUM_THREADS=1")
+endif()
 

@@ -7,6 +7,7 @@ pkgs=(
   build-essential cmake ninja-build ccache
   libtorch-dev libeigen3-dev libyaml-cpp-dev libspdlog-dev libcli11-dev catch2
   libopenblas0-serial          # serial OpenBLAS: ~5x faster GEMM than netlib; never the pthread build with torch threads
+  libopenblas0-pthread         # thread-safe build, for the tests that run two ranks in one process (test/CMakeLists.txt)
   python3-torch python3-matplotlib python3-numpy python3-yaml
   clang-format
   pybind11-dev python3-dev     # the Python module (docs/python.md); CMake skips it without them

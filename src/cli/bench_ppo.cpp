@@ -42,7 +42,7 @@ nn::ModelConfig model_of(const std::string& name) {
 
 // Learner sample-epochs/s of one PPO epoch over `samples` random rows, λ from the failure grid.
 void bench_learner(const std::vector<std::string>& archs, const std::vector<int>& batches,
-                   int64_t samples, int reps) {
+                   int64_t samples, int reps, const std::vector<bool>& fused_modes) {
   const env::TaskSpec spec = env::flight_task_spec("");  // the default flight task's sizes
   const nn::Dims dims{spec.obs_dim(), spec.lam_dim(), spec.act_dim()};
   const auto grid = spec.failure_grid();
@@ -52,41 +52,47 @@ void bench_learner(const std::vector<std::string>& archs, const std::vector<int>
     lam[i] = torch::tensor(grid[static_cast<std::size_t>(i * 7) % grid.size()]);
   for (const int batch : batches) {
     for (const std::string& name : archs) {
-      auto model = nn::make_actor_critic(model_of(name), dims);
-      rl::RolloutTensors d;
-      d.obs = torch::rand({samples, dims.obs}) * 2 - 1;
-      d.lam = lam;
-      d.actions = torch::randn({samples, dims.act});
-      {
-        torch::NoGradGuard ng;
-        const auto ev = model->evaluate(d.obs, d.lam, d.actions);
-        d.old_log_prob = ev.log_prob.clone();
-        d.old_values = ev.value.clone();
+      for (const bool fused : fused_modes) {
+        torch::manual_seed(0);
+        auto model = nn::make_actor_critic(model_of(name), dims);
+        rl::RolloutTensors d;
+        d.obs = torch::rand({samples, dims.obs}) * 2 - 1;
+        d.lam = lam;
+        d.actions = torch::randn({samples, dims.act});
+        {
+          torch::NoGradGuard ng;
+          const auto ev = model->evaluate(d.obs, d.lam, d.actions);
+          d.old_log_prob = ev.log_prob.clone();
+          d.old_values = ev.value.clone();
+        }
+        d.advantages = torch::randn({samples});
+        d.returns = d.old_values + d.advantages;
+        rl::PpoConfig pc;
+        pc.batch_size = batch;
+        pc.n_epochs = 1;
+        pc.fused_update = fused;
+        rl::PpoLearner learner(model, pc);
+        Rng rng(1, 2);
+        auto perm = [&](int64_t n) { return rl::random_permutation(n, rng); };
+        learner.update(d, 1.0, perm);  // warm-up
+        double best = 1e9;
+        for (int rep = 0; rep < reps; ++rep) {
+          const auto t0 = Clock::now();
+          for (int e = 0; e < 3; ++e) learner.update(d, 1.0, perm);
+          best = std::min(best, since(t0) / 3);
+        }
+        std::printf(
+            "learner %-9s batch %5d %-8s: %9.0f sample-epochs/s (%.2f ms per epoch of %lld)\n",
+            name.c_str(), batch, learner.fused() ? "fused" : "autograd", samples / best, best * 1e3,
+            static_cast<long long>(samples));
       }
-      d.advantages = torch::randn({samples});
-      d.returns = d.old_values + d.advantages;
-      rl::PpoConfig pc;
-      pc.batch_size = batch;
-      pc.n_epochs = 1;
-      rl::PpoLearner learner(model, pc);
-      Rng rng(1, 2);
-      auto perm = [&](int64_t n) { return rl::random_permutation(n, rng); };
-      learner.update(d, 1.0, perm);  // warm-up
-      double best = 1e9;
-      for (int rep = 0; rep < reps; ++rep) {
-        const auto t0 = Clock::now();
-        for (int e = 0; e < 3; ++e) learner.update(d, 1.0, perm);
-        best = std::min(best, since(t0) / 3);
-      }
-      std::printf("learner %-9s batch %5d: %9.0f sample-epochs/s (%.2f ms per epoch of %lld)\n",
-                  name.c_str(), batch, samples / best, best * 1e3, static_cast<long long>(samples));
     }
   }
 }
 
 // Pendulum PPO with RLtools' configuration: 300k steps, 4 envs x 1024 steps, 64-64 tanh actor and
 // critic, batch 256, 2 epochs; wall time split into rollout, inference, GAE and update.
-void bench_pendulum() {
+void bench_pendulum(bool fused) {
   ExperimentConfig c;
   c.run.task = "pendulum";
   c.run.threads = 1;
@@ -99,6 +105,7 @@ void bench_pendulum() {
   c.ppo.gamma = 0.9;
   c.ppo.total_timesteps = 300000;
   c.ppo.eval_every = 0;
+  c.ppo.fused_update = fused;
   const auto t0 = Clock::now();
   const auto t = make_trainer(c);
   double rollout = 0, inference = 0, gae = 0, update = 0;
@@ -111,10 +118,10 @@ void bench_pendulum() {
     update += l.update_s;
   }
   std::printf(
-      "pendulum rltools-config: %lld steps in %.2f s (rollout %.2f, inference %.2f, gae %.3f, "
+      "pendulum rltools-config %-8s: %lld steps in %.2f s (rollout %.2f, inference %.2f, gae %.3f, "
       "update %.2f); final ep_rew_mean %.1f\n",
-      static_cast<long long>(t->num_timesteps()), since(t0), rollout, inference, gae, update,
-      l.ep_rew_mean);
+      fused ? "fused" : "autograd", static_cast<long long>(t->num_timesteps()), since(t0), rollout,
+      inference, gae, update, l.ep_rew_mean);
 }
 
 }  // namespace
@@ -126,6 +133,7 @@ void add_bench_ppo_command(CLI::App& app) {
     int64_t samples = 4096;
     int reps = 3;
     bool pendulum = false;
+    std::string update = "both";
   };
   auto o = std::make_shared<Opts>();
   auto* sub = bench_command(app)->add_subcommand(
@@ -141,12 +149,19 @@ void add_bench_ppo_command(CLI::App& app) {
   sub->add_option("--reps", o->reps, "timed repetitions of 3 epochs; the best is reported")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
+  sub->add_option("--update", o->update, "the learner's pass: fused, autograd or both")
+      ->check(CLI::IsMember({"fused", "autograd", "both"}))
+      ->capture_default_str();
   sub->add_flag("--pendulum", o->pendulum,
                 "also train Pendulum for 300k steps with RLtools' configuration (wall time)");
   on_run(sub, [o] {
     at::set_num_threads(1);
-    bench_learner(o->archs, o->batches, o->samples, o->reps);
-    if (o->pendulum) bench_pendulum();
+    std::vector<bool> modes;
+    if (o->update != "autograd") modes.push_back(true);
+    if (o->update != "fused") modes.push_back(false);
+    bench_learner(o->archs, o->batches, o->samples, o->reps, modes);
+    if (o->pendulum)
+      for (const bool fused : modes) bench_pendulum(fused);
     return 0;
   });
 }

@@ -7,6 +7,8 @@ add_library(hyperrl_nn STATIC
   snapshot.cpp       # plain: reference forward of a weight snapshot
   analysis.cpp       # ATen (double SVD): Lipschitz bound
   fast_actor.cpp     # plain, SIMD flags: hand-written forward
+  fused.cpp          # torch (ATen GEMMs): fused forward + backward for the PPO update
+  fused_kernels.cpp  # plain, SIMD flags: its elementwise parts
 )
 target_link_libraries(hyperrl_nn PUBLIC torch hyperrl_config)
 hyperrl_torch_pch(hyperrl_nn)
@@ -14,7 +16,7 @@ hyperrl_torch_pch(hyperrl_nn)
 # it uses no Eigen and exposes no vector types, so no CPU-specific code crosses its boundary. FMA contraction
 # stays off (as in HYPERRL_SIMD_FLAGS): with it, GCC contracted the 4-row and 1-row kernels
 # differently and a row's action depended on the batch size (last-bit differences; tested).
-set_source_files_properties(model_config.cpp snapshot.cpp fast_actor.cpp
+set_source_files_properties(model_config.cpp snapshot.cpp fast_actor.cpp fused_kernels.cpp
                             PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
 set(HYPERRL_FAST_ACTOR_FLAGS ${HYPERRL_SIMD_FLAGS} -O3 -ffp-contract=off)
 if(HYPERRL_NATIVE)
@@ -22,4 +24,5 @@ if(HYPERRL_NATIVE)
   # full-width ones (as sim/batch.cpp).
   list(APPEND HYPERRL_FAST_ACTOR_FLAGS -mprefer-vector-width=512)
 endif()
-set_source_files_properties(fast_actor.cpp PROPERTIES COMPILE_OPTIONS "${HYPERRL_FAST_ACTOR_FLAGS}")
+set_source_files_properties(fast_actor.cpp fused_kernels.cpp PROPERTIES COMPILE_OPTIONS
+                            "${HYPERRL_FAST_ACTOR_FLAGS}")

@@ -35,18 +35,15 @@ void check_inputs(const Dims& d, const torch::Tensor& obs, const torch::Tensor& 
         "lam must be [B, ", d.lam, "] with B = ", obs.size(0));
 }
 
-// Distinct rows of lam [B, k] (float, CPU) in ascending lexicographic order (the order of
-// torch::unique_dim, which the exported TorchScript uses) and each row's index among them. O(B)
-// with a small open-addressing hash table; returns false (no dedup) above kMaxDistinct distinct
-// rows.
-constexpr int kMaxDistinct = kMaxDistinctLambda;
-bool distinct_rows(const torch::Tensor& lam, torch::Tensor& first, torch::Tensor& inverse) {
+}  // namespace
+
+bool distinct_lambda_rows(const torch::Tensor& lam, torch::Tensor& first, torch::Tensor& inverse) {
   if (lam.scalar_type() != torch::kFloat32 || !lam.device().is_cpu() || lam.size(1) > 16)
     return false;
   const torch::Tensor l = lam.contiguous();
   const float* p = l.data_ptr<float>();
   const int64_t b = l.size(0), k = l.size(1);
-  constexpr int kSlots = 4 * kMaxDistinct;  // power of two
+  constexpr int kSlots = 4 * kMaxDistinctLambda;  // power of two
   int slot_id[kSlots];
   std::fill(slot_id, slot_id + kSlots, -1);
   std::vector<int64_t> reps;  // first row of each distinct value
@@ -67,7 +64,7 @@ bool distinct_rows(const torch::Tensor& lam, torch::Tensor& first, torch::Tensor
     int slot = static_cast<int>(h & (kSlots - 1));
     for (;;) {
       if (slot_id[slot] < 0) {
-        if (static_cast<int>(reps.size()) == kMaxDistinct) return false;
+        if (static_cast<int>(reps.size()) == kMaxDistinctLambda) return false;
         slot_id[slot] = static_cast<int>(reps.size());
         reps.push_back(r);
         break;
@@ -95,6 +92,8 @@ bool distinct_rows(const torch::Tensor& lam, torch::Tensor& first, torch::Tensor
   for (int64_t r = 0; r < b; ++r) inv[r] = rank[id[r]];
   return true;
 }
+
+namespace {
 
 // ---------------------------------------------------------------------------------------------
 // MLP: actor and critic on [obs, λ].
@@ -237,7 +236,7 @@ class HyperActorCriticImpl : public ActorCriticImpl {
                                                       bool critic) {
     torch::Tensor rows = lam, first, inverse;
     const bool dedup = cfg_.dedup_lambda && lam.size(0) >= cfg_.dedup_min_batch &&
-                       distinct_rows(lam, first, inverse);
+                       distinct_lambda_rows(lam, first, inverse);
     if (dedup) rows = lam.index_select(0, first);
     const torch::Tensor z = trunk_->forward(rows);
     auto make = [&](SnLinear& head, MainNet& net) {

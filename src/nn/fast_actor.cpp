@@ -9,6 +9,7 @@
 #include <cstring>
 #include <stdexcept>
 
+#include "fast_tanh.h"
 #include "hyperrl/core/error.h"
 
 namespace hyperrl::nn {
@@ -44,24 +45,6 @@ Layer make_layer(const Dense& d) {
   l.wt = transpose(d.w);
   l.b = d.b.empty() ? std::vector<float>(l.out, 0.0f) : d.b;
   return l;
-}
-
-// Eigen 3.4's generic_fast_tanh_float (FMA clamp), elementwise.
-inline float fast_tanh(float a) {
-  const float x = std::min(std::max(a, -7.99881172180175781f), 7.99881172180175781f);
-  const float x2 = x * x;
-  float p = x2 * -2.76076847742355e-16f + 2.00018790482477e-13f;
-  p = x2 * p + -8.60467152213735e-11f;
-  p = x2 * p + 5.12229709037114e-08f;
-  p = x2 * p + 1.48572235717979e-05f;
-  p = x2 * p + 6.37261928875436e-04f;
-  p = x2 * p + 4.89352455891786e-03f;
-  p = x * p;
-  float q = x2 * 1.19825839466702e-06f + 1.18534705686654e-04f;
-  q = x2 * q + 2.26843463243900e-03f;
-  q = x2 * q + 4.89352518554385e-03f;
-  const float r = p / q;
-  return std::abs(a) < 0.0004f ? a : r;
 }
 
 inline void tanh_inplace(float* z, int n) {

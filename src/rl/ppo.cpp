@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include "hyperrl/core/error.h"
+#include "hyperrl/nn/fused.h"
 
 namespace hyperrl::rl {
 
@@ -85,6 +86,205 @@ std::vector<int64_t> random_permutation(int64_t n, Rng& rng) {
   return p;
 }
 
+namespace {
+
+const float kHalfLog2Pi = static_cast<float>(0.5 * std::log(2.0 * M_PI));
+
+// A minibatch's loss as sums over its samples (one process's or one rank's).
+struct LossSums {
+  double pg = 0, vl = 0, el = 0;  // Σ −min(A ρ, A clip(ρ)), Σ (R − V_pred)², Σ −entropy
+  double kl = 0, clipped = 0;     // Σ (ρ − 1) − log ρ, #{|ρ − 1| > ε}
+};
+
+// ppo_loss's terms from the fused forward's mean and value for the minibatch `mb`, as sums, and
+// the gradients of (Σ pg + ent_coef Σ el + vf_coef Σ vl) / divisor with respect to the mean
+// [B, act], the value [B] and log_std [act] (the same expressions as autograd's: the surrogate's
+// gradient goes through the smaller term, all of it on a tie; clamp passes inside its closed
+// range). Advantages are (A − adv_mean) / (adv_std + 1e-8) when `normalize`. Float per sample as
+// torch.
+LossSums fused_loss(const torch::Tensor& mean, const torch::Tensor& value,
+                    const torch::Tensor& log_std, const RolloutTensors& mb, const PpoConfig& c,
+                    bool normalize, double adv_mean, double adv_std, double divisor,
+                    torch::Tensor& g_mean, torch::Tensor& g_value, torch::Tensor& g_log_std) {
+  const int64_t B = mb.size(), A = mean.size(1);
+  if (!g_mean.defined()) g_mean = torch::empty({B, A});
+  if (!g_value.defined()) g_value = torch::empty({B});
+  if (!g_log_std.defined()) g_log_std = torch::empty({A});
+  g_mean.resize_({B, A});
+  g_value.resize_({B});
+  const float* mu = mean.data_ptr<float>();
+  const float* v = value.data_ptr<float>();
+  const float* ls = log_std.data_ptr<float>();
+  const float* act = mb.actions.data_ptr<float>();
+  const float* olp = mb.old_log_prob.data_ptr<float>();
+  const float* ov = mb.old_values.data_ptr<float>();
+  const float* adv = mb.advantages.data_ptr<float>();
+  const float* ret = mb.returns.data_ptr<float>();
+  float* gm = g_mean.data_ptr<float>();
+  float* gv = g_value.data_ptr<float>();
+  std::vector<float> inv_sigma(static_cast<size_t>(A));
+  std::vector<double> g_ls(static_cast<size_t>(A), 0.0);
+  double entropy = 0;  // Σ_j (½ + ½ log 2π + log σ_j), the same for every sample
+  for (int64_t j = 0; j < A; ++j) {
+    inv_sigma[j] = std::exp(-ls[j]);
+    entropy += 0.5 + 0.5 * std::log(2.0 * M_PI) + ls[j];
+  }
+  const float am = static_cast<float>(adv_mean), as = static_cast<float>(adv_std) + 1e-8f;
+  const float lo = static_cast<float>(1 - c.clip_range), hi = static_cast<float>(1 + c.clip_range);
+  const float eps = static_cast<float>(c.clip_range), cvf = static_cast<float>(c.clip_range_vf);
+  const double pg_scale = -1.0 / divisor, vl_scale = -2.0 * c.vf_coef / divisor;
+  LossSums s;
+  for (int64_t i = 0; i < B; ++i) {
+    const float* a = act + i * A;
+    const float* m = mu + i * A;
+    float lp = 0;
+    for (int64_t j = 0; j < A; ++j) {
+      const float z = (a[j] - m[j]) * inv_sigma[j];
+      lp += -0.5f * (z * z) - ls[j] - kHalfLog2Pi;
+    }
+    const float log_ratio = lp - olp[i];
+    const float ratio = std::exp(log_ratio);
+    const float ai = normalize ? (adv[i] - am) / as : adv[i];
+    const float l1 = ai * ratio, l2 = ai * std::min(std::max(ratio, lo), hi);
+    s.pg -= std::min(l1, l2);
+    s.kl += (ratio - 1.0f) - log_ratio;
+    s.clipped += std::abs(ratio - 1.0f) > eps ? 1.0 : 0.0;
+    const float g_lp = l1 <= l2 ? static_cast<float>(pg_scale * l1) : 0.0f;
+    for (int64_t j = 0; j < A; ++j) {
+      const float z = (a[j] - m[j]) * inv_sigma[j];
+      gm[i * A + j] = g_lp * z * inv_sigma[j];
+      g_ls[j] += static_cast<double>(g_lp) * (z * z - 1.0f);
+    }
+    float vp = v[i];
+    bool passes = true;
+    if (cvf > 0.0f) {
+      const float d = v[i] - ov[i];
+      passes = d >= -cvf && d <= cvf;
+      vp = ov[i] + std::min(std::max(d, -cvf), cvf);
+    }
+    const float e = ret[i] - vp;
+    s.vl += static_cast<double>(e) * e;
+    gv[i] = passes ? static_cast<float>(vl_scale * e) : 0.0f;
+  }
+  s.el = -entropy * static_cast<double>(B);
+  float* gl = g_log_std.data_ptr<float>();
+  for (int64_t j = 0; j < A; ++j)
+    gl[j] = static_cast<float>(g_ls[j] - c.ent_coef * static_cast<double>(B) / divisor);
+  return s;
+}
+
+// Mean and unbiased standard deviation of x [n] in double.
+std::pair<double, double> mean_std(const torch::Tensor& x) {
+  const float* p = x.data_ptr<float>();
+  const int64_t n = x.numel();
+  double m = 0;
+  for (int64_t i = 0; i < n; ++i) m += p[i];
+  m /= static_cast<double>(n);
+  double v = 0;
+  for (int64_t i = 0; i < n; ++i) v += (p[i] - m) * (p[i] - m);
+  return {m, n > 1 ? std::sqrt(v / static_cast<double>(n - 1)) : 0.0};
+}
+
+torch::Tensor scalar(double x) { return torch::scalar_tensor(x, torch::kFloat64); }
+
+// torch.optim.Adam (no weight decay, no amsgrad) and clip_grad_norm_ over parameters whose data
+// and gradients are views into one buffer each: one pass instead of a handful of ops per tensor.
+// The same float arithmetic per entry as torch's Adam: m = β1 m + (1 − β1) g, v = β2 v + (1 − β2)
+// g², p −= lr / (1 − β1^t) · m / (√v / √(1 − β2^t) + ε). The clip's total norm is one norm of the
+// whole buffer (torch: the norm of the per-tensor norms; equal up to float rounding).
+struct FlatAdam {
+  std::vector<torch::Tensor> params;
+  torch::Tensor data, grad, exp_avg, exp_avg_sq;  // [N]
+  int64_t steps = 0;
+  double lr = 1e-3, eps = 1e-8;
+  static constexpr double kBeta1 = 0.9,
+                          kBeta2 = 0.999;  // torch's defaults, as the Adam it replaces
+
+  FlatAdam(std::vector<torch::Tensor> ps, double lr_, double eps_)
+      : params(std::move(ps)), lr(lr_), eps(eps_) {
+    torch::NoGradGuard ng;
+    int64_t n = 0;
+    for (const auto& p : params) n += p.numel();
+    data = torch::empty({n});
+    grad = torch::zeros({n});
+    exp_avg = torch::zeros({n});
+    exp_avg_sq = torch::zeros({n});
+    int64_t off = 0;
+    for (auto& p : params) {
+      const int64_t k = p.numel();
+      data.narrow(0, off, k).copy_(p.detach().reshape({-1}));
+      p.set_data(data.narrow(0, off, k).view(p.sizes()));
+      p.mutable_grad() = grad.narrow(0, off, k).view(p.sizes());
+      off += k;
+    }
+  }
+
+  double clip(double max_norm) {
+    torch::NoGradGuard ng;
+    const double total = grad.norm().item<double>();
+    const double coef = max_norm / (total + 1e-6);
+    if (coef < 1.0) grad.mul_(static_cast<float>(coef));
+    return total;
+  }
+
+  void step() {
+    ++steps;
+    const double bc1 = 1.0 - std::pow(kBeta1, static_cast<double>(steps));
+    const double bc2 = 1.0 - std::pow(kBeta2, static_cast<double>(steps));
+    const float b1 = static_cast<float>(kBeta1), b2 = static_cast<float>(kBeta2);
+    const float c1 = static_cast<float>(1.0 - kBeta1), c2 = static_cast<float>(1.0 - kBeta2);
+    const float sq = static_cast<float>(std::sqrt(bc2)), e = static_cast<float>(eps);
+    const float step_size = static_cast<float>(lr / bc1);
+    float* p = data.data_ptr<float>();
+    const float* g = grad.data_ptr<float>();
+    float* m = exp_avg.data_ptr<float>();
+    float* v = exp_avg_sq.data_ptr<float>();
+    const int64_t n = data.numel();
+    for (int64_t i = 0; i < n; ++i) {
+      m[i] = m[i] * b1 + c1 * g[i];
+      v[i] = v[i] * b2 + c2 * (g[i] * g[i]);
+      p[i] = p[i] - step_size * (m[i] / (std::sqrt(v[i]) / sq + e));
+    }
+  }
+
+  // The state into / out of torch's Adam (the checkpoint format: per-parameter step, exp_avg and
+  // exp_avg_sq).
+  void to_torch(torch::optim::Adam& adam) const {
+    adam.state().clear();
+    if (steps == 0) return;
+    int64_t off = 0;
+    for (const auto& p : params) {
+      const int64_t k = p.numel();
+      auto st = std::make_unique<torch::optim::AdamParamState>();
+      st->step(steps);
+      st->exp_avg(exp_avg.narrow(0, off, k).view(p.sizes()).clone());
+      st->exp_avg_sq(exp_avg_sq.narrow(0, off, k).view(p.sizes()).clone());
+      adam.state()[c10::guts::to_string(p.unsafeGetTensorImpl())] = std::move(st);
+      off += k;
+    }
+  }
+  void from_torch(torch::optim::Adam& adam) {
+    torch::NoGradGuard ng;
+    exp_avg.zero_();
+    exp_avg_sq.zero_();
+    steps = 0;
+    int64_t off = 0;
+    for (const auto& p : params) {
+      const int64_t k = p.numel();
+      const auto it = adam.state().find(c10::guts::to_string(p.unsafeGetTensorImpl()));
+      if (it != adam.state().end()) {
+        auto& st = static_cast<torch::optim::AdamParamState&>(*it->second);
+        exp_avg.narrow(0, off, k).copy_(st.exp_avg().reshape({-1}));
+        exp_avg_sq.narrow(0, off, k).copy_(st.exp_avg_sq().reshape({-1}));
+        steps = st.step();
+      }
+      off += k;
+    }
+  }
+};
+
+}  // namespace
+
 struct PpoLearner::Impl {
   std::shared_ptr<nn::ActorCriticImpl> model;
   PpoConfig cfg;
@@ -92,6 +292,26 @@ struct PpoLearner::Impl {
   std::unique_ptr<torch::optim::Adam> adam;
   std::shared_ptr<World> world;  // null or single: one process
   RowShare share;
+  std::unique_ptr<nn::FusedActorCritic> fused;  // null: autograd
+  torch::Tensor g_mean, g_value, g_log_std;     // the fused loss's output gradients
+  // With the fused pass, every parameter and its .grad are views into one buffer each, and Adam and
+  // the norm clip run on those (FlatAdam); the torch Adam only (de)serialises their state.
+  std::unique_ptr<FlatAdam> flat;
+  void zero_grads() {
+    if (flat)
+      flat->grad.zero_();
+    else
+      adam->zero_grad();
+  }
+  void clip_and_step(double max_grad_norm) {
+    if (flat) {
+      flat->clip(max_grad_norm);
+      flat->step();
+    } else {
+      clip_grad_norm(params, max_grad_norm);
+      adam->step();
+    }
+  }
   bool distributed() const { return world && !world->single(); }
 };
 
@@ -105,13 +325,20 @@ PpoLearner::PpoLearner(std::shared_ptr<nn::ActorCriticImpl> model, const PpoConf
   impl_->params = impl_->model->parameters();
   impl_->adam = std::make_unique<torch::optim::Adam>(
       impl_->params, torch::optim::AdamOptions(cfg.lr).eps(cfg.adam_eps));
+  if (cfg.fused_update && nn::fused_unsupported_reason(*impl_->model).empty()) {
+    impl_->flat = std::make_unique<FlatAdam>(impl_->params, cfg.lr, cfg.adam_eps);
+    impl_->fused = std::make_unique<nn::FusedActorCritic>(*impl_->model);
+  }
 }
+
+bool PpoLearner::fused() const { return impl_->fused != nullptr; }
 
 PpoLearner::~PpoLearner() = default;
 
 void PpoLearner::set_learning_rate(double lr) {
   for (auto& group : impl_->adam->param_groups())
     static_cast<torch::optim::AdamOptions&>(group.options()).lr(lr);
+  if (impl_->flat) impl_->flat->lr = lr;
 }
 
 bool PpoLearner::minibatch_step(const RolloutTensors& mb, LossTerms* terms) {
@@ -122,6 +349,27 @@ bool PpoLearner::minibatch_step(const RolloutTensors& mb, LossTerms* terms) {
   opt.ent_coef = c.ent_coef;
   opt.vf_coef = c.vf_coef;
   opt.normalize_advantage = c.normalize_advantage;
+  if (impl_->fused) {
+    nn::FusedActorCritic& f = *impl_->fused;
+    f.forward(mb.obs, mb.lam);
+    const int64_t B = mb.size();
+    const bool normalize = c.normalize_advantage && B > 1;
+    const auto [am, as] = normalize ? mean_std(mb.advantages) : std::pair<double, double>{0, 0};
+    const LossSums s =
+        fused_loss(f.mean(), f.value(), impl_->model->log_std, mb, c, normalize, am, as,
+                   static_cast<double>(B), impl_->g_mean, impl_->g_value, impl_->g_log_std);
+    const double n = static_cast<double>(B);
+    terms->policy_loss = scalar(s.pg / n);
+    terms->value_loss = scalar(s.vl / n);
+    terms->entropy_loss = scalar(s.el / n);
+    terms->loss = scalar((s.pg + c.ent_coef * s.el + c.vf_coef * s.vl) / n);
+    terms->approx_kl = scalar(s.kl / n);
+    terms->clip_fraction = scalar(s.clipped / n);
+    if (c.target_kl > 0.0 && s.kl / n > 1.5 * c.target_kl) return false;
+    f.backward(impl_->g_mean, impl_->g_value, impl_->g_log_std);
+    impl_->clip_and_step(c.max_grad_norm);
+    return true;
+  }
   const nn::Evaluation ev = impl_->model->evaluate(mb.obs, mb.lam, mb.actions);
   *terms = ppo_loss(ev, mb, opt);
   // Target-KL stop: checked on this minibatch before its step (SB3 ≥ 1.0).
@@ -146,10 +394,25 @@ bool PpoLearner::world_minibatch_step(const RolloutTensors& data, const std::vec
   torch::Tensor ratio;
   // This rank's Σ KL term and Σ clipped, in float64 (the world's: summed over the ranks).
   auto diag = torch::zeros({2}, torch::kFloat64);
+  const bool fused = impl_->fused != nullptr;
+  const bool normalize = c.normalize_advantage && world_size > 1;
+  const double adv_mean = adv_sums[0] / M;
+  const double adv_std =
+      std::sqrt(std::max(0.0, (adv_sums[1] - adv_sums[0] * adv_mean) / std::max(M - 1.0, 1.0)));
+  LossSums sums;
   if (mine) {
     const torch::Tensor idx = torch::from_blob(const_cast<int64_t*>(local.data()),
                                                {static_cast<int64_t>(local.size())}, torch::kInt64);
     mb = data.index(idx);
+  }
+  if (mine && fused) {
+    impl_->fused->forward(mb.obs, mb.lam);
+    sums = fused_loss(impl_->fused->mean(), impl_->fused->value(), impl_->model->log_std, mb, c,
+                      normalize, adv_mean, adv_std, M, impl_->g_mean, impl_->g_value,
+                      impl_->g_log_std);
+    diag[0] = sums.kl;
+    diag[1] = sums.clipped;
+  } else if (mine) {
     ev = impl_->model->evaluate(mb.obs, mb.lam, mb.actions);
     ratio = torch::exp(ev.log_prob - mb.old_log_prob);
     torch::NoGradGuard ng;
@@ -165,13 +428,13 @@ bool PpoLearner::world_minibatch_step(const RolloutTensors& data, const std::vec
   }
   // This rank's share of the world's mean losses: its samples' sums over the world's count.
   torch::Tensor pg = torch::zeros({}), vl = torch::zeros({}), el = torch::zeros({});
-  if (mine) {
+  if (mine && fused) {
+    pg = torch::scalar_tensor(sums.pg);
+    vl = torch::scalar_tensor(sums.vl);
+    el = torch::scalar_tensor(sums.el);
+  } else if (mine) {
     torch::Tensor adv = mb.advantages;
-    if (c.normalize_advantage && world_size > 1) {
-      const double mean = adv_sums[0] / M;
-      const double var = std::max(0.0, (adv_sums[1] - adv_sums[0] * mean) / (M - 1.0));
-      adv = (adv - mean) / (std::sqrt(var) + 1e-8);
-    }
+    if (normalize) adv = (adv - adv_mean) / (adv_std + 1e-8);
     pg = -torch::min(adv * ratio, adv * torch::clamp(ratio, 1 - c.clip_range, 1 + c.clip_range))
               .sum();
     const torch::Tensor values = ev.value.flatten();
@@ -186,11 +449,19 @@ bool PpoLearner::world_minibatch_step(const RolloutTensors& data, const std::vec
   // summed over the world in one all-reduce.
   std::vector<torch::Tensor> parts;
   if (step) {
-    impl_->adam->zero_grad();
-    if (mine) ((pg + c.ent_coef * el + c.vf_coef * vl) / M).backward();
-    for (torch::Tensor& p : impl_->params) {
-      if (!p.grad().defined()) p.mutable_grad() = torch::zeros_like(p);
-      parts.push_back(p.grad().reshape({-1}));
+    if (fused && mine) {
+      impl_->fused->backward(impl_->g_mean, impl_->g_value, impl_->g_log_std);
+    } else {
+      impl_->zero_grads();
+      if (mine) ((pg + c.ent_coef * el + c.vf_coef * vl) / M).backward();
+    }
+    if (impl_->flat) {
+      parts.push_back(impl_->flat->grad);
+    } else {
+      for (torch::Tensor& p : impl_->params) {
+        if (!p.grad().defined()) p.mutable_grad() = torch::zeros_like(p);
+        parts.push_back(p.grad().reshape({-1}));
+      }
     }
   }
   parts.push_back(torch::stack({pg.detach(), vl.detach(), el.detach()}).to(torch::kFloat32));
@@ -209,15 +480,18 @@ bool PpoLearner::world_minibatch_step(const RolloutTensors& data, const std::vec
   if (!step) return false;
   {
     torch::NoGradGuard ng;
-    int64_t off = 0;
-    for (torch::Tensor& p : impl_->params) {
-      const int64_t k = p.numel();
-      p.grad().copy_(flat.narrow(0, off, k).view_as(p));
-      off += k;
+    if (impl_->flat) {
+      impl_->flat->grad.copy_(flat.narrow(0, 0, impl_->flat->grad.numel()));
+    } else {
+      int64_t off = 0;
+      for (torch::Tensor& p : impl_->params) {
+        const int64_t k = p.numel();
+        p.grad().copy_(flat.narrow(0, off, k).view_as(p));
+        off += k;
+      }
     }
   }
-  clip_grad_norm(impl_->params, c.max_grad_norm);
-  impl_->adam->step();
+  impl_->clip_and_step(c.max_grad_norm);
   return true;
 }
 
@@ -322,6 +596,7 @@ UpdateStats PpoLearner::update(const RolloutTensors& data, double progress_remai
 }
 
 std::string PpoLearner::save_optimizer() const {
+  if (impl_->flat) impl_->flat->to_torch(*impl_->adam);
   torch::serialize::OutputArchive ar;
   impl_->adam->save(ar);
   std::ostringstream os;
@@ -338,6 +613,7 @@ void PpoLearner::load_optimizer(const std::string& bytes) {
     throw CheckpointError(std::string("optimizer state is unreadable: ") +
                           e.what_without_backtrace());
   }
+  if (impl_->flat) impl_->flat->from_torch(*impl_->adam);
 }
 
 }  // namespace hyperrl::rl

@@ -23,6 +23,7 @@
 #include "hyperrl/core/thread_pool.h"
 #include "hyperrl/env/episode_runner.h"
 #include "hyperrl/nn/actor_critic.h"
+#include "hyperrl/nn/fused.h"
 #include "hyperrl/rl/gae.h"
 #include "hyperrl/rl/ppo.h"
 #include "hyperrl/rl/rollout.h"
@@ -353,6 +354,12 @@ void Trainer::train(int64_t max_iterations, const std::function<bool()>& should_
           ? std::string()
           : "; " + m.world->spec().describe() + ", rows [" + std::to_string(m.share.base) + ", " +
                 std::to_string(m.share.base + m.share.rows) + ")");
+  if (m.learner->fused())
+    spdlog::info("update: the fused pass (ppo.fused_update)");
+  else
+    spdlog::info("update: autograd ({})", m.cfg.ppo.fused_update
+                                              ? nn::fused_unsupported_reason(*m.model)
+                                              : "ppo.fused_update: false");
   int64_t done = 0;
   // a stop asked of any rank stops every rank after the same iteration
   const auto stop = [&] {

@@ -16,6 +16,7 @@
 #include "hyperrl/nn/actor_critic.h"
 #include "hyperrl/nn/analysis.h"
 #include "hyperrl/nn/fast_actor.h"
+#include "hyperrl/nn/fused.h"
 #include "hyperrl/nn/layers.h"
 
 using namespace hyperrl;
@@ -244,6 +245,55 @@ TEST_CASE("gradients reach trunk, heads, U and V; λ dedup changes nothing", "[n
   auto p = params(*m);
   CHECK(p["actor.lora_u0"].grad().abs().max().item<double>() > 0.0);
   CHECK(p["actor.lora_v0"].grad().abs().max().item<double>() == 0.0);
+}
+
+TEST_CASE("the fused forward + backward equals autograd on every architecture", "[nn]") {
+  torch::manual_seed(5);
+  // B = 200 with grid λ rows: the hypernetwork runs on the distinct rows (dedup); B = 40 is under
+  // dedup_min_batch; B = 300 with continuous λ has more distinct rows than dedup takes.
+  struct Case {
+    int64_t b;
+    bool continuous;
+  };
+  for (ModelConfig c : all_configs()) {
+    INFO(nn::architecture_name(c));
+    if (c.spectral_norm) {
+      auto m = nn::make_actor_critic(c, kFlight);
+      CHECK(!nn::fused_unsupported_reason(*m).empty());
+      CHECK_THROWS_AS(nn::FusedActorCritic(*m), Error);
+      continue;
+    }
+    c.lora_zero_u = false;
+    auto m = nn::make_actor_critic(c, kFlight);
+    perturb(*m);
+    REQUIRE(nn::fused_unsupported_reason(*m).empty());
+    nn::FusedActorCritic fused(*m);
+    for (const Case k : {Case{200, false}, Case{40, false}, Case{300, true}, Case{200, false}}) {
+      INFO("B " << k.b << (k.continuous ? " continuous λ" : " grid λ"));
+      auto [obs, lam] = batch(k.b);
+      if (k.continuous) lam = torch::rand({k.b, kFlight.lam}) * 2 - 1;
+      const torch::Tensor g_mean = torch::randn({k.b, kFlight.act});
+      const torch::Tensor g_value = torch::randn({k.b});
+      const torch::Tensor g_ls = torch::randn({kFlight.act});
+      // autograd: L = Σ g_mean ⊙ mean + Σ g_value ⊙ value + Σ g_ls ⊙ log_std
+      m->zero_grad();
+      auto [mean, value] = m->mean_and_value(obs, lam);
+      ((g_mean * mean).sum() + (g_value * value).sum() + (g_ls * m->log_std).sum()).backward();
+      std::map<std::string, torch::Tensor> ref;
+      for (const auto& p : m->named_parameters()) ref[p.key()] = p.value().grad().clone();
+      fused.forward(obs, lam);
+      CHECK(max_diff(fused.mean(), mean) < 1e-5);
+      CHECK(max_diff(fused.value(), value) < 1e-5);
+      for (const auto& p : m->named_parameters()) p.value().mutable_grad().fill_(123.0);
+      fused.backward(g_mean, g_value, g_ls);
+      for (const auto& p : m->named_parameters()) {
+        INFO(p.key());
+        const torch::Tensor& r = ref.at(p.key());
+        CHECK(r.abs().max().item<double>() > 0.0);  // every parameter's gradient is exercised
+        CHECK(max_diff(p.value().grad(), r) <= 1e-5 * (1.0 + r.abs().max().item<double>()));
+      }
+    }
+  }
 }
 
 TEST_CASE("Gaussian log-prob and entropy against closed forms", "[nn]") {

@@ -14,6 +14,7 @@
 #include <map>
 #include <thread>
 
+#include "hyperrl/core/blas.h"
 #include "hyperrl/core/error.h"
 #include "hyperrl/env/episode_set.h"
 #include "hyperrl/nn/actor_critic.h"
@@ -71,6 +72,16 @@ void two_ranks(const std::function<void(rl::World&)>& f, double timeout_s = 20) 
   for (auto& x : t) x.join();
   for (auto& e : err)
     if (e) std::rethrow_exception(e);
+}
+
+// Two ranks in one process run their GEMMs at the same time. Debian's serial OpenBLAS (the selected
+// libblas.so.3) is built without locking and is not safe for that: concurrent GEMMs corrupt each
+// other's buffers (the concurrency test below fails 3-9 of 80 updates with it). CTest runs torch.rl
+// on the pthread build with one thread (test/CMakeLists.txt), which is.
+void require_thread_safe_blas() {
+  const BlasInfo b = blas_info();
+  INFO("BLAS: " << describe_blas());
+  REQUIRE_FALSE(b.config.find("SINGLE_THREADED") != std::string::npos);
 }
 
 }  // namespace
@@ -238,6 +249,7 @@ rl::RolloutTensors rollout(int64_t T, int64_t od, int64_t ad, int rank = -1) {
 }  // namespace
 
 TEST_CASE("world: a 2-rank PPO update is the single learner's over the whole rollout", "[rl]") {
+  require_thread_safe_blas();
   const int64_t T = 6, od = 5, ad = 2;
   const nn::Dims dims{static_cast<int>(od), 0, static_cast<int>(ad)};
   rl::PpoConfig c;
@@ -297,5 +309,43 @@ TEST_CASE("world: a 2-rank PPO update is the single learner's over the whole rol
       CHECK(worst < 1e-5);
       CHECK(between == 0.0);  // the ranks hold the same parameters, bit for bit
     }
+  }
+}
+
+TEST_CASE("two learners in two threads of one process give the sequential result", "[rl]") {
+  require_thread_safe_blas();
+  const int64_t T = 6, od = 5, ad = 2;
+  const nn::Dims dims{static_cast<int>(od), 0, static_cast<int>(ad)};
+  const rl::RolloutTensors data = rollout(T, od, ad);
+  for (const bool fused : {true, false}) {
+    CAPTURE(fused);
+    rl::PpoConfig c;
+    c.batch_size = 5;
+    c.n_epochs = 4;
+    c.lr = 3e-3;
+    c.clip_range_vf = 0.1;
+    c.fused_update = fused;
+    const auto perm = [] {
+      return [rng = Rng(9, 0)](int64_t n) mutable { return rl::random_permutation(n, rng); };
+    };
+    auto ref = model(dims);
+    rl::PpoLearner(ref, c).update(data, 1.0, perm());
+    int differ = 0;
+    for (int round = 0; round < 10; ++round) {
+      std::shared_ptr<nn::ActorCriticImpl> m[2] = {model(dims), model(dims)};
+      std::thread t[2];
+      for (int r = 0; r < 2; ++r)
+        t[r] = std::thread([&, r] { rl::PpoLearner(m[r], c).update(data, 1.0, perm()); });
+      for (auto& x : t) x.join();
+      for (const auto& mr : m) {
+        const auto a = ref->parameters(), b = mr->parameters();
+        for (size_t i = 0; i < a.size(); ++i)
+          if (!torch::equal(a[i], b[i])) {
+            ++differ;
+            break;
+          }
+      }
+    }
+    CHECK(differ == 0);
   }
 }

@@ -31,6 +31,13 @@ torch::Tensor gaussian_log_prob(const torch::Tensor& mean, const torch::Tensor& 
 /// Entropy of the diagonal Gaussian, summed over dims: log_std [act] -> scalar.
 torch::Tensor gaussian_entropy(const torch::Tensor& log_std);
 
+/// Distinct rows of lam [B, k] (float32, CPU, k <= 16) in ascending lexicographic order (the order
+/// of torch::unique_dim, which the exported TorchScript uses): `first` [D] the first row of each,
+/// `inverse` [B] each row's index among them. O(B) with a small hash table. Returns false (no
+/// result) above kMaxDistinctLambda distinct rows or for other inputs. The hypernetworks run once
+/// per distinct row with it.
+bool distinct_lambda_rows(const torch::Tensor& lam, torch::Tensor& first, torch::Tensor& inverse);
+
 /// Base of every policy. obs [B, dims.obs], lam [B, dims.lam] (lam may be undefined when dims.lam =
 /// 0).
 class ActorCriticImpl : public torch::nn::Module {

@@ -120,6 +120,9 @@ class PpoLearner {
   bool world_minibatch_step(const RolloutTensors& data, const std::vector<int64_t>& local,
                             int64_t world_size, const double adv_sums[2], LossTerms* terms);
 
+  /// Whether the minibatch steps run the fused pass (nn/fused.h) instead of autograd.
+  bool fused() const;
+
   /// Sets the learning rate of every parameter group.
   void set_learning_rate(double lr);
 

@@ -36,6 +36,8 @@ struct PpoConfig {
   int eval_every = 10;                // iterations between evaluations on the fixed set; 0 = never
   int checkpoint_every = 10;  // iterations between checkpoints (and at the end); 0 = end only
   std::string rollout_inference = "fast";  // fast: plain-C++ snapshot forward; torch: torch forward
+  bool fused_update = true;  // the update's forward + backward by the fused pass (nn/fused.h) where
+                             // the architecture allows (not spectral norm); false: autograd
 
   void visit(config::Visitor& v);
   /// Samples per rollout (n_envs * n_steps).

@@ -1,0 +1,344 @@
+// The fused forward + backward of the actor-critics (fused.h). Per main network, with x_0 the input
+// and m the modulation rows (FiLM: [s_0, t_0, s_1, t_1, ...]; LoRA: [r_0, r_1, ...]):
+//   z_l = x_l W_lᵀ + b_l (+ ((x_l V_l) ⊙ r_l) U_lᵀ for LoRA),  x_{l+1} = tanh(s_l ⊙ z_l + t_l)
+//   (FiLM) or tanh(z_l),  out = x_L W_Lᵀ + b_L;
+// backward with g_u = g_x ⊙ (1 − x_{l+1}²): FiLM g_s = g_u ⊙ z, g_t = g_u, g_z = g_u ⊙ s; LoRA
+// g_U = g_zᵀ (q ⊙ r), g_r = (g_z U) ⊙ q, g_q = (g_z U) ⊙ r, g_V = x_lᵀ g_q; then g_W = g_zᵀ x_l,
+// g_b = Σ g_z, g_x_l = g_z W_l (+ g_q V_lᵀ). The hypernetwork (trunk, heads) runs once per
+// distinct λ row when the model would (its gradients gathered back by index_add), and the trunk
+// sums the actor head's and the critic head's gradients. GEMMs are ATen's (the same BLAS as
+// autograd) into buffers kept between minibatches; tanh is the fast rational form FastActor uses.
+#include "hyperrl/nn/fused.h"
+
+#include <torch/torch.h>
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+
+#include "fused_kernels.h"
+#include "hyperrl/core/error.h"
+
+namespace hyperrl::nn {
+
+namespace {
+
+enum class Mode { kPlain, kFilm, kLora };
+
+// A tensor of shape {rows, cols} reusing `t`'s storage (grown when needed).
+torch::Tensor& shaped(torch::Tensor& t, int64_t rows, int64_t cols) {
+  if (!t.defined()) t = torch::empty({rows, cols});
+  t.resize_({rows, cols});
+  return t;
+}
+
+// The .grad of parameter p, allocated when undefined.
+torch::Tensor& grad_of(torch::Tensor& p) {
+  if (!p.grad().defined()) p.mutable_grad() = torch::empty_like(p);
+  return p.mutable_grad();
+}
+
+// y = x Wᵀ + b into y.
+void linear(torch::Tensor& y, const torch::Tensor& x, const torch::Tensor& w,
+            const torch::Tensor& b) {
+  at::addmm_out(shaped(y, x.size(0), w.size(0)), b, x, w.t());
+}
+
+// dW = gᵀ x, db = Σ_rows g into the parameters' .grad.
+void linear_grads(torch::Tensor& w, torch::Tensor& b, const torch::Tensor& g,
+                  const torch::Tensor& x) {
+  at::mm_out(grad_of(w), g.t(), x);
+  at::sum_out(grad_of(b), g, {0});
+}
+
+namespace k = fused_kernels;
+
+struct Lin {
+  torch::Tensor w, b;  // the module's parameters [out, in], [out]
+};
+
+// One main network (plain, FiLM or LoRA) and the activations of its last forward.
+struct Net {
+  Mode mode = Mode::kPlain;
+  int64_t rank = 0;
+  std::vector<int64_t> width;   // hidden widths
+  std::vector<int64_t> offset;  // per hidden layer: its first modulation column
+  int64_t mod_dim = 0;
+  std::vector<Lin> layers;            // hidden layers then the output layer
+  std::vector<torch::Tensor> u, v;    // LoRA U_l [width_l, r], V_l [in_l, r]
+  torch::Tensor x;                    // input of the last forward [B, in]
+  std::vector<torch::Tensor> z, h;    // z_l, x_{l+1} = tanh(...)
+  std::vector<torch::Tensor> q, m;    // LoRA: x_l V_l, q ⊙ r_l
+  torch::Tensor out;                  // [B, out]
+  torch::Tensor gx, gx2, gz, gm, gq;  // backward scratch
+
+  size_t hidden() const { return width.size(); }
+
+  void forward(const torch::Tensor& input, const torch::Tensor& mod) {
+    x = input;
+    const int64_t B = input.size(0);
+    const float* md = mod.defined() ? mod.data_ptr<float>() : nullptr;
+    const int64_t M = mod_dim;
+    const torch::Tensor* at = &x;
+    for (size_t l = 0; l < hidden(); ++l) {
+      const int64_t H = width[l];
+      linear(z[l], *at, layers[l].w, layers[l].b);
+      if (mode == Mode::kLora) {
+        at::mm_out(shaped(q[l], B, rank), *at, v[l]);
+        k::lora_forward(shaped(m[l], B, rank).data_ptr<float>(), q[l].data_ptr<float>(), md, B,
+                        rank, M, offset[l]);
+        z[l].addmm_(m[l], u[l].t());
+      }
+      shaped(h[l], B, H);
+      float* hd = h[l].data_ptr<float>();
+      const float* zd = z[l].data_ptr<float>();
+      if (mode == Mode::kFilm)
+        k::film_forward(hd, zd, md, B, H, M, offset[l]);
+      else
+        k::tanh_forward(hd, zd, B * H);
+      at = &h[l];
+    }
+    linear(out, *at, layers.back().w, layers.back().b);
+  }
+
+  // From dL/dout [B, out]; writes the parameters' .grad and, for FiLM/LoRA, dL/dmod into gmod
+  // [B, mod_dim] (every column written).
+  void backward(const torch::Tensor& gout, const torch::Tensor& mod, torch::Tensor* gmod) {
+    const int64_t B = x.size(0);
+    const int64_t M = mod_dim;
+    const float* md = mod.defined() ? mod.data_ptr<float>() : nullptr;
+    float* gmd = gmod ? gmod->data_ptr<float>() : nullptr;
+    const size_t L = hidden();
+    linear_grads(layers[L].w, layers[L].b, gout, h[L - 1]);
+    at::mm_out(shaped(gx, B, width[L - 1]), gout, layers[L].w);
+    for (size_t l = L; l-- > 0;) {
+      const int64_t H = width[l];
+      const torch::Tensor& xin = l == 0 ? x : h[l - 1];
+      // gx := g_u
+      k::tanh_backward(gx.data_ptr<float>(), h[l].data_ptr<float>(), B * H);
+      const torch::Tensor* gzt = &gx;
+      if (mode == Mode::kFilm) {
+        k::film_backward(shaped(gz, B, H).data_ptr<float>(), gmd, gx.data_ptr<float>(),
+                         z[l].data_ptr<float>(), md, B, H, M, offset[l]);
+        gzt = &gz;
+      } else if (mode == Mode::kLora) {
+        at::mm_out(grad_of(u[l]), gx.t(), m[l]);
+        at::mm_out(shaped(gm, B, rank), gx, u[l]);
+        k::lora_backward(shaped(gq, B, rank).data_ptr<float>(), gmd, gm.data_ptr<float>(),
+                         q[l].data_ptr<float>(), md, B, rank, M, offset[l]);
+        at::mm_out(grad_of(v[l]), xin.t(), gq);
+      }
+      linear_grads(layers[l].w, layers[l].b, *gzt, xin);
+      if (l > 0) {
+        at::mm_out(shaped(gx2, B, width[l - 1]), *gzt, layers[l].w);
+        if (mode == Mode::kLora) gx2.addmm_(gq, v[l].t());
+        std::swap(gx, gx2);
+      }
+    }
+  }
+};
+
+// The hypernetwork: trunk and the heads of the conditioned networks, on λ's distinct rows.
+struct Hyper {
+  Lin t0, t1;
+  struct Head {
+    Lin lin;
+    Mode mode = Mode::kFilm;
+    float scale = 0.1f;         // FiLM 0.1, LoRA 1 / n_r
+    std::vector<float> offset;  // FiLM: 1 at scale entries, 0 at shift entries
+    torch::Tensor p, mod_rows, mod, mod_buf, g_rows, g_rows_buf;  // *_buf: owned storage
+  };
+  std::vector<Head> heads;  // actor, then the critic's with +HC
+  bool dedup_enabled = true;
+  int64_t dedup_min_batch = 64;
+  bool dedup = false;
+  torch::Tensor first, inverse, rows, rows_buf, y0, zl, gz, gy;  // rows: rows_buf or the input
+
+  void forward(const torch::Tensor& lam) {
+    const int64_t B = lam.size(0);
+    dedup = dedup_enabled && B >= dedup_min_batch && distinct_lambda_rows(lam, first, inverse);
+    if (dedup) {
+      rows = at::index_select_out(shaped(rows_buf, first.size(0), lam.size(1)), lam, 0, first);
+    } else {
+      rows = lam;
+    }
+    linear(y0, rows, t0.w, t0.b);
+    k::tanh_forward(y0.data_ptr<float>(), y0.data_ptr<float>(), y0.numel());
+    linear(zl, y0, t1.w, t1.b);
+    k::tanh_forward(zl.data_ptr<float>(), zl.data_ptr<float>(), zl.numel());
+    const int64_t D = rows.size(0);
+    for (Head& hd : heads) {
+      linear(hd.p, zl, hd.lin.w, hd.lin.b);
+      const int64_t M = hd.p.size(1);
+      k::head_forward(shaped(hd.mod_rows, D, M).data_ptr<float>(), hd.p.data_ptr<float>(),
+                      hd.offset.data(), hd.mode == Mode::kFilm, hd.scale, D, M);
+      if (dedup) {
+        hd.mod = at::index_select_out(shaped(hd.mod_buf, B, M), hd.mod_rows, 0, inverse);
+      } else {
+        hd.mod = hd.mod_rows;
+      }
+    }
+  }
+
+  // gmods[k]: dL/dmod [B, M_k] of head k.
+  void backward(const std::vector<torch::Tensor*>& gmods) {
+    const int64_t D = rows.size(0);
+    for (size_t k = 0; k < heads.size(); ++k) {
+      Head& hd = heads[k];
+      const int64_t M = hd.p.size(1);
+      if (dedup) {
+        hd.g_rows = shaped(hd.g_rows_buf, D, M).zero_().index_add_(0, inverse, *gmods[k]);
+      } else {
+        hd.g_rows = *gmods[k];
+      }
+      // dL/dp = dL/dmod · (0.1 | 1 / n_r), in place
+      k::head_backward(hd.g_rows.data_ptr<float>(), hd.mode == Mode::kFilm, hd.scale, D * M);
+      linear_grads(hd.lin.w, hd.lin.b, hd.g_rows, zl);
+      if (k == 0)
+        at::mm_out(shaped(gz, D, zl.size(1)), hd.g_rows, hd.lin.w);
+      else
+        gz.addmm_(hd.g_rows, hd.lin.w);
+    }
+    k::tanh_backward(gz.data_ptr<float>(), zl.data_ptr<float>(), gz.numel());
+    linear_grads(t1.w, t1.b, gz, y0);
+    at::mm_out(shaped(gy, D, y0.size(1)), gz, t1.w);
+    k::tanh_backward(gy.data_ptr<float>(), y0.data_ptr<float>(), gy.numel());
+    linear_grads(t0.w, t0.b, gy, rows);
+  }
+};
+
+}  // namespace
+
+std::string fused_unsupported_reason(const ActorCriticImpl& model) {
+  if (model.config().spectral_norm) return "spectral normalisation is not fused";
+  return "";
+}
+
+struct FusedActorCritic::Impl {
+  Dims dims;
+  bool hyper = false, hyper_critic = false;
+  Net actor, critic;
+  Hyper hn;
+  torch::Tensor log_std;
+  torch::Tensor input, input_buf;  // [obs, λ] for the networks that take it (input_buf's or obs)
+  torch::Tensor value;             // [B] view of critic.out
+  torch::Tensor g_mod_a, g_mod_c, g_value2;
+};
+
+FusedActorCritic::FusedActorCritic(ActorCriticImpl& model) : impl_(std::make_unique<Impl>()) {
+  const std::string why = fused_unsupported_reason(model);
+  if (!why.empty()) throw Error("fused update: " + why);
+  Impl& s = *impl_;
+  const ModelConfig& cfg = model.config();
+  s.dims = model.dims();
+  s.hyper = cfg.kind != "mlp";
+  s.hyper_critic = s.hyper && cfg.hyper_critic;
+  std::map<std::string, torch::Tensor> p;
+  for (auto& kv : model.named_parameters()) p[kv.key()] = kv.value();
+  auto get = [&](const std::string& name) {
+    const auto it = p.find(name);
+    if (it == p.end()) throw Error("fused update: the model has no parameter '" + name + "'");
+    return it->second;
+  };
+  auto bind = [&](Net& n, const std::string& prefix, Mode mode) {
+    n.mode = mode;
+    n.rank = mode == Mode::kLora ? cfg.lora_rank : 0;
+    int64_t off = 0;
+    for (size_t l = 0; l < cfg.hidden.size(); ++l) {
+      const std::string i = std::to_string(l);
+      n.width.push_back(cfg.hidden[l]);
+      n.offset.push_back(off);
+      off += mode == Mode::kFilm ? 2 * cfg.hidden[l] : mode == Mode::kLora ? n.rank : 0;
+      n.layers.push_back({get(prefix + ".l" + i + ".weight"), get(prefix + ".l" + i + ".bias")});
+      if (mode == Mode::kLora) {
+        n.u.push_back(get(prefix + ".lora_u" + i));
+        n.v.push_back(get(prefix + ".lora_v" + i));
+      }
+    }
+    n.mod_dim = off;
+    n.layers.push_back({get(prefix + ".out.weight"), get(prefix + ".out.bias")});
+    n.z.resize(n.hidden());
+    n.h.resize(n.hidden());
+    n.q.resize(n.hidden());
+    n.m.resize(n.hidden());
+  };
+  const Mode cond = cfg.kind == "film"   ? Mode::kFilm
+                    : cfg.kind == "lora" ? Mode::kLora
+                                         : Mode::kPlain;
+  bind(s.actor, "actor", cond);
+  bind(s.critic, "critic", s.hyper_critic ? cond : Mode::kPlain);
+  s.log_std = get("log_std");
+  if (s.hyper) {
+    s.hn.t0 = {get("trunk.l0.weight"), get("trunk.l0.bias")};
+    s.hn.t1 = {get("trunk.l1.weight"), get("trunk.l1.bias")};
+    s.hn.dedup_enabled = cfg.dedup_lambda;
+    s.hn.dedup_min_batch = cfg.dedup_min_batch;
+    auto head = [&](const std::string& name, const Net& n) {
+      Hyper::Head h;
+      h.lin = {get(name + ".weight"), get(name + ".bias")};
+      h.mode = n.mode;
+      h.scale = n.mode == Mode::kFilm ? 0.1f : static_cast<float>(n.rank);
+      if (n.mode == Mode::kFilm)
+        for (int64_t w : n.width) {
+          h.offset.insert(h.offset.end(), w, 1.0f);
+          h.offset.insert(h.offset.end(), w, 0.0f);
+        }
+      return h;
+    };
+    s.hn.heads.push_back(head("actor_head", s.actor));
+    if (s.hyper_critic) s.hn.heads.push_back(head("critic_head", s.critic));
+  }
+}
+
+FusedActorCritic::~FusedActorCritic() = default;
+
+void FusedActorCritic::forward(const torch::Tensor& obs, const torch::Tensor& lam) {
+  torch::NoGradGuard ng;
+  Impl& s = *impl_;
+  TORCH_CHECK(obs.dim() == 2 && obs.size(1) == s.dims.obs && obs.is_contiguous() &&
+                  obs.scalar_type() == torch::kFloat32,
+              "fused forward: obs must be contiguous float [B, ", s.dims.obs, "]");
+  if (s.dims.lam > 0)
+    TORCH_CHECK(lam.defined() && lam.dim() == 2 && lam.size(0) == obs.size(0) &&
+                    lam.size(1) == s.dims.lam && lam.is_contiguous() &&
+                    lam.scalar_type() == torch::kFloat32,
+                "fused forward: lam must be contiguous float [B, ", s.dims.lam, "]");
+  const bool joined_actor = !s.hyper, joined_critic = !s.hyper_critic;
+  if ((joined_actor || joined_critic) && s.dims.lam > 0)
+    s.input = at::cat_out(shaped(s.input_buf, obs.size(0), s.dims.obs + s.dims.lam), {obs, lam}, 1);
+  else
+    s.input = obs;
+  if (s.hyper) s.hn.forward(lam);
+  const torch::Tensor none;
+  s.actor.forward(joined_actor ? s.input : obs, s.hyper ? s.hn.heads[0].mod : none);
+  s.critic.forward(joined_critic ? s.input : obs, s.hyper_critic ? s.hn.heads[1].mod : none);
+  s.value = s.critic.out.view({-1});
+}
+
+const torch::Tensor& FusedActorCritic::mean() const { return impl_->actor.out; }
+const torch::Tensor& FusedActorCritic::value() const { return impl_->value; }
+
+void FusedActorCritic::backward(const torch::Tensor& g_mean, const torch::Tensor& g_value,
+                                const torch::Tensor& g_log_std) {
+  torch::NoGradGuard ng;
+  Impl& s = *impl_;
+  const int64_t B = s.actor.x.size(0);
+  TORCH_CHECK(g_mean.sizes() == s.actor.out.sizes() && g_value.numel() == B &&
+                  g_log_std.numel() == s.dims.act,
+              "fused backward: gradient shapes differ from the last forward's outputs");
+  const torch::Tensor gv = g_value.reshape({B, 1});
+  torch::Tensor* ga = nullptr;
+  torch::Tensor* gc = nullptr;
+  if (s.hyper) ga = &shaped(s.g_mod_a, B, s.actor.mod_dim);
+  if (s.hyper_critic) gc = &shaped(s.g_mod_c, B, s.critic.mod_dim);
+  s.actor.backward(g_mean, s.hyper ? s.hn.heads[0].mod : torch::Tensor(), ga);
+  s.critic.backward(gv, s.hyper_critic ? s.hn.heads[1].mod : torch::Tensor(), gc);
+  if (s.hyper) {
+    std::vector<torch::Tensor*> g = {ga};
+    if (gc) g.push_back(gc);
+    s.hn.backward(g);
+  }
+  grad_of(s.log_std).copy_(g_log_std.reshape({s.dims.act}));
+}
+
+}  // namespace hyperrl::nn
