@@ -4,7 +4,7 @@ through the Python module, and prints its Table I rows (docs/python.md).
 
     PYTHONPATH=build/python /usr/bin/python3 examples/python/eval_torchscript.py \
         --model models/film_hc.pt --protocol static --episodes 1000
-    ./build/src/cli/hyperrl eval models/film_hc.pt --protocol static --episodes 1000 --out eval/film_hc_static
+    ./build/src/cli/hyperrl eval models/film_hc.pt --module-forward --protocol static --episodes 1000 --out eval/film_hc_static
     PYTHONPATH=build/python /usr/bin/python3 examples/python/eval_torchscript.py \
         --model models/film_hc.pt --protocol static --episodes 1000 --compare eval/film_hc_static/table1.csv
 

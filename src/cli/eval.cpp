@@ -40,6 +40,7 @@ void add_eval_command(CLI::App& app) {
     int rows = 1000;
     int threads = 2;
     bool traces = true;
+    bool module_forward = false;
     std::string lambda = "observed";
     bool sensitivity = false;
   };
@@ -72,6 +73,9 @@ void add_eval_command(CLI::App& app) {
                   "while the failure acts; `hyperrl report --eval-nominal-lambda` compares)")
       ->capture_default_str()
       ->check(CLI::IsMember({"observed", "nominal"}));
+  sub->add_flag("--module-forward", o->module_forward,
+                "fly an exported .pt through its TorchScript forward (default: the hand-written "
+                "forward of its weights, as its weights file; other modules always use theirs)");
   sub->add_flag("--lambda-sensitivity", o->sensitivity,
                 "also measure the mean ‖∂a/∂λ‖ on the states flown (sensitivity.csv; 13x slower)");
   on_run(sub, [o] {
@@ -88,7 +92,7 @@ void add_eval_command(CLI::App& app) {
 
     std::vector<std::unique_ptr<eval::Policy>> policies;
     for (const auto& p : o->policies) {
-      auto pol = eval::load_policy(p);
+      auto pol = eval::load_policy(p, o->module_forward);
       if (o->lambda == "nominal") pol = eval::with_nominal_lambda(std::move(pol));
       policies.push_back(std::move(pol));
     }

@@ -10,5 +10,5 @@ add_library(hyperrl_eval STATIC
   protocol.cpp   # torch: policies (weights, TorchScript) flying fixed episode sets, traces
   report.cpp     # torch: Tables II-IV and Lipschitz bounds from run directories
 )
-target_link_libraries(hyperrl_eval PUBLIC hyperrl_metrics hyperrl_env hyperrl_nn hyperrl_core)
+target_link_libraries(hyperrl_eval PUBLIC hyperrl_metrics hyperrl_env hyperrl_nn hyperrl_export hyperrl_core)
 hyperrl_torch_pch(hyperrl_eval)

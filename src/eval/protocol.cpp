@@ -15,6 +15,7 @@
 #include "hyperrl/env/episode_runner.h"
 #include "hyperrl/env/flight_env.h"
 #include "hyperrl/env/trace.h"
+#include "hyperrl/export/torchscript.h"
 #include "hyperrl/nn/actor_critic.h"
 #include "hyperrl/nn/fast_actor.h"
 #include "hyperrl/nn/torchscript_file.h"
@@ -65,6 +66,33 @@ class TorchScriptPolicy final : public Policy {
   torch::jit::Module module_;
 };
 
+// Whether the snapshot's fast forward gives `policy`'s actions (within 1e-5) on a fixed batch of
+// observations in [-1, 1] and failure vectors of every sign, one row of λ = 0.
+bool same_actions(Policy& policy, const nn::ActorSnapshot& snap) {
+  constexpr int kRows = 32;
+  std::vector<float> obs(kRows * env::kObsDim), lam(kRows * env::kLamDim);
+  uint32_t x = 12345u;
+  const auto next = [&] {  // xorshift, [-1, 1)
+    x ^= x << 13;
+    x ^= x >> 17;
+    x ^= x << 5;
+    return static_cast<float>(x) / 2147483648.0f - 1.0f;
+  };
+  for (float& v : obs) v = next();
+  for (int i = 0; i < kRows * env::kLamDim; ++i) lam[i] = i < env::kLamDim ? 0.0f : next();
+  std::vector<float> a(kRows * env::kActDim), b(kRows * env::kActDim);
+  try {
+    policy.act(obs.data(), lam.data(), kRows, a.data());
+  } catch (const std::exception&) {
+    return false;
+  }
+  nn::FastActor fast(snap);
+  fast.forward(obs.data(), lam.data(), kRows, b.data());
+  for (std::size_t i = 0; i < a.size(); ++i)
+    if (!(std::abs(a[i] - b[i]) <= 1e-5f)) return false;
+  return true;
+}
+
 class TrimPolicy final : public Policy {
  public:
   void act(const float*, const float*, int n, float* actions) override {
@@ -90,7 +118,7 @@ std::string policy_label(const std::string& path) {
   return stem;
 }
 
-std::unique_ptr<Policy> load_policy(const std::string& path) {
+std::unique_ptr<Policy> load_policy(const std::string& path, bool module_forward) {
   if (!fs::exists(path)) throw CheckpointError("policy '" + path + "' does not exist");
   std::unique_ptr<Policy> policy;
   if (!fs::is_directory(path) && is_torchscript(path)) {
@@ -99,6 +127,7 @@ std::unique_ptr<Policy> load_policy(const std::string& path) {
       throw CheckpointError("'" + path +
                             "' is a torch archive without forward(obs, lam), not an exported "
                             "policy (a checkpoint? give its run directory or policy.pt)");
+    const torch::jit::Module m_probe = m;  // shares the module's weights
     policy = std::make_unique<TorchScriptPolicy>(std::move(m));
     // one probe row: a policy of another task fails here with a clear message, not mid-episode
     std::vector<float> obs(env::kObsDim, 0.0f), lam(env::kLamDim, 0.0f), act(env::kActDim);
@@ -119,6 +148,14 @@ std::unique_ptr<Policy> load_policy(const std::string& path) {
                             std::to_string(env::kObsDim) + "], lam[1," +
                             std::to_string(env::kLamDim) + "]) fails: " + why);
     }
+    // A module hyperrl exported flies through the hand-written forward of its own weights (the
+    // evaluation then equals the run's, and is faster), once it gives the module's actions on a
+    // probe batch; any other module keeps its TorchScript forward.
+    nn::ActorSnapshot snap;
+    if (!module_forward && exporter::snapshot_of_torchscript(m_probe, &snap) &&
+        snap.dims.obs == env::kObsDim && snap.dims.lam == env::kLamDim &&
+        snap.dims.act == env::kActDim && same_actions(*policy, snap))
+      policy = std::make_unique<SnapshotPolicy>(snap);
   } else {
     const std::string weights = nn::find_policy_weights(path);
     nn::LoadedPolicy lp = nn::load_policy(weights);

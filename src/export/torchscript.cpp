@@ -219,6 +219,62 @@ torch::jit::Module build_torchscript(const nn::ActorSnapshot& a, const ExportMet
   return m;
 }
 
+bool snapshot_of_torchscript(const torch::jit::Module& m, nn::ActorSnapshot* out) {
+  try {
+    if (!m.hasattr("format") || m.attr("format").toStringRef() != kFormat) return false;
+    nn::ActorSnapshot a;
+    a.kind = m.attr("kind").toStringRef();
+    a.architecture = m.attr("architecture").toStringRef();
+    a.dims = nn::Dims{static_cast<int>(m.attr("obs_dim").toInt()),
+                      static_cast<int>(m.attr("lam_dim").toInt()),
+                      static_cast<int>(m.attr("act_dim").toInt())};
+    a.rank = static_cast<int>(m.attr("lora_rank").toInt());
+    const auto hidden = m.attr("hidden").toIntList();
+    const auto tensor = [&](const std::string& name) {
+      return m.attr(name).toTensor().to(torch::kFloat32).contiguous();
+    };
+    // The shapes the equations need, from the module's own tensors; actor_tensors (the export's
+    // names and shapes) is then the check that this is the layout build_torchscript writes.
+    const auto matrix = [&](const std::string& name) {
+      const torch::Tensor t = tensor(name);
+      nn::Matrix x;
+      x.rows = static_cast<int>(t.size(0));
+      x.cols = static_cast<int>(t.dim() > 1 ? t.size(1) : 1);
+      x.data.assign(t.data_ptr<float>(), t.data_ptr<float>() + t.numel());
+      return x;
+    };
+    const auto dense = [&](const std::string& p) {
+      nn::Dense d;
+      d.w = matrix(p + "_w");
+      d.b = matrix(p + "_b").data;
+      return d;
+    };
+    for (size_t l = 0; l < hidden.size(); ++l) {
+      const std::string n = "l" + std::to_string(l);
+      a.main.push_back(dense(n));
+      if (a.kind == "lora") {
+        a.lora_u.push_back(matrix(n + "_u"));
+        a.lora_v.push_back(matrix(n + "_v"));
+      }
+    }
+    a.main.push_back(dense("out"));
+    if (a.kind != "mlp") {
+      a.trunk = {dense("t0"), dense("t1")};
+      a.head = dense("head");
+    }
+    const torch::Tensor ls = tensor("log_std");
+    a.log_std.assign(ls.data_ptr<float>(), ls.data_ptr<float>() + ls.numel());
+    for (const NamedMatrix& t : actor_tensors(a)) {
+      const torch::Tensor x = tensor(t.name);
+      if (x.sizes().vec() != t.shape) return false;
+    }
+    *out = std::move(a);
+    return true;
+  } catch (const c10::Error&) {
+    return false;  // an attribute missing or of another type: not our module
+  }
+}
+
 ExportPaths export_snapshot(const nn::ActorSnapshot& a, const ExportMetadata& meta,
                             const std::string& out_path) {
   ExportPaths p;

@@ -332,6 +332,7 @@ PpoLearner::PpoLearner(std::shared_ptr<nn::ActorCriticImpl> model, const PpoConf
 }
 
 bool PpoLearner::fused() const { return impl_->fused != nullptr; }
+nn::FusedActorCritic* PpoLearner::fused_pass() const { return impl_->fused.get(); }
 
 PpoLearner::~PpoLearner() = default;
 

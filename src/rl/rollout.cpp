@@ -5,6 +5,7 @@
 #include <cstring>
 #include <limits>
 
+#include "hyperrl/nn/fused.h"
 #include "hyperrl/rl/gae.h"
 
 namespace hyperrl::rl {
@@ -165,7 +166,8 @@ CollectTimes collect_rollout(env::VecEnv& env, nn::ActorCriticImpl& model, Actor
   return times;
 }
 
-double evaluate_rollout(nn::ActorCriticImpl& model, double gamma, RolloutBuffer& buf) {
+double evaluate_rollout(nn::ActorCriticImpl& model, double gamma, RolloutBuffer& buf,
+                        nn::FusedActorCritic* fused) {
   const auto t0 = Clock::now();
   torch::NoGradGuard ng;
   const int64_t T = buf.T, N = buf.N, od = buf.od, ld = buf.ld, ad = buf.ad, S = T * N;
@@ -174,9 +176,16 @@ double evaluate_rollout(nn::ActorCriticImpl& model, double gamma, RolloutBuffer&
   const torch::Tensor a = buf.actions.reshape({S, ad});
   for (int64_t c0 = 0; c0 < S; c0 += kEvalChunk) {
     const int64_t len = std::min(kEvalChunk, S - c0);
-    const nn::Evaluation ev =
-        model.evaluate(o.narrow(0, c0, len), ld > 0 ? l.narrow(0, c0, len) : torch::Tensor(),
-                       a.narrow(0, c0, len));
+    const torch::Tensor oc = o.narrow(0, c0, len), ac = a.narrow(0, c0, len);
+    const torch::Tensor lc = ld > 0 ? l.narrow(0, c0, len) : torch::Tensor();
+    if (fused) {
+      fused->forward(oc, lc);
+      buf.log_prob.narrow(0, c0, len)
+          .copy_(nn::gaussian_log_prob(fused->mean(), model.log_std, ac));
+      buf.values.narrow(0, c0, len).copy_(fused->value());
+      continue;
+    }
+    const nn::Evaluation ev = model.evaluate(oc, lc, ac);
     buf.log_prob.narrow(0, c0, len).copy_(ev.log_prob.reshape({len}));
     buf.values.narrow(0, c0, len).copy_(ev.value.reshape({len}));
   }

@@ -264,7 +264,8 @@ IterationLog Trainer::iterate() {
   st.num_timesteps += b.T * m.share.total;
   if (ppo.reward_scale != 1.0) b.rewards.mul_(static_cast<float>(ppo.reward_scale));
   log.rollout_s = ct.env_s;
-  log.inference_s = ct.inference_s + evaluate_rollout(*m.model, ppo.gamma, b);
+  log.inference_s =
+      ct.inference_s + evaluate_rollout(*m.model, ppo.gamma, b, m.learner->fused_pass());
   // 2. GAE on the rollout (float32, SB3's order).
   auto t0 = Clock::now();
   const int64_t S = b.T * b.N;

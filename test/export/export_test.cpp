@@ -108,6 +108,28 @@ TEST_CASE("exported TorchScript equals the C++ policy for every architecture", "
       CHECK(got.sizes() == want.sizes());
       CHECK((got - want).abs().max().item<double>() <= 1e-6);
     }
+    // The loaded module's weights read back are the snapshot it was built from, exactly.
+    nn::ActorSnapshot back;
+    REQUIRE(exporter::snapshot_of_torchscript(loaded, &back));
+    const nn::ActorSnapshot orig = model->actor_snapshot();
+    CHECK(back.architecture == orig.architecture);
+    CHECK(back.rank == orig.rank);
+    REQUIRE(back.main.size() == orig.main.size());
+    for (size_t l = 0; l < orig.main.size(); ++l) {
+      CHECK(back.main[l].w.data == orig.main[l].w.data);
+      CHECK(back.main[l].b == orig.main[l].b);
+    }
+    REQUIRE(back.trunk.size() == orig.trunk.size());
+    for (size_t l = 0; l < orig.trunk.size(); ++l)
+      CHECK(back.trunk[l].w.data == orig.trunk[l].w.data);
+    CHECK(back.head.w.data == orig.head.w.data);
+    CHECK(back.head.b == orig.head.b);
+    REQUIRE(back.lora_u.size() == orig.lora_u.size());
+    for (size_t l = 0; l < orig.lora_u.size(); ++l) {
+      CHECK(back.lora_u[l].data == orig.lora_u[l].data);
+      CHECK(back.lora_v[l].data == orig.lora_v[l].data);
+    }
+    CHECK(back.log_std == orig.log_std);
     CHECK(loaded.attr("architecture").toStringRef() == arch);
     CHECK(loaded.attr("obs_names").toListRef().size() == static_cast<std::size_t>(env::kObsDim));
     CHECK(loaded.attr("obs_names").toListRef()[env::kObsVa].toStringRef() == "err_va");
@@ -124,6 +146,18 @@ TEST_CASE("exported TorchScript equals the C++ policy for every architecture", "
             .abs()
             .max()
             .item<double>() <= 1e-6);
+  // A module that build_torchscript did not make is not read as one.
+  {
+    torch::jit::Module other("Other");
+    other.register_parameter("l0_w", torch::zeros({2, 2}), false);
+    other.define("def forward(self, obs, lam):\n    return obs\n");
+    nn::ActorSnapshot s;
+    CHECK_FALSE(exporter::snapshot_of_torchscript(other, &s));
+    torch::jit::Module renamed = m.clone();
+    renamed.setattr("format", std::string("another-format"));
+    CHECK_FALSE(exporter::snapshot_of_torchscript(renamed, &s));
+    CHECK(exporter::snapshot_of_torchscript(m, &s));
+  }
   // Metadata of the wrong size is refused.
   exporter::ExportMetadata bad = exporter::default_metadata(kFlight);
   bad.obs_scales.pop_back();

@@ -12,7 +12,7 @@ BIN=$3
 cd "$4"
 T=$(mktemp -d)
 trap 'rm -rf "$T"' EXIT
-"$BIN" eval models/film_hc.pt --protocol static --episodes 200 --rows 200 --no-traces --out "$T/ev" > "$T/eval.log"
+"$BIN" eval models/film_hc.pt --module-forward --protocol static --episodes 200 --rows 200 --no-traces --out "$T/ev" > "$T/eval.log"
 "$PY" examples/python/eval_torchscript.py --model models/film_hc.pt --protocol static \
   --episodes 200 --rows 200 --compare "$T/ev/table1.csv"
 "$PY" examples/python/ppo_cleanrl_style.py --total-timesteps 200000 --check | tail -4

@@ -29,8 +29,11 @@ class Policy {
 };
 
 /// Loads a policy from a run directory, a weights file (nn::save_weights) or an exported
-/// TorchScript file (.pt). Throws hyperrl::CheckpointError when nothing loadable is found.
-std::unique_ptr<Policy> load_policy(const std::string& path);
+/// TorchScript file (.pt). A .pt that hyperrl exported flies through the hand-written forward of
+/// its weights (the run's own path: the same episodes as its weights file), unless
+/// `module_forward`; any other module through its TorchScript forward. Throws
+/// hyperrl::CheckpointError when nothing loadable is found.
+std::unique_ptr<Policy> load_policy(const std::string& path, bool module_forward = false);
 /// The label a policy file or run directory gets in every table: the directory name, or the file
 /// name without `.pt`, `.weights` or `.weights.bin`.
 std::string policy_label(const std::string& path);

@@ -39,6 +39,12 @@ ExportMetadata default_metadata(const nn::Dims& dims);
 /// Throws hyperrl::Error when the metadata sizes do not match the dims.
 torch::jit::Module build_torchscript(const nn::ActorSnapshot& actor, const ExportMetadata& meta);
 
+/// The actor snapshot of a module build_torchscript made (or a file of one, loaded): its weights
+/// and attributes read back, or false when the module is not one (another format, a parameter
+/// missing or of another shape). The snapshot's forward is the module's (the same equations;
+/// dedup_min_batch is not read back, it changes no result).
+bool snapshot_of_torchscript(const torch::jit::Module& module, nn::ActorSnapshot* out);
+
 /// The TorchScript source of forward() for a snapshot (for the JSON description and debugging).
 std::string torchscript_source(const nn::ActorSnapshot& actor);
 

@@ -17,6 +17,10 @@
 #include "hyperrl/rl/ppo_config.h"
 #include "hyperrl/rl/world.h"
 
+namespace hyperrl::nn {
+class FusedActorCritic;
+}
+
 namespace hyperrl::rl {
 
 /// Flattened rollout samples, one row per (step, env): S = n_steps * n_envs.
@@ -122,6 +126,8 @@ class PpoLearner {
 
   /// Whether the minibatch steps run the fused pass (nn/fused.h) instead of autograd.
   bool fused() const;
+  /// That pass (null with autograd), for the rollout's batched evaluation.
+  nn::FusedActorCritic* fused_pass() const;
 
   /// Sets the learning rate of every parameter group.
   void set_learning_rate(double lr);

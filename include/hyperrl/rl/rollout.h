@@ -18,6 +18,10 @@
 #include "hyperrl/rl/ppo.h"
 #include "hyperrl/rl/run_dir.h"
 
+namespace hyperrl::nn {
+class FusedActorCritic;
+}
+
 namespace hyperrl::rl {
 
 /// One rollout of T steps × N rows of an env's dims. obs/lam hold T + 1 steps: row t is the input
@@ -86,8 +90,11 @@ CollectTimes collect_rollout(env::VecEnv& env, nn::ActorCriticImpl& model, Actor
                              bool fast, std::vector<Rng>& row_rng, RolloutBuffer& buf,
                              std::vector<EndedEpisode>& ended);
 
-/// The batched torch pass over the rollout: old log-probs and values, the last values, and the
-/// time-limit bootstrap folded into the rewards (SB3: r += γ V(final_obs), float32). Returns s.
-double evaluate_rollout(nn::ActorCriticImpl& model, double gamma, RolloutBuffer& buf);
+/// The batched pass over the rollout: old log-probs and values, the last values, and the
+/// time-limit bootstrap folded into the rewards (SB3: r += γ V(final_obs), float32). The old
+/// log-probs and values come from `fused` when given (the forward the fused update runs, so the
+/// first minibatch's ratio is 1 up to float rounding), else from the torch modules. Returns s.
+double evaluate_rollout(nn::ActorCriticImpl& model, double gamma, RolloutBuffer& buf,
+                        nn::FusedActorCritic* fused = nullptr);
 
 }  // namespace hyperrl::rl
