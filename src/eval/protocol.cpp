@@ -12,6 +12,7 @@
 
 #include "hyperrl/core/error.h"
 #include "hyperrl/core/fs.h"
+#include "hyperrl/core/rng.h"
 #include "hyperrl/env/episode_runner.h"
 #include "hyperrl/env/flight_env.h"
 #include "hyperrl/env/trace.h"
@@ -71,15 +72,10 @@ class TorchScriptPolicy final : public Policy {
 bool same_actions(Policy& policy, const nn::ActorSnapshot& snap) {
   constexpr int kRows = 32;
   std::vector<float> obs(kRows * env::kObsDim), lam(kRows * env::kLamDim);
-  uint32_t x = 12345u;
-  const auto next = [&] {  // xorshift, [-1, 1)
-    x ^= x << 13;
-    x ^= x >> 17;
-    x ^= x << 5;
-    return static_cast<float>(x) / 2147483648.0f - 1.0f;
-  };
-  for (float& v : obs) v = next();
-  for (int i = 0; i < kRows * env::kLamDim; ++i) lam[i] = i < env::kLamDim ? 0.0f : next();
+  Rng rng(12345, 0);
+  for (float& v : obs) v = static_cast<float>(rng.uniform(-1.0, 1.0));
+  for (int i = env::kLamDim; i < kRows * env::kLamDim; ++i)
+    lam[i] = static_cast<float>(rng.uniform(-1.0, 1.0));
   std::vector<float> a(kRows * env::kActDim), b(kRows * env::kActDim);
   try {
     policy.act(obs.data(), lam.data(), kRows, a.data());

@@ -122,7 +122,7 @@ LossSums fused_loss(const torch::Tensor& mean, const torch::Tensor& value,
   const float* ret = mb.returns.data_ptr<float>();
   float* gm = g_mean.data_ptr<float>();
   float* gv = g_value.data_ptr<float>();
-  std::vector<float> inv_sigma(static_cast<size_t>(A));
+  std::vector<float> inv_sigma(static_cast<size_t>(A)), z(static_cast<size_t>(A));
   std::vector<double> g_ls(static_cast<size_t>(A), 0.0);
   double entropy = 0;  // Σ_j (½ + ½ log 2π + log σ_j), the same for every sample
   for (int64_t j = 0; j < A; ++j) {
@@ -139,8 +139,8 @@ LossSums fused_loss(const torch::Tensor& mean, const torch::Tensor& value,
     const float* m = mu + i * A;
     float lp = 0;
     for (int64_t j = 0; j < A; ++j) {
-      const float z = (a[j] - m[j]) * inv_sigma[j];
-      lp += -0.5f * (z * z) - ls[j] - kHalfLog2Pi;
+      z[j] = (a[j] - m[j]) * inv_sigma[j];
+      lp += -0.5f * (z[j] * z[j]) - ls[j] - kHalfLog2Pi;
     }
     const float log_ratio = lp - olp[i];
     const float ratio = std::exp(log_ratio);
@@ -151,9 +151,8 @@ LossSums fused_loss(const torch::Tensor& mean, const torch::Tensor& value,
     s.clipped += std::abs(ratio - 1.0f) > eps ? 1.0 : 0.0;
     const float g_lp = l1 <= l2 ? static_cast<float>(pg_scale * l1) : 0.0f;
     for (int64_t j = 0; j < A; ++j) {
-      const float z = (a[j] - m[j]) * inv_sigma[j];
-      gm[i * A + j] = g_lp * z * inv_sigma[j];
-      g_ls[j] += static_cast<double>(g_lp) * (z * z - 1.0f);
+      gm[i * A + j] = g_lp * z[j] * inv_sigma[j];
+      g_ls[j] += static_cast<double>(g_lp) * (z[j] * z[j] - 1.0f);
     }
     float vp = v[i];
     bool passes = true;
@@ -344,12 +343,6 @@ void PpoLearner::set_learning_rate(double lr) {
 
 bool PpoLearner::minibatch_step(const RolloutTensors& mb, LossTerms* terms) {
   const PpoConfig& c = impl_->cfg;
-  LossOptions opt;
-  opt.clip_range = c.clip_range;
-  opt.clip_range_vf = c.clip_range_vf;
-  opt.ent_coef = c.ent_coef;
-  opt.vf_coef = c.vf_coef;
-  opt.normalize_advantage = c.normalize_advantage;
   if (impl_->fused) {
     nn::FusedActorCritic& f = *impl_->fused;
     f.forward(mb.obs, mb.lam);
@@ -371,6 +364,12 @@ bool PpoLearner::minibatch_step(const RolloutTensors& mb, LossTerms* terms) {
     impl_->clip_and_step(c.max_grad_norm);
     return true;
   }
+  LossOptions opt;
+  opt.clip_range = c.clip_range;
+  opt.clip_range_vf = c.clip_range_vf;
+  opt.ent_coef = c.ent_coef;
+  opt.vf_coef = c.vf_coef;
+  opt.normalize_advantage = c.normalize_advantage;
   const nn::Evaluation ev = impl_->model->evaluate(mb.obs, mb.lam, mb.actions);
   *terms = ppo_loss(ev, mb, opt);
   // Target-KL stop: checked on this minibatch before its step (SB3 ≥ 1.0).

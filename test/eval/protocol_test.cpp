@@ -233,3 +233,27 @@ TEST_CASE("eval: the λ sensitivity of a linear policy is its matrix", "[eval]")
   CHECK(zero.mean_norm() == 0.0);
   CHECK_THROWS(eval::LambdaSensitivity(lin, 0.0f));
 }
+
+TEST_CASE(
+    "eval: an exported .pt flies the hand-written forward of its weights as its weights file does",
+    "[eval]") {
+  const std::string models = std::string(HYPERRL_SOURCE_DIR) + "/models/";
+  for (const std::string v : {"film_hc", "lora64", "mlp"}) {
+    INFO(v);
+    const auto pt = eval::load_policy(models + v + ".pt");
+    const auto weights = eval::load_policy(models + v + ".weights");
+    const auto module = eval::load_policy(models + v + ".pt", true);  // the TorchScript forward
+    constexpr int n = 50;
+    std::vector<float> obs(n * env::kObsDim), lam(n * env::kLamDim);
+    for (int i = 0; i < n * env::kObsDim; ++i) obs[i] = std::sin(0.37f * i);
+    for (int i = 0; i < n * env::kLamDim; ++i) lam[i] = std::cos(0.91f * i);
+    std::vector<float> a(n * env::kActDim), b(a.size()), c(a.size());
+    pt->act(obs.data(), lam.data(), n, a.data());
+    weights->act(obs.data(), lam.data(), n, b.data());
+    module->act(obs.data(), lam.data(), n, c.data());
+    CHECK(a == b);  // bit for bit: the same forward of the same weights
+    double worst = 0;
+    for (size_t i = 0; i < a.size(); ++i) worst = std::max(worst, std::abs(double(a[i]) - c[i]));
+    CHECK(worst <= 1e-5);  // and the module's own forward agrees with it to float rounding
+  }
+}

@@ -54,19 +54,20 @@ struct SampleKernel {
   }
 };
 
-// The trim references of row i: trim a, or a + w (b − a) during a roll-in (0 <= w < 1).
-void set_trim(FlightData& d, std::size_t i, const sim::TrimResult& a,
-              const sim::TrimResult* b = nullptr, double w = 0.0) {
-  const auto mix = [&](double x, double y) { return b ? x + w * (y - x) : x; };
-  d.ref_phi[i] = mix(a.phi, b ? b->phi : 0.0);
-  d.ref_theta[i] = mix(a.theta, b ? b->theta : 0.0);
+// The trim references of row i: a + w (b − a), the previous segment's trim a moved a fraction w of
+// the way to this one's b during a roll-in; set_trim(d, i, t) writes trim t itself (x + 0 = x).
+void set_trim(FlightData& d, std::size_t i, const sim::TrimResult& a, const sim::TrimResult& b,
+              double w) {
+  const auto mix = [&](double x, double y) { return x + w * (y - x); };
+  d.ref_phi[i] = mix(a.phi, b.phi);
+  d.ref_theta[i] = mix(a.theta, b.theta);
   const int rates[3] = {sim::kP, sim::kQ, sim::kR};
-  for (int j = 0; j < 3; ++j) d.ref_omega[j][i] = mix(a.x[rates[j]], b ? b->x[rates[j]] : 0.0);
-  for (int j = 0; j < 4; ++j) d.ref_cmd[j][i] = mix(a.cmd[j], b ? b->cmd[j] : 0.0);
-  for (int j = 0; j < 3; ++j)
-    d.ref_f[j][i] = mix(a.specific_force[j], b ? b->specific_force[j] : 0.0);
-  d.ref_chi_psi[i] = mix(a.chi_minus_psi, b ? b->chi_minus_psi : 0.0);
+  for (int j = 0; j < 3; ++j) d.ref_omega[j][i] = mix(a.x[rates[j]], b.x[rates[j]]);
+  for (int j = 0; j < 4; ++j) d.ref_cmd[j][i] = mix(a.cmd[j], b.cmd[j]);
+  for (int j = 0; j < 3; ++j) d.ref_f[j][i] = mix(a.specific_force[j], b.specific_force[j]);
+  d.ref_chi_psi[i] = mix(a.chi_minus_psi, b.chi_minus_psi);
 }
+void set_trim(FlightData& d, std::size_t i, const sim::TrimResult& t) { set_trim(d, i, t, t, 0.0); }
 
 }  // namespace
 
@@ -125,7 +126,7 @@ void advance_reference(const FlightModel& m, FlightData& d, const sim::BatchSim&
     const Segment* seg = d.paths[i].seg;
     const sim::TrimResult& now = (*m.prims)[seg[s].prim].trim;
     if (into < c.roll_in)
-      set_trim(d, i, (*m.prims)[seg[s - 1].prim].trim, &now, into / c.roll_in);
+      set_trim(d, i, (*m.prims)[seg[s - 1].prim].trim, now, into / c.roll_in);
     else
       set_trim(d, i, now);
   }
