@@ -15,8 +15,8 @@ namespace hyperrl::env::vm {
 constexpr double kPi = 3.141592653589793;
 constexpr double kTwoPi = 6.283185307179586;
 
-HYPERRL_ENV_INLINE double sin(double x) { return hyperrl_vsin(x); }
-HYPERRL_ENV_INLINE double cos(double x) { return hyperrl_vcos(x); }
+/// sin x and cos x from one reduction (core/vmath.h; within 1–2 ulp of glibc's pair)
+HYPERRL_ENV_INLINE void sincos(double x, double& s, double& c) { vmath::sincos(x, s, c); }
 HYPERRL_ENV_INLINE double exp(double x) { return hyperrl_vexp(x); }
 HYPERRL_ENV_INLINE double log(double x) { return hyperrl_vlog(x); }
 HYPERRL_ENV_INLINE double atan2(double y, double x) { return hyperrl_vatan2(y, x); }
@@ -50,8 +50,10 @@ HYPERRL_ENV_INLINE void normal_pair(RngWords& w, double& n1, double& n2) {
   const double u2 = rng_uniform(w);
   const double r = sqrt(-2.0 * log(u1));
   const double a = kTwoPi * u2;
-  n1 = r * cos(a);
-  n2 = r * sin(a);
+  double s, c;
+  sincos(a, s, c);
+  n1 = r * c;
+  n2 = r * s;
 }
 
 }  // namespace hyperrl::env::vm

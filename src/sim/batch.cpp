@@ -1,8 +1,9 @@
 // Batched SoA stepping of docs/model.md §1 (equations of motion) and §3 (control delay),
 // vectorised: blocks of kLanes rows copied into aligned locals, one `omp simd` loop whose body is
-// branch-free (commands clipped in a separate pass, stuck actuators as a 0/1 multiply), and glibc
-// maths called through simd-declared aliases (distinct names, so GCC neither fuses sin/cos into
-// sincos nor misses libmvec). Built with -fopenmp-simd -fno-math-errno -ffp-contract=off (never
+// branch-free (commands clipped as they are copied in, stuck actuators as a 0/1 multiply), sin and
+// cos from one inline reduction (vmath::sincos), sin α and cos α as ratios of the air-relative
+// velocity, and glibc's exp, atan2 and asin through simd-declared aliases that GCC maps to
+// libmvec. Built with -fopenmp-simd -fno-math-errno -ffp-contract=off (never
 // -ffast-math: the non-finite flag needs NaN semantics).
 #include "hyperrl/sim/batch.h"
 
@@ -21,12 +22,28 @@ constexpr std::size_t L = BatchSim::kLanes;
 
 /// Maths policy of the vector kernel.
 struct VectorMath {
-  static HYPERRL_SIM_INLINE double sin(double x) { return hyperrl_vsin(x); }
-  static HYPERRL_SIM_INLINE double cos(double x) { return hyperrl_vcos(x); }
   static HYPERRL_SIM_INLINE double exp(double x) { return hyperrl_vexp(x); }
   static HYPERRL_SIM_INLINE double atan2(double y, double x) { return hyperrl_vatan2(y, x); }
   static HYPERRL_SIM_INLINE double asin(double x) { return hyperrl_vasin(x); }
   static HYPERRL_SIM_INLINE double sqrt(double x) { return __builtin_sqrt(x); }
+  static HYPERRL_SIM_INLINE void sincos(double x, double& s, double& c) { vmath::sincos(x, s, c); }
+  /// the stall blend's e1 = exp(2 M α0) / e2: one exp instead of two (no overflow for |α| ≤ π at
+  /// the airframe's M α0 = 14)
+  static HYPERRL_SIM_INLINE void blend_exps(double M, double alpha, double alpha0, double& e1,
+                                            double& e2) {
+    e2 = hyperrl_vexp(M * (alpha + alpha0));
+    e1 = hyperrl_vexp(2.0 * M * alpha0) / e2;
+  }
+  /// sin and cos of alpha = atan2(y, x) as y/h and x/h, h = √(x² + y²) (cos 0 = 1 at h = 0):
+  /// a division instead of two more trigonometric calls, equal to them within a few ulp
+  static HYPERRL_SIM_INLINE void sincos_of_atan2(double y, double x, double /*alpha*/, double& s,
+                                                 double& c) {
+    const double h = __builtin_sqrt(x * x + y * y);
+    const double at0 = h == 0.0 ? 1.0 : 0.0;
+    const double inv = 1.0 / (h + at0);
+    s = y * inv;
+    c = x * inv + at0;
+  }
 };
 
 // Array layout inside the single buffer (each array padded_ doubles).
@@ -44,9 +61,7 @@ enum Slot : std::size_t {
   kSlotBeta,
   kSlotF = kSlotBeta + 1,
   kSlotVned = kSlotF + 3,
-  kSlotCmdc = kSlotVned + 3,
-  kSlotCmdcPrev = kSlotCmdc + kNumCommands,
-  kSlotFlags = kSlotCmdcPrev + kNumCommands,  // uint8 flags live in the last slot's bytes
+  kSlotFlags = kSlotVned + 3,  // uint8 flags live in the last slot's bytes
   kNumSlots = kSlotFlags + 1,
 };
 // Arrays that define a row's evolution (saved by save_state): state and inputs.
@@ -69,9 +84,10 @@ struct Block {
 /// Post-step outputs of one row from its state (air data, specific force, inertial velocity).
 HYPERRL_SIM_INLINE void row_outputs(const Aircraft& ac, Block& b, std::size_t j, const double* X,
                                     const double* wind, const double* dC) {
-  const double cf = VectorMath::cos(X[kPhi]), sf = VectorMath::sin(X[kPhi]);
-  const double ct = VectorMath::cos(X[kTheta]), st = VectorMath::sin(X[kTheta]);
-  const double cps = VectorMath::cos(X[kPsi]), sps = VectorMath::sin(X[kPsi]);
+  double cf, sf, ct, st, cps, sps;
+  VectorMath::sincos(X[kPhi], sf, cf);
+  VectorMath::sincos(X[kTheta], st, ct);
+  VectorMath::sincos(X[kPsi], sps, cps);
   double R[9], F[3], Mo[3];
   rot_ned_from_body(cf, sf, ct, st, cps, sps, R);
   detail::Aux aux;
@@ -205,8 +221,6 @@ void BatchSim::bind() {
   for (int k = 0; k < kNumCommands; ++k) {
     cmd[k] = slot(kSlotCmd + k);
     cmd_prev[k] = slot(kSlotCmdPrev + k);
-    cmdc_[k] = slot(kSlotCmdc + k);
-    cmdc_prev_[k] = slot(kSlotCmdcPrev + k);
   }
   for (int k = 0; k < 3; ++k) {
     wind[k] = slot(kSlotWind + k);
@@ -223,25 +237,6 @@ void BatchSim::bind() {
   alpha = slot(kSlotAlpha);
   beta = slot(kSlotBeta);
   nonfinite = reinterpret_cast<uint8_t*>(slot(kSlotFlags));
-}
-
-void BatchSim::clip_commands(std::size_t begin, std::size_t end) {
-  const AircraftParams& p = ac_.p;
-  const double lo[kNumCommands] = {-p.dE_max, -p.dA_max, -p.dR_max, p.n_min};
-  const double hi[kNumCommands] = {p.dE_max, p.dA_max, p.dR_max, p.n_max};
-  for (int k = 0; k < kNumCommands; ++k) {
-    const double l = lo[k], h = hi[k];
-    const double* __restrict c = cmd[k];
-    double* __restrict o = cmdc_[k];
-#pragma omp simd
-    for (std::size_t i = begin; i < end; ++i) o[i] = detail::sat(c[i], l, h);
-    if (opt_.control_delay) {
-      const double* __restrict cp = cmd_prev[k];
-      double* __restrict op = cmdc_prev_[k];
-#pragma omp simd
-      for (std::size_t i = begin; i < end; ++i) op[i] = detail::sat(cp[i], l, h);
-    }
-  }
 }
 
 void BatchSim::step(ThreadPool* pool) {
@@ -261,15 +256,19 @@ void BatchSim::step_slice(std::size_t begin, std::size_t end) {
   end = round_up(end);
   if (end > padded_) end = padded_;
   if (begin >= end) return;
-  clip_commands(begin, end);
+  const AircraftParams& p = ac_.p;
+  const double lo[kNumCommands] = {-p.dE_max, -p.dA_max, -p.dR_max, p.n_min};
+  const double hi[kNumCommands] = {p.dE_max, p.dA_max, p.dR_max, p.n_max};
   const double dt = opt_.dt;
   Block b;
   for (std::size_t base = begin; base < end; base += L) {
     // gather
     for (int k = 0; k < kStateSize; ++k) std::memcpy(b.X[k], x[k] + base, sizeof(b.X[k]));
-    for (int k = 0; k < kNumCommands; ++k) {
-      std::memcpy(b.cmd[k], cmdc_[k] + base, sizeof(b.cmd[k]));
-      if (opt_.control_delay) std::memcpy(b.prev[k], cmdc_prev_[k] + base, sizeof(b.prev[k]));
+    for (int k = 0; k < kNumCommands; ++k) {  // commands clipped to the limits on the way in
+      const double l = lo[k], h = hi[k];
+      for (std::size_t j = 0; j < L; ++j) b.cmd[k][j] = detail::sat(cmd[k][base + j], l, h);
+      if (opt_.control_delay)
+        for (std::size_t j = 0; j < L; ++j) b.prev[k][j] = detail::sat(cmd_prev[k][base + j], l, h);
     }
     for (int k = 0; k < 3; ++k) std::memcpy(b.wind[k], wind[k] + base, sizeof(b.wind[k]));
     for (int k = 0; k < 6; ++k) std::memcpy(b.dC[k], delta_C[k] + base, sizeof(b.dC[k]));

@@ -17,6 +17,22 @@ namespace hyperrl::sim::detail {
 struct ScalarMath {
   static HYPERRL_SIM_INLINE double sin(double x) { return std::sin(x); }
   static HYPERRL_SIM_INLINE double cos(double x) { return std::cos(x); }
+  static HYPERRL_SIM_INLINE void sincos(double x, double& s, double& c) {
+    s = std::sin(x);
+    c = std::cos(x);
+  }
+  /// e1 = exp(−M (α − α0)) and e2 = exp(M (α + α0)) of the stall blend
+  static HYPERRL_SIM_INLINE void blend_exps(double M, double alpha, double alpha0, double& e1,
+                                            double& e2) {
+    e1 = std::exp(-M * (alpha - alpha0));
+    e2 = std::exp(M * (alpha + alpha0));
+  }
+  /// sin and cos of alpha = atan2(y, x)
+  static HYPERRL_SIM_INLINE void sincos_of_atan2(double /*y*/, double /*x*/, double alpha,
+                                                 double& s, double& c) {
+    s = std::sin(alpha);
+    c = std::cos(alpha);
+  }
   static HYPERRL_SIM_INLINE double exp(double x) { return std::exp(x); }
   static HYPERRL_SIM_INLINE double atan2(double y, double x) { return std::atan2(y, x); }
   static HYPERRL_SIM_INLINE double asin(double x) { return std::asin(x); }
@@ -35,8 +51,8 @@ struct Aux {
 template <class M>
 HYPERRL_SIM_INLINE double blended_lift(const AircraftParams& P, double alpha, double sa, double ca,
                                        double& sigma) {
-  const double e1 = M::exp(-P.M_blend * (alpha - P.alpha0));
-  const double e2 = M::exp(P.M_blend * (alpha + P.alpha0));
+  double e1, e2;
+  M::blend_exps(P.M_blend, alpha, P.alpha0, e1, e2);
   sigma = (1.0 + e1 + e2) / ((1.0 + e1) * (1.0 + e2));
   const double CL_lin = P.CL_0 + P.CL_alpha * alpha;
   return (1.0 - sigma) * CL_lin + sigma * (2.0 * std::copysign(1.0, alpha) * sa * sa * ca);
@@ -68,7 +84,8 @@ HYPERRL_SIM_INLINE void forces_moments(const Aircraft& ac, const double* X, cons
   const double dAd = dAr - dAl;         // differential aileron
   // longitudinal, stability axes (B&M eqs. 4.9-4.11) with the sigmoid stall blend
   const double CL_lin = P.CL_0 + P.CL_alpha * alpha;
-  const double sa = M::sin(alpha), ca = M::cos(alpha);
+  double sa, ca;
+  M::sincos_of_atan2(wr, ur, alpha, sa, ca);
   double sigma;
   const double CL_a = blended_lift<M>(P, alpha, sa, ca, sigma);
   const double CD_a = P.CD_p + CL_lin * CL_lin / (M_PI * P.e_oswald * ac.AR);
@@ -132,8 +149,10 @@ HYPERRL_SIM_INLINE void derivs(const Aircraft& ac, const double* X, const double
   const double u = X[3], v = X[4], w = X[5];
   const double phi = X[6], th = X[7], psi = X[8];
   const double p = X[9], q = X[10], r = X[11];
-  const double cf = M::cos(phi), sf = M::sin(phi), ct = M::cos(th), st = M::sin(th);
-  const double cp = M::cos(psi), sp = M::sin(psi);
+  double cf, sf, ct, st, cp, sp;
+  M::sincos(phi, sf, cf);
+  M::sincos(th, st, ct);
+  M::sincos(psi, sp, cp);
   double R[9];
   rot_ned_from_body(cf, sf, ct, st, cp, sp, R);
   double F[3], Mo[3];

@@ -1,12 +1,17 @@
-// core: the random generator (reference vectors, fixed draw counts) and the thread pool's slicing.
+// core: the random generator (reference vectors, fixed draw counts), the thread pool's slicing and
+// hand-offs, and the kernels' sin/cos against the C library.
+#include <algorithm>
 #include <atomic>
 #include <catch2/catch.hpp>
+#include <chrono>
 #include <cmath>
 #include <numeric>
+#include <thread>
 #include <vector>
 
 #include "hyperrl/core/rng.h"
 #include "hyperrl/core/thread_pool.h"
+#include "hyperrl/core/vmath.h"  // only vmath::sincos is used here (plain C++)
 
 using hyperrl::Rng;
 using hyperrl::ThreadPool;
@@ -109,4 +114,64 @@ TEST_CASE("thread pool: every row is visited once, exceptions propagate", "[unit
   pool.parallel_for(10,
                     [&](int, std::size_t b, std::size_t e) { rows += static_cast<int>(e - b); });
   CHECK(rows == 10);
+}
+
+TEST_CASE("thread pool: hand-offs after a long idle (blocking) and back to back (polling)",
+          "[unit][core]") {
+  // A pool polls for a short while before its threads block; both paths must run every slice.
+  ThreadPool pool(2);
+  std::vector<int> hits(64, 0);
+  auto body = [&](int, std::size_t b, std::size_t e) {
+    for (std::size_t i = b; i < e; ++i) hits[i] += 1;
+  };
+  for (int rep = 0; rep < 6; ++rep) {
+    if (rep % 2 == 0) std::this_thread::sleep_for(std::chrono::milliseconds(5));  // workers block
+    for (int k = 0; k < 200; ++k) pool.parallel_for(hits.size(), body, 8);        // workers poll
+  }
+  CHECK(std::all_of(hits.begin(), hits.end(), [](int h) { return h == 1200; }));
+  // a worker's exception after an idle spell still reaches the caller
+  std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  CHECK_THROWS_AS(pool.parallel_for(64,
+                                    [](int w, std::size_t, std::size_t) {
+                                      if (w == 1) throw std::runtime_error("late boom");
+                                    }),
+                  std::runtime_error);
+}
+
+TEST_CASE("vmath::sincos agrees with glibc's sin and cos", "[unit][core]") {
+  // The batched kernels' sin/cos (one Cody-Waite reduction, fdlibm's polynomials) against the C
+  // library: within 2 ulp over every range the simulator can see (Euler angles, course, noise
+  // phases; |x| up to 1e5 rad), exact at 0, NaN for NaN and ±inf.
+  auto ulps = [](double got, double want) {
+    const double a = std::fabs(want);
+    const double ulp = std::nextafter(a, HUGE_VAL) - a;
+    return std::fabs(got - want) / ulp;
+  };
+  hyperrl::Rng rng(11, 0);
+  double worst = 0.0;
+  for (double range : {0.8, 3.2, 10.0, 100.0, 1e5}) {
+    for (int i = 0; i < 200000; ++i) {
+      const double x = rng.uniform(-range, range);
+      double s, c;
+      hyperrl::vmath::sincos(x, s, c);
+      worst = std::max({worst, ulps(s, std::sin(x)), ulps(c, std::cos(x))});
+    }
+  }
+  CHECK(worst <= 2.0);
+  // quadrant boundaries and exact values
+  for (double x : {0.0, M_PI / 4, M_PI / 2, M_PI, 1.5 * M_PI, -M_PI / 2, -M_PI, 2 * M_PI}) {
+    double s, c;
+    hyperrl::vmath::sincos(x, s, c);
+    CHECK(std::fabs(s - std::sin(x)) <= 2.3e-16);
+    CHECK(std::fabs(c - std::cos(x)) <= 2.3e-16);
+  }
+  double s, c;
+  hyperrl::vmath::sincos(0.0, s, c);
+  CHECK(s == 0.0);
+  CHECK(c == 1.0);
+  for (double x : {std::nan(""), HUGE_VAL, -HUGE_VAL}) {
+    hyperrl::vmath::sincos(x, s, c);
+    CHECK(std::isnan(s));
+    CHECK(std::isnan(c));
+  }
 }

@@ -1,8 +1,10 @@
 // A fixed pool of worker threads that split a row range into contiguous slices, one per worker.
 // The slice boundaries depend only on (rows, workers, align), never on timing, so results that are
-// computed row by row are identical for any thread count.
+// computed row by row are identical for any thread count. A hand-off polls for a short while
+// before it blocks (thread_pool.cpp), since waking a sleeping thread costs more than a small step.
 #pragma once
 
+#include <atomic>
 #include <condition_variable>
 #include <cstddef>
 #include <functional>
@@ -42,9 +44,9 @@ class ThreadPool {
   std::condition_variable start_cv_, done_cv_;
   const Body* body_ = nullptr;
   std::size_t rows_ = 0, align_ = 1;
-  unsigned long generation_ = 0;
-  int pending_ = 0;
-  bool stop_ = false;
+  std::atomic<unsigned long> generation_{0};
+  std::atomic<int> pending_{0};
+  std::atomic<bool> stop_{false};
   std::exception_ptr error_;
 };
 

@@ -103,7 +103,6 @@ class BatchSim {
 
  private:
   void bind();
-  void clip_commands(std::size_t begin, std::size_t end);
   Aircraft ac_;
   BatchOptions opt_;
   std::size_t rows_ = 0, padded_ = 0, num_arrays_ = 0;
@@ -111,8 +110,6 @@ class BatchSim {
     void operator()(double* p) const;
   };
   std::unique_ptr<double, Free> buf_;
-  double* cmdc_[kNumCommands];       // scratch: clipped cmd
-  double* cmdc_prev_[kNumCommands];  // scratch: clipped cmd_prev
 };
 
 }  // namespace hyperrl::sim

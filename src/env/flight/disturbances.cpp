@@ -27,8 +27,11 @@ struct WindKernel {
 
   HYPERRL_ENV_INLINE void row(std::size_t i) const {
     double R[9];
-    sim::rot_ned_from_body(vm::cos(phi[i]), vm::sin(phi[i]), vm::cos(th[i]), vm::sin(th[i]),
-                           vm::cos(psi[i]), vm::sin(psi[i]), R);
+    double sf, cf, st, ct, sp, cp;
+    vm::sincos(phi[i], sf, cf);
+    vm::sincos(th[i], st, ct);
+    vm::sincos(psi[i], sp, cp);
+    sim::rot_ned_from_body(cf, sf, ct, st, cp, sp, R);
     const double base[3] = {ws[0][i], ws[1][i], ws[2][i]};
     const double gust[3] = {g[0][i], g[1][i], g[2][i]};
     double w[3];

@@ -91,8 +91,11 @@ struct ObsKernel {
     const double mchi = course[i] + c.sig[7] * n7;
     const double mx = ex + c.sig[8] * n8, my = ey + c.sig[9] * n9, mz = ez + c.sig[10] * n10;
     double R[9];
-    sim::rot_ned_from_body(vm::cos(mphi), vm::sin(mphi), vm::cos(mth), vm::sin(mth), vm::cos(mpsi),
-                           vm::sin(mpsi), R);
+    double sf, cf, st, ct, sp, cp;
+    vm::sincos(mphi, sf, cf);
+    vm::sincos(mth, st, ct);
+    vm::sincos(mpsi, sp, cp);
+    sim::rot_ned_from_body(cf, sf, ct, st, cp, sp, R);
     const double mn[3] = {mx, my, mz};
     double mb[3];
     sim::body_from_ned(R, mn, mb);
@@ -121,10 +124,13 @@ struct ObsKernel {
     O[kObsXn][i] = vm::obs_clip(mx, ks[kObsXn]);
     O[kObsYn][i] = vm::obs_clip(my, ks[kObsYn]);
     O[kObsZn][i] = vm::obs_clip(mz, ks[kObsZn]);
-    O[kObsSinChi][i] = vm::obs_clip(vm::sin(mchi), 1.0);
-    O[kObsCosChi][i] = vm::obs_clip(vm::cos(mchi), 1.0);
-    O[kObsSinChiErr][i] = vm::obs_clip(vm::sin(mchi - chr), 1.0);
-    O[kObsCosChiErr][i] = vm::obs_clip(vm::cos(mchi - chr), 1.0);
+    double sx, cx, se, ce;
+    vm::sincos(mchi, sx, cx);
+    vm::sincos(mchi - chr, se, ce);
+    O[kObsSinChi][i] = vm::obs_clip(sx, 1.0);
+    O[kObsCosChi][i] = vm::obs_clip(cx, 1.0);
+    O[kObsSinChiErr][i] = vm::obs_clip(se, 1.0);
+    O[kObsCosChiErr][i] = vm::obs_clip(ce, 1.0);
   }
 };
 

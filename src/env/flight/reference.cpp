@@ -44,7 +44,8 @@ struct SampleKernel {
   HYPERRL_ENV_INLINE void row(std::size_t i) const {
     const double s = tau[i] - t0[i];
     const double chr = chi0[i] + kap[i] * Vh[i] * s;
-    const double sc = vm::sin(chr), cc = vm::cos(chr);
+    double sc, cc;
+    vm::sincos(chr, sc, cc);
     const double xs = x0[i] + Vh[i] * s * cos0[i], ys = y0[i] + Vh[i] * s * sin0[i];
     const double xt = x0[i] + (sc - sin0[i]) * invk[i], yt = y0[i] - (cc - cos0[i]) * invk[i];
     const double px = xs + turn[i] * (xt - xs), py = ys + turn[i] * (yt - ys);

@@ -67,8 +67,11 @@ struct RewardKernel {
     const double chi = vm::atan2(vn[1][i], vn[0][i]);
     course[i] = chi;
     double R[9];
-    sim::rot_ned_from_body(vm::cos(phi), vm::sin(phi), vm::cos(th), vm::sin(th), vm::cos(psi),
-                           vm::sin(psi), R);
+    double sf, cf, st, ct, sp, cp;
+    vm::sincos(phi, sf, cf);
+    vm::sincos(th, st, ct);
+    vm::sincos(psi, sp, cp);
+    sim::rot_ned_from_body(cf, sf, ct, st, cp, sp, R);
     const double err[3] = {ex, ey, ez};
     double eb[3];
     sim::body_from_ned(R, err, eb);
