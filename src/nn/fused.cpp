@@ -74,7 +74,8 @@ struct Net {
 
   size_t hidden() const { return width.size(); }
 
-  void forward(const torch::Tensor& input, const torch::Tensor& mod) {
+  // mod: [rows, mod_dim] modulation; row: sample -> its row (null: sample i uses row i).
+  void forward(const torch::Tensor& input, const torch::Tensor& mod, const int64_t* row) {
     x = input;
     const int64_t B = input.size(0);
     const float* md = mod.defined() ? mod.data_ptr<float>() : nullptr;
@@ -85,7 +86,7 @@ struct Net {
       linear(z[l], *at, layers[l].w, layers[l].b);
       if (mode == Mode::kLora) {
         at::mm_out(shaped(q[l], B, rank), *at, v[l]);
-        k::lora_forward(shaped(m[l], B, rank).data_ptr<float>(), q[l].data_ptr<float>(), md, B,
+        k::lora_forward(shaped(m[l], B, rank).data_ptr<float>(), q[l].data_ptr<float>(), md, row, B,
                         rank, M, offset[l]);
         z[l].addmm_(m[l], u[l].t());
       }
@@ -93,7 +94,7 @@ struct Net {
       float* hd = h[l].data_ptr<float>();
       const float* zd = z[l].data_ptr<float>();
       if (mode == Mode::kFilm)
-        k::film_forward(hd, zd, md, B, H, M, offset[l]);
+        k::film_forward(hd, zd, md, row, B, H, M, offset[l]);
       else
         k::tanh_forward(hd, zd, B * H);
       at = &h[l];
@@ -102,8 +103,9 @@ struct Net {
   }
 
   // From dL/dout [B, out]; writes the parameters' .grad and, for FiLM/LoRA, dL/dmod into gmod
-  // [B, mod_dim] (every column written).
-  void backward(const torch::Tensor& gout, const torch::Tensor& mod, torch::Tensor* gmod) {
+  // [rows, mod_dim]: every column written (row null), or added to rows the caller zeroed (row).
+  void backward(const torch::Tensor& gout, const torch::Tensor& mod, const int64_t* row,
+                torch::Tensor* gmod) {
     const int64_t B = x.size(0);
     const int64_t M = mod_dim;
     const float* md = mod.defined() ? mod.data_ptr<float>() : nullptr;
@@ -119,13 +121,13 @@ struct Net {
       const torch::Tensor* gzt = &gx;
       if (mode == Mode::kFilm) {
         k::film_backward(shaped(gz, B, H).data_ptr<float>(), gmd, gx.data_ptr<float>(),
-                         z[l].data_ptr<float>(), md, B, H, M, offset[l]);
+                         z[l].data_ptr<float>(), md, row, B, H, M, offset[l]);
         gzt = &gz;
       } else if (mode == Mode::kLora) {
         at::mm_out(grad_of(u[l]), gx.t(), m[l]);
         at::mm_out(shaped(gm, B, rank), gx, u[l]);
         k::lora_backward(shaped(gq, B, rank).data_ptr<float>(), gmd, gm.data_ptr<float>(),
-                         q[l].data_ptr<float>(), md, B, rank, M, offset[l]);
+                         q[l].data_ptr<float>(), md, row, B, rank, M, offset[l]);
         at::mm_out(grad_of(v[l]), xin.t(), gq);
       }
       linear_grads(layers[l].w, layers[l].b, *gzt, xin);
@@ -146,7 +148,7 @@ struct Hyper {
     Mode mode = Mode::kFilm;
     float scale = 0.1f;         // FiLM 0.1, LoRA 1 / n_r
     std::vector<float> offset;  // FiLM: 1 at scale entries, 0 at shift entries
-    torch::Tensor p, mod_rows, mod, mod_buf, g_rows, g_rows_buf;  // *_buf: owned storage
+    torch::Tensor p, mod;       // head output, modulation [distinct rows, M]
   };
   std::vector<Head> heads;  // actor, then the critic's with +HC
   bool dedup_enabled = true;
@@ -170,34 +172,29 @@ struct Hyper {
     for (Head& hd : heads) {
       linear(hd.p, zl, hd.lin.w, hd.lin.b);
       const int64_t M = hd.p.size(1);
-      k::head_forward(shaped(hd.mod_rows, D, M).data_ptr<float>(), hd.p.data_ptr<float>(),
+      k::head_forward(shaped(hd.mod, D, M).data_ptr<float>(), hd.p.data_ptr<float>(),
                       hd.offset.data(), hd.mode == Mode::kFilm, hd.scale, D, M);
-      if (dedup) {
-        hd.mod = at::index_select_out(shaped(hd.mod_buf, B, M), hd.mod_rows, 0, inverse);
-      } else {
-        hd.mod = hd.mod_rows;
-      }
     }
   }
 
-  // gmods[k]: dL/dmod [B, M_k] of head k.
+  /// Sample -> modulation row of the last forward (null: one row per sample). The main networks
+  /// read and accumulate through it, so no [B, M] copy of the modulation is made.
+  const int64_t* row() const { return dedup ? inverse.data_ptr<int64_t>() : nullptr; }
+
+  // gmods[k]: dL/dmod [D, M_k] of head k on the distinct rows (overwritten: dL/dp).
   void backward(const std::vector<torch::Tensor*>& gmods) {
     const int64_t D = rows.size(0);
     for (size_t k = 0; k < heads.size(); ++k) {
       Head& hd = heads[k];
       const int64_t M = hd.p.size(1);
-      if (dedup) {
-        hd.g_rows = shaped(hd.g_rows_buf, D, M).zero_().index_add_(0, inverse, *gmods[k]);
-      } else {
-        hd.g_rows = *gmods[k];
-      }
+      torch::Tensor& g = *gmods[k];
       // dL/dp = dL/dmod · (0.1 | 1 / n_r), in place
-      k::head_backward(hd.g_rows.data_ptr<float>(), hd.mode == Mode::kFilm, hd.scale, D * M);
-      linear_grads(hd.lin.w, hd.lin.b, hd.g_rows, zl);
+      k::head_backward(g.data_ptr<float>(), hd.mode == Mode::kFilm, hd.scale, D * M);
+      linear_grads(hd.lin.w, hd.lin.b, g, zl);
       if (k == 0)
-        at::mm_out(shaped(gz, D, zl.size(1)), hd.g_rows, hd.lin.w);
+        at::mm_out(shaped(gz, D, zl.size(1)), g, hd.lin.w);
       else
-        gz.addmm_(hd.g_rows, hd.lin.w);
+        gz.addmm_(g, hd.lin.w);
     }
     k::tanh_backward(gz.data_ptr<float>(), zl.data_ptr<float>(), gz.numel());
     linear_grads(t1.w, t1.b, gz, y0);
@@ -310,8 +307,9 @@ void FusedActorCritic::forward(const torch::Tensor& obs, const torch::Tensor& la
     s.input = obs;
   if (s.hyper) s.hn.forward(lam);
   const torch::Tensor none;
-  s.actor.forward(joined_actor ? s.input : obs, s.hyper ? s.hn.heads[0].mod : none);
-  s.critic.forward(joined_critic ? s.input : obs, s.hyper_critic ? s.hn.heads[1].mod : none);
+  const int64_t* row = s.hyper ? s.hn.row() : nullptr;
+  s.actor.forward(joined_actor ? s.input : obs, s.hyper ? s.hn.heads[0].mod : none, row);
+  s.critic.forward(joined_critic ? s.input : obs, s.hyper_critic ? s.hn.heads[1].mod : none, row);
   s.value = s.critic.out.view({-1});
 }
 
@@ -329,10 +327,17 @@ void FusedActorCritic::backward(const torch::Tensor& g_mean, const torch::Tensor
   const torch::Tensor gv = g_value.reshape({B, 1});
   torch::Tensor* ga = nullptr;
   torch::Tensor* gc = nullptr;
-  if (s.hyper) ga = &shaped(s.g_mod_a, B, s.actor.mod_dim);
-  if (s.hyper_critic) gc = &shaped(s.g_mod_c, B, s.critic.mod_dim);
-  s.actor.backward(g_mean, s.hyper ? s.hn.heads[0].mod : torch::Tensor(), ga);
-  s.critic.backward(gv, s.hyper_critic ? s.hn.heads[1].mod : torch::Tensor(), gc);
+  // dL/dmod on the hypernetwork's rows: one per sample, or λ's distinct rows accumulated
+  const int64_t* row = s.hyper ? s.hn.row() : nullptr;
+  const int64_t D = s.hyper ? s.hn.rows.size(0) : B;
+  if (s.hyper) ga = &shaped(s.g_mod_a, D, s.actor.mod_dim);
+  if (s.hyper_critic) gc = &shaped(s.g_mod_c, D, s.critic.mod_dim);
+  if (row) {
+    if (ga) ga->zero_();
+    if (gc) gc->zero_();
+  }
+  s.actor.backward(g_mean, s.hyper ? s.hn.heads[0].mod : torch::Tensor(), row, ga);
+  s.critic.backward(gv, s.hyper_critic ? s.hn.heads[1].mod : torch::Tensor(), row, gc);
   if (s.hyper) {
     std::vector<torch::Tensor*> g = {ga};
     if (gc) g.push_back(gc);

@@ -17,10 +17,10 @@ void tanh_backward(float* g, const float* x, int64_t n) {
   for (int64_t i = 0; i < n; ++i) g[i] = g[i] * (1.0f - x[i] * x[i]);
 }
 
-void film_forward(float* h, const float* z, const float* mod, int64_t B, int64_t H, int64_t M,
-                  int64_t off) {
+void film_forward(float* h, const float* z, const float* mod, const int64_t* row, int64_t B,
+                  int64_t H, int64_t M, int64_t off) {
   for (int64_t i = 0; i < B; ++i) {
-    const float* s = mod + i * M + off;
+    const float* s = mod + (row ? row[i] : i) * M + off;
     const float* t = s + H;
     const float* zi = z + i * H;
     float* hi = h + i * H;
@@ -30,41 +30,60 @@ void film_forward(float* h, const float* z, const float* mod, int64_t B, int64_t
 }
 
 void film_backward(float* gz, float* gmod, const float* gu, const float* z, const float* mod,
-                   int64_t B, int64_t H, int64_t M, int64_t off) {
+                   const int64_t* row, int64_t B, int64_t H, int64_t M, int64_t off) {
   for (int64_t i = 0; i < B; ++i) {
-    const float* s = mod + i * M + off;
-    float* gs = gmod + i * M + off;
+    const int64_t r = row ? row[i] : i;
+    const float* s = mod + r * M + off;
+    float* gs = gmod + r * M + off;
     float* gt = gs + H;
     const float* g = gu + i * H;
     const float* zi = z + i * H;
     float* gzi = gz + i * H;
+    if (row) {
 #pragma omp simd
-    for (int64_t j = 0; j < H; ++j) {
-      gs[j] = g[j] * zi[j];
-      gt[j] = g[j];
-      gzi[j] = g[j] * s[j];
+      for (int64_t j = 0; j < H; ++j) {
+        gs[j] += g[j] * zi[j];
+        gt[j] += g[j];
+        gzi[j] = g[j] * s[j];
+      }
+    } else {
+#pragma omp simd
+      for (int64_t j = 0; j < H; ++j) {
+        gs[j] = g[j] * zi[j];
+        gt[j] = g[j];
+        gzi[j] = g[j] * s[j];
+      }
     }
   }
 }
 
-void lora_forward(float* m, const float* q, const float* mod, int64_t B, int64_t R, int64_t M,
-                  int64_t off) {
+void lora_forward(float* m, const float* q, const float* mod, const int64_t* row, int64_t B,
+                  int64_t R, int64_t M, int64_t off) {
   for (int64_t i = 0; i < B; ++i) {
-    const float* r = mod + i * M + off;
+    const float* r = mod + (row ? row[i] : i) * M + off;
 #pragma omp simd
     for (int64_t k = 0; k < R; ++k) m[i * R + k] = q[i * R + k] * r[k];
   }
 }
 
 void lora_backward(float* gq, float* gmod, const float* gm, const float* q, const float* mod,
-                   int64_t B, int64_t R, int64_t M, int64_t off) {
+                   const int64_t* row, int64_t B, int64_t R, int64_t M, int64_t off) {
   for (int64_t i = 0; i < B; ++i) {
-    const float* r = mod + i * M + off;
-    float* gr = gmod + i * M + off;
+    const int64_t d = row ? row[i] : i;
+    const float* r = mod + d * M + off;
+    float* gr = gmod + d * M + off;
+    if (row) {
 #pragma omp simd
-    for (int64_t k = 0; k < R; ++k) {
-      gr[k] = gm[i * R + k] * q[i * R + k];
-      gq[i * R + k] = gm[i * R + k] * r[k];
+      for (int64_t k = 0; k < R; ++k) {
+        gr[k] += gm[i * R + k] * q[i * R + k];
+        gq[i * R + k] = gm[i * R + k] * r[k];
+      }
+    } else {
+#pragma omp simd
+      for (int64_t k = 0; k < R; ++k) {
+        gr[k] = gm[i * R + k] * q[i * R + k];
+        gq[i * R + k] = gm[i * R + k] * r[k];
+      }
     }
   }
 }
