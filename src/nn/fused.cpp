@@ -5,11 +5,13 @@
 // backward with g_u = g_x ⊙ (1 − x_{l+1}²): FiLM g_s = g_u ⊙ z, g_t = g_u, g_z = g_u ⊙ s; LoRA
 // g_U = g_zᵀ (q ⊙ r), g_r = (g_z U) ⊙ q, g_q = (g_z U) ⊙ r, g_V = x_lᵀ g_q; then g_W = g_zᵀ x_l,
 // g_b = Σ g_z, g_x_l = g_z W_l (+ g_q V_lᵀ). The hypernetwork (trunk, heads) runs once per
-// distinct λ row when the model would (its gradients gathered back by index_add), and the trunk
-// sums the actor head's and the critic head's gradients. GEMMs are ATen's (the same BLAS as
-// autograd) into buffers kept between minibatches; tanh is the fast rational form FastActor uses.
+// distinct λ row when the model would (the main networks read and accumulate through the sample →
+// row map), and the trunk sums the actor head's and the critic head's gradients. GEMMs go to the
+// BLAS autograd uses (sgemm_ called directly when the process has loaded it, else through ATen)
+// into buffers kept between minibatches; tanh is the fast rational form FastActor uses.
 #include "hyperrl/nn/fused.h"
 
+#include <dlfcn.h>
 #include <torch/torch.h>
 
 #include <algorithm>
@@ -38,17 +40,76 @@ torch::Tensor& grad_of(torch::Tensor& p) {
   return p.mutable_grad();
 }
 
+// The BLAS the process runs (LibTorch's libblas.so.3), called directly: at the sizes of a PPO
+// minibatch ATen's dispatch per GEMM is a large part of a small GEMM's time. Looked up once;
+// without it (no BLAS loaded) the ATen calls below are used.
+using Sgemm = void (*)(const char*, const char*, const int*, const int*, const int*, const float*,
+                       const float*, const int*, const float*, const int*, const float*, float*,
+                       const int*);
+Sgemm blas_sgemm() {
+  static const Sgemm f = reinterpret_cast<Sgemm>(::dlsym(RTLD_DEFAULT, "sgemm_"));
+  return f;
+}
+
+// Row-major C [M, N] = op(A) op(B) + beta C, with op(A) [M, K], op(B) [K, N] and each matrix's
+// row length lda, ldb, ldc (column-major BLAS computes Cᵀ = op(B)ᵀ op(A)ᵀ).
+void gemm(Sgemm f, bool ta, bool tb, int64_t M, int64_t N, int64_t K, const float* A, int64_t lda,
+          const float* B, int64_t ldb, float beta, float* C, int64_t ldc) {
+  const char ca = ta ? 'T' : 'N', cb = tb ? 'T' : 'N';
+  const int m = static_cast<int>(N), n = static_cast<int>(M), k = static_cast<int>(K);
+  const int la = static_cast<int>(lda), lb = static_cast<int>(ldb), lc = static_cast<int>(ldc);
+  const float one = 1.0f;
+  f(&cb, &ca, &m, &n, &k, &one, B, &lb, A, &la, &beta, C, &lc);
+}
+
 // y = x Wᵀ + b into y.
 void linear(torch::Tensor& y, const torch::Tensor& x, const torch::Tensor& w,
             const torch::Tensor& b) {
-  at::addmm_out(shaped(y, x.size(0), w.size(0)), b, x, w.t());
+  const int64_t B = x.size(0), in = x.size(1), out = w.size(0);
+  shaped(y, B, out);
+  const Sgemm f = blas_sgemm();
+  if (!f || B == 0) {
+    at::addmm_out(y, b, x, w.t());
+    return;
+  }
+  float* yd = y.data_ptr<float>();
+  const float* bd = b.data_ptr<float>();
+  for (int64_t i = 0; i < B; ++i) std::copy(bd, bd + out, yd + i * out);
+  gemm(f, false, true, B, out, in, x.data_ptr<float>(), in, w.data_ptr<float>(), in, 1.0f, yd, out);
 }
 
 // dW = gᵀ x, db = Σ_rows g into the parameters' .grad.
 void linear_grads(torch::Tensor& w, torch::Tensor& b, const torch::Tensor& g,
                   const torch::Tensor& x) {
-  at::mm_out(grad_of(w), g.t(), x);
-  at::sum_out(grad_of(b), g, {0});
+  const int64_t B = g.size(0), out = g.size(1), in = x.size(1);
+  const Sgemm f = blas_sgemm();
+  if (!f || B == 0) {
+    at::mm_out(grad_of(w), g.t(), x);
+    at::sum_out(grad_of(b), g, {0});
+    return;
+  }
+  const float* gd = g.data_ptr<float>();
+  gemm(f, true, false, out, in, B, gd, out, x.data_ptr<float>(), in, 0.0f,
+       grad_of(w).data_ptr<float>(), in);
+  float* db = grad_of(b).data_ptr<float>();
+  std::fill(db, db + out, 0.0f);
+  for (int64_t i = 0; i < B; ++i) {
+    const float* gi = gd + i * out;
+    for (int64_t j = 0; j < out; ++j) db[j] += gi[j];
+  }
+}
+
+// gx = g W (g [B, out], W [out, in]) into gx.
+void backward_input(torch::Tensor& gx, const torch::Tensor& g, const torch::Tensor& w) {
+  const int64_t B = g.size(0), out = g.size(1), in = w.size(1);
+  shaped(gx, B, in);
+  const Sgemm f = blas_sgemm();
+  if (!f || B == 0) {
+    at::mm_out(gx, g, w);
+    return;
+  }
+  gemm(f, false, false, B, in, out, g.data_ptr<float>(), out, w.data_ptr<float>(), in, 0.0f,
+       gx.data_ptr<float>(), in);
 }
 
 namespace k = fused_kernels;
@@ -112,7 +173,7 @@ struct Net {
     float* gmd = gmod ? gmod->data_ptr<float>() : nullptr;
     const size_t L = hidden();
     linear_grads(layers[L].w, layers[L].b, gout, h[L - 1]);
-    at::mm_out(shaped(gx, B, width[L - 1]), gout, layers[L].w);
+    backward_input(gx, gout, layers[L].w);
     for (size_t l = L; l-- > 0;) {
       const int64_t H = width[l];
       const torch::Tensor& xin = l == 0 ? x : h[l - 1];
@@ -132,7 +193,7 @@ struct Net {
       }
       linear_grads(layers[l].w, layers[l].b, *gzt, xin);
       if (l > 0) {
-        at::mm_out(shaped(gx2, B, width[l - 1]), *gzt, layers[l].w);
+        backward_input(gx2, *gzt, layers[l].w);
         if (mode == Mode::kLora) gx2.addmm_(gq, v[l].t());
         std::swap(gx, gx2);
       }
@@ -192,13 +253,13 @@ struct Hyper {
       k::head_backward(g.data_ptr<float>(), hd.mode == Mode::kFilm, hd.scale, D * M);
       linear_grads(hd.lin.w, hd.lin.b, g, zl);
       if (k == 0)
-        at::mm_out(shaped(gz, D, zl.size(1)), g, hd.lin.w);
+        backward_input(gz, g, hd.lin.w);
       else
         gz.addmm_(g, hd.lin.w);
     }
     k::tanh_backward(gz.data_ptr<float>(), zl.data_ptr<float>(), gz.numel());
     linear_grads(t1.w, t1.b, gz, y0);
-    at::mm_out(shaped(gy, D, y0.size(1)), gz, t1.w);
+    backward_input(gy, gz, t1.w);
     k::tanh_backward(gy.data_ptr<float>(), y0.data_ptr<float>(), gy.numel());
     linear_grads(t0.w, t0.b, gy, rows);
   }
