@@ -100,6 +100,9 @@ env:
     loose: [0.2, 0.2, 0.2, 0.2, 0.2, 0.2, 5.0, 5.0, 5.0]
     loose_value: 0.3
     sparse_input_terms: true
+  envelope:                   # optional α limiter on the elevator (not in the paper; environment_v2.md §11)
+    alpha_limit_rad: 0.0      # α above which the elevator is pushed nose-down, rad (0: off)
+    alpha_gain: 4.0           # rad of elevator per rad of α above the limit
   termination:
     path_error_m: 25.0
     airspeed_min_mps: 5.0

@@ -164,6 +164,11 @@ void ObsScaleConfig::visit(config::Visitor& v) {
   v.field("pos_ned_m", pos_ned_m, positive());
 }
 
+void EnvelopeConfig::visit(config::Visitor& v) {
+  v.field("alpha_limit_rad", alpha_limit_rad, non_negative());
+  v.field("alpha_gain", alpha_gain, non_negative());
+}
+
 void RewardConfig::visit(config::Visitor& v) {
   v.field("mode", mode, one_of({"dense", "sparse"}));
   config::Rule nine = list_size(9);
@@ -233,6 +238,7 @@ void EnvConfig::visit(config::Visitor& v) {
   v.section("scenario", scenario);
   v.section("obs_scale", obs_scale);
   v.section("reward", reward);
+  v.section("envelope", envelope);
   v.section("termination", termination);
   if (v.reading() && episode_s / dt < 1.0)
     v.fail("episode_s", "must be at least one step (dt = " + std::to_string(dt) + " s)");

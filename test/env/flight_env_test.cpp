@@ -646,3 +646,46 @@ TEST_CASE("A saved env state keeps its episode set", "[episodes]") {
   CHECK(e2.episodes().first == 10);
   CHECK(e2.episodes().count == 8);
 }
+
+TEST_CASE("The alpha limiter pushes the elevator nose-down above its limit, and only there",
+          "[unit]") {
+  // Rows start at their first segment's trim; one step with zero actions. Reference: the same env
+  // without the limiter. The policy's command (snapshot.cmd, the reward's and the observation's)
+  // never changes; the elevator the aircraft receives does, by gain * (alpha - limit).
+  const int n = 8;
+  auto run = [&](double limit, double gain) {
+    EnvConfig c = quiet_config();
+    c.envelope.alpha_limit_rad = limit;
+    c.envelope.alpha_gain = gain;
+    FlightVecEnv env(c, aircraft(), options(n, 1));
+    Buffers b(n);
+    env.reset(b.out());
+    std::vector<RowSnapshot> before;
+    for (int i = 0; i < n; ++i) before.push_back(env.snapshot(i));
+    const std::vector<float> act(n * 4, 0.0f);
+    env.step(act.data(), b.out());
+    std::vector<std::pair<RowSnapshot, RowSnapshot>> rows;
+    for (int i = 0; i < n; ++i) rows.emplace_back(before[i], env.snapshot(i));
+    return rows;
+  };
+  const auto off = run(0.0, 4.0);
+  const auto low = run(0.01, 4.0);  // below every trim alpha: acts on every row
+  const auto high = run(0.2, 4.0);  // above every trim alpha: acts on none
+  for (int i = 0; i < n; ++i) {
+    const double a0 = off[i].first.alpha;
+    REQUIRE(a0 > 0.01);
+    REQUIRE(a0 < 0.2);
+    // the policy's command is the same in all three
+    CHECK(low[i].second.cmd[0] == off[i].second.cmd[0]);
+    CHECK(high[i].second.cmd[0] == off[i].second.cmd[0]);
+    // the elevator state moved toward a more nose-down command with the low limit, and the
+    // high limit leaves the step bit for bit the same as no limiter
+    CHECK(low[i].second.x[sim::kDE] > off[i].second.x[sim::kDE]);
+    for (int k = 0; k < sim::kStateSize; ++k) CHECK(high[i].second.x[k] == off[i].second.x[k]);
+  }
+  // a limit at or above the stall angle is refused with the key's name
+  EnvConfig bad = quiet_config();
+  bad.envelope.alpha_limit_rad = 0.3;
+  CHECK_THROWS_WITH(FlightVecEnv(bad, aircraft(), options(n, 1)),
+                    Catch::Contains("env.envelope.alpha_limit_rad"));
+}

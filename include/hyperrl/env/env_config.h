@@ -188,6 +188,18 @@ struct RewardConfig {
   void visit(config::Visitor& v);
 };
 
+/// An optional angle-of-attack limiter between the policy and the elevator (docs/model.md §2;
+/// environment_v2.md §11): the elevator command the aircraft receives is raised (nose-down) by
+/// alpha_gain · (α − alpha_limit_rad) whenever the true α of the last step exceeds the limit, then
+/// clipped to the elevator's limits. Not in the paper: off (0) by default. The reward and the
+/// observation keep the policy's own command.
+struct EnvelopeConfig {
+  double alpha_limit_rad = 0.0;  // α above which the limiter acts, rad (< the stall angle; 0: off)
+  double alpha_gain = 4.0;       // rad of nose-down elevator per rad of α above the limit, -
+
+  void visit(config::Visitor& v);
+};
+
 /// Episode ends (docs/model.md §8).
 struct TerminationConfig {
   double path_error_m = 25.0;      // training terminates above this path error, m (eval never)
@@ -222,6 +234,7 @@ struct EnvConfig {
   ScenarioConfig scenario;
   ObsScaleConfig obs_scale;
   RewardConfig reward;
+  EnvelopeConfig envelope;
   TerminationConfig termination;
 
   /// Episode length in steps, round(episode_s / dt).

@@ -1,6 +1,7 @@
 // Actuation stage (docs/model.md §2 Actuators, failures and trim): a = clip(action, −1, 1),
 // δ_cmd = clip(δ_ref + a ⊙ s, limits), the control margin of δ_cmd and the barrier and rate terms
-// of the reward (docs/model.md §7); failure inputs from λ.
+// of the reward (docs/model.md §7); the optional α limiter on the elevator the aircraft receives
+// (docs/model.md §2); failure inputs from λ.
 #include "../vmath.h"
 #include "hyperrl/env/observation.h"
 #include "stages.h"
@@ -19,6 +20,7 @@ void actuate(const FlightModel& m, FlightData& d, sim::BatchSim& sim, const floa
   double* mar[4] = {d.margin[0], d.margin[1], d.margin[2], d.margin[3]};
   double* ref[4] = {d.ref_cmd[0], d.ref_cmd[1], d.ref_cmd[2], d.ref_cmd[3]};
   double* scmd[4] = {sim.cmd[0], sim.cmd[1], sim.cmd[2], sim.cmd[3]};
+  const double* __restrict al = sim.alpha;  // true α after the last step (the limiter's input)
   double* __restrict rin = d.r_input;
 #pragma omp simd
   for (std::size_t i = b; i < e; ++i) {
@@ -37,6 +39,9 @@ void actuate(const FlightModel& m, FlightData& d, sim::BatchSim& sim, const floa
       scmd[j][i] = u;
     }
     rin[i] = c.k3 * barrier - c.k4 * rate;
+    // the α limiter (gain 0 when off: the elevator command is the policy's, exactly)
+    const double push = c.alpha_gain * vm::max(al[i] - c.alpha_limit, 0.0);
+    scmd[0][i] = vm::clip(cmd[0][i] + push, c.lo[0], c.hi[0]);
   }
 }
 

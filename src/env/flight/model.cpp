@@ -60,6 +60,13 @@ FlightModel::FlightModel(const EnvConfig& c, const sim::Aircraft& a, std::size_t
   // m_α = 1 − (α − α_m) / (α_stall − α_m), clipped: the gain 0 leaves m_α = 1 (no α margin)
   k.alpha_m = r.stall_margin_alpha_rad;
   k.inv_alpha_margin = k.alpha_m > 0.0 ? 1.0 / (stall.alpha - k.alpha_m) : 0.0;
+  const EnvelopeConfig& env_lim = cfg.envelope;
+  if (env_lim.alpha_limit_rad >= stall.alpha)
+    throw std::invalid_argument(
+        "env.envelope.alpha_limit_rad " + std::to_string(env_lim.alpha_limit_rad) +
+        " rad is not below the aircraft's stall angle " + std::to_string(stall.alpha) + " rad");
+  k.alpha_limit = env_lim.alpha_limit_rad;
+  k.alpha_gain = env_lim.alpha_limit_rad > 0.0 ? env_lim.alpha_gain : 0.0;
   const VirtualVehicleConfig& vv = cfg.virtual_vehicle;
   const VirtualVehicleConfig::Weights w = vv.weights();
   k.w_progress = w.progress;

@@ -31,6 +31,8 @@ struct Consts {
   double kv, v_stall, inv_v_margin;  // stall-margin barrier weight, V_stall, 1/(V − V_stall)
   double alpha_m,
       inv_alpha_margin;  // α where m_α starts to fall, 1/(α_stall − α_m) (0: no α margin)
+  // α limiter on the elevator (docs/model.md §2): δE += gain · max(α − limit, 0); gain 0: off
+  double alpha_limit, alpha_gain;
   // virtual vehicle (docs/model.md §4)
   double dt, V, ks, rmin, rmax;  // step s, nominal airspeed m/s, gain 1/s, rate limits -
   // dτ/dt = w_progress t̂ᵀv_I / V + w_clock + w_air Ṽ_r / V + k_s e_along / V (docs/model.md §4)
