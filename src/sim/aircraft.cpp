@@ -164,6 +164,7 @@ Aircraft::Aircraft(const AircraftParams& params) : p(params) {
   cos_eps_T = std::cos(p.eps_T);
   sin_eps_T = std::sin(p.eps_T);
   thrust_floor = p.brake_CDA > 0.0;
+  blend_e12 = std::exp(2.0 * p.M_blend * p.alpha0);
 }
 
 double Aircraft::actuator_max(int a) const {
@@ -187,7 +188,7 @@ StallPoint stall_point(const Aircraft& ac) {
     const double a = 1e-5 * k;
     double sigma;
     const double cl =
-        detail::blended_lift<detail::ScalarMath>(ac.p, a, std::sin(a), std::cos(a), sigma);
+        detail::blended_lift<detail::ScalarMath>(ac, a, std::sin(a), std::cos(a), sigma);
     if (cl > best.CL_max) best.CL_max = cl, best.alpha = a;
   }
   best.V_stall = std::sqrt(2.0 * ac.p.mass * ac.p.g / (ac.p.rho * ac.p.S * best.CL_max));

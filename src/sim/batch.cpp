@@ -22,17 +22,16 @@ constexpr std::size_t L = BatchSim::kLanes;
 
 /// Maths policy of the vector kernel.
 struct VectorMath {
-  static HYPERRL_SIM_INLINE double exp(double x) { return hyperrl_vexp(x); }
   static HYPERRL_SIM_INLINE double atan2(double y, double x) { return hyperrl_vatan2(y, x); }
   static HYPERRL_SIM_INLINE double asin(double x) { return hyperrl_vasin(x); }
   static HYPERRL_SIM_INLINE double sqrt(double x) { return __builtin_sqrt(x); }
   static HYPERRL_SIM_INLINE void sincos(double x, double& s, double& c) { vmath::sincos(x, s, c); }
-  /// the stall blend's e1 = exp(2 M α0) / e2: one exp instead of two (no overflow for |α| ≤ π at
-  /// the airframe's M α0 = 14)
-  static HYPERRL_SIM_INLINE void blend_exps(double M, double alpha, double alpha0, double& e1,
+  /// the stall blend's e1 = exp(2 M α0) / e2 (Aircraft::blend_e12): one exp instead of two (no
+  /// overflow for |α| ≤ π at the airframe's M α0 = 14)
+  static HYPERRL_SIM_INLINE void blend_exps(const Aircraft& ac, double alpha, double& e1,
                                             double& e2) {
-    e2 = hyperrl_vexp(M * (alpha + alpha0));
-    e1 = hyperrl_vexp(2.0 * M * alpha0) / e2;
+    e2 = hyperrl_vexp(ac.p.M_blend * (alpha + ac.p.alpha0));
+    e1 = ac.blend_e12 / e2;
   }
   /// sin and cos of alpha = atan2(y, x) as y/h and x/h, h = √(x² + y²) (cos 0 = 1 at h = 0):
   /// a division instead of two more trigonometric calls, equal to them within a few ulp

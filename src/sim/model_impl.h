@@ -15,17 +15,16 @@ namespace hyperrl::sim::detail {
 
 /// Scalar glibc maths (GCC may fuse sin/cos into sincos here; that is fine for scalar code).
 struct ScalarMath {
-  static HYPERRL_SIM_INLINE double sin(double x) { return std::sin(x); }
-  static HYPERRL_SIM_INLINE double cos(double x) { return std::cos(x); }
   static HYPERRL_SIM_INLINE void sincos(double x, double& s, double& c) {
     s = std::sin(x);
     c = std::cos(x);
   }
   /// e1 = exp(−M (α − α0)) and e2 = exp(M (α + α0)) of the stall blend
-  static HYPERRL_SIM_INLINE void blend_exps(double M, double alpha, double alpha0, double& e1,
+  static HYPERRL_SIM_INLINE void blend_exps(const Aircraft& ac, double alpha, double& e1,
                                             double& e2) {
-    e1 = std::exp(-M * (alpha - alpha0));
-    e2 = std::exp(M * (alpha + alpha0));
+    const double M = ac.p.M_blend, a0 = ac.p.alpha0;
+    e1 = std::exp(-M * (alpha - a0));
+    e2 = std::exp(M * (alpha + a0));
   }
   /// sin and cos of alpha = atan2(y, x)
   static HYPERRL_SIM_INLINE void sincos_of_atan2(double /*y*/, double /*x*/, double alpha,
@@ -33,7 +32,6 @@ struct ScalarMath {
     s = std::sin(alpha);
     c = std::cos(alpha);
   }
-  static HYPERRL_SIM_INLINE double exp(double x) { return std::exp(x); }
   static HYPERRL_SIM_INLINE double atan2(double y, double x) { return std::atan2(y, x); }
   static HYPERRL_SIM_INLINE double asin(double x) { return std::asin(x); }
   static HYPERRL_SIM_INLINE double sqrt(double x) { return std::sqrt(x); }
@@ -49,10 +47,11 @@ struct Aux {
 /// The static lift coefficient C_L(α) of B&M eq. 4.9: the linear curve blended into flat-plate lift
 /// by the sigmoid σ(α) (written to `sigma`); sa, ca = sin α, cos α.
 template <class M>
-HYPERRL_SIM_INLINE double blended_lift(const AircraftParams& P, double alpha, double sa, double ca,
+HYPERRL_SIM_INLINE double blended_lift(const Aircraft& ac, double alpha, double sa, double ca,
                                        double& sigma) {
+  const AircraftParams& P = ac.p;
   double e1, e2;
-  M::blend_exps(P.M_blend, alpha, P.alpha0, e1, e2);
+  M::blend_exps(ac, alpha, e1, e2);
   sigma = (1.0 + e1 + e2) / ((1.0 + e1) * (1.0 + e2));
   const double CL_lin = P.CL_0 + P.CL_alpha * alpha;
   return (1.0 - sigma) * CL_lin + sigma * (2.0 * std::copysign(1.0, alpha) * sa * sa * ca);
@@ -87,7 +86,7 @@ HYPERRL_SIM_INLINE void forces_moments(const Aircraft& ac, const double* X, cons
   double sa, ca;
   M::sincos_of_atan2(wr, ur, alpha, sa, ca);
   double sigma;
-  const double CL_a = blended_lift<M>(P, alpha, sa, ca, sigma);
+  const double CL_a = blended_lift<M>(ac, alpha, sa, ca, sigma);
   const double CD_a = P.CD_p + CL_lin * CL_lin / (M_PI * P.e_oswald * ac.AR);
   const double CLift = CL_a + P.CL_q * qh + P.CL_dE * dE;
   const double CDrag =

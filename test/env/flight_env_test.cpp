@@ -3,6 +3,7 @@
 // across thread counts and actions, and divergence handling.
 #include "hyperrl/env/flight_env.h"
 
+#include <algorithm>
 #include <catch2/catch.hpp>
 #include <cmath>
 #include <map>
@@ -649,9 +650,10 @@ TEST_CASE("A saved env state keeps its episode set", "[episodes]") {
 
 TEST_CASE("The alpha limiter pushes the elevator nose-down above its limit, and only there",
           "[unit]") {
-  // Rows start at their first segment's trim; one step with zero actions. Reference: the same env
-  // without the limiter. The policy's command (snapshot.cmd, the reward's and the observation's)
-  // never changes; the elevator the aircraft receives does, by gain * (alpha - limit).
+  // Rows start at their first segment's trim; one step with zero actions. References: the same env
+  // without the limiter, and the surface lag's RK4 step in closed form. The policy's command
+  // (snapshot.cmd, the reward's and the observation's) never changes; the elevator the aircraft
+  // receives does, by gain * (alpha - limit).
   const int n = 8;
   auto run = [&](double limit, double gain) {
     EnvConfig c = quiet_config();
@@ -678,9 +680,18 @@ TEST_CASE("The alpha limiter pushes the elevator nose-down above its limit, and 
     // the policy's command is the same in all three
     CHECK(low[i].second.cmd[0] == off[i].second.cmd[0]);
     CHECK(high[i].second.cmd[0] == off[i].second.cmd[0]);
-    // the elevator state moved toward a more nose-down command with the low limit, and the
-    // high limit leaves the step bit for bit the same as no limiter
-    CHECK(low[i].second.x[sim::kDE] > off[i].second.x[sim::kDE]);
+    // the elevator state after one step with the low limit, against the closed form: the surface
+    // lag is linear, so RK4 over dt takes δ to u + (δ0 − u) g with g = 1 − r + r²/2 − r³/6 + r⁴/24,
+    // r = dt / τ_s, and the two runs differ by (u_low − u_off)(1 − g), u_low the policy's command
+    // plus 4 (α0 − 0.01) clipped to the elevator's limit
+    const double r = quiet_config().dt / aircraft().p.tau_surface;
+    const double g = 1.0 - r + r * r / 2.0 - r * r * r / 6.0 + r * r * r * r / 24.0;
+    const double u_off = off[i].second.cmd[0];
+    const double u_low = std::min(u_off + 4.0 * (a0 - 0.01), aircraft().p.dE_max);
+    REQUIRE(u_low > u_off);
+    CHECK(low[i].second.x[sim::kDE] - off[i].second.x[sim::kDE] ==
+          Approx((u_low - u_off) * (1.0 - g)).epsilon(1e-9));
+    // the high limit leaves the step bit for bit the same as no limiter
     for (int k = 0; k < sim::kStateSize; ++k) CHECK(high[i].second.x[k] == off[i].second.x[k]);
   }
   // a limit at or above the stall angle is refused with the key's name

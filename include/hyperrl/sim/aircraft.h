@@ -94,6 +94,7 @@ struct Aircraft {
   double inv_Jyy = 0;                   // 1/Jyy, 1/(kg m^2)
   double cos_eps_T = 0, sin_eps_T = 0;  // thrust-line direction, -
   bool thrust_floor = false;            // brake_CDA > 0: T = max(T_poly, -q̄ brake_CDA)
+  double blend_e12 = 0;  // exp(2 M_blend α0) = e1 · e2 of the stall blend (the batch kernel's e1)
 
   Aircraft() = default;
   explicit Aircraft(const AircraftParams& params);
