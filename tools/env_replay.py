@@ -141,6 +141,8 @@ class Replay:
                       "stall-margin steps": 0}
         if m["stall_margin_alpha"] > 0.0:
             self.cover["alpha-margin steps"] = 0
+        if m.get("stall_margin_load", 0.0) > 0.0:
+            self.cover["lift-demand-margin steps"] = 0
 
     # ---- bookkeeping ----------------------------------------------------------------------------
     def check(self, what, got, want, rec, tol=TOL):
@@ -212,18 +214,30 @@ class Replay:
                          x[7] - ref["theta_ref"], wrap(chi - ref["chi_ref"]),
                          e_pos[0], e_pos[1], e_pos[2]])
 
-    def reward(self, errors, barrier, rate, Va, alpha):
+    def reward(self, errors, barrier, rate, Va, alpha, phi):
         m = self.m
         # §7: the stall-margin barrier on the true airspeed and angle of attack: 1 at V_nom and
         # above and at α up to stall_margin_alpha, 0 at V_stall or at the stall angle
         m_v = clip((Va - m["V_stall"]) / (m["airspeed_nom"] - m["V_stall"]), 0.0, 1.0)
         m_a = clip((m["alpha_stall"] - alpha) / (m["alpha_stall"] - m["stall_margin_alpha"]),
                    0.0, 1.0) if m["stall_margin_alpha"] > 0.0 else 1.0
+        # the lift-demand margin: a level turn at bank φ and airspeed V_r needs the share
+        # (V_stall / V_r)² / cos φ of C_Lmax; 1 up to stall_margin_load, 0 at the whole of it
+        # (and beyond 90° of bank, where no level turn exists)
+        c_m = m.get("stall_margin_load", 0.0)
+        if c_m > 0.0:
+            cphi = math.cos(phi)
+            share = (m["V_stall"] / Va) ** 2 / cphi if cphi > 1e-3 else math.inf
+            m_n = clip(1.0 - (share - c_m) / (1.0 - c_m), 0.0, 1.0)
+        else:
+            m_n = 1.0
         if m_v < 1.0:
             self.cover["stall-margin steps"] += 1
         if m_a < m_v:
             self.cover["alpha-margin steps"] += 1
-        stall = m["stall_margin_weight"] * math.log(min(m_v, m_a) + m["margin_eps"])
+        if m_n < min(m_v, m_a):
+            self.cover["lift-demand-margin steps"] += 1
+        stall = m["stall_margin_weight"] * math.log(min(m_v, m_a, m_n) + m["margin_eps"])
         if m["sparse"]:
             track = 0.0
             for j, e in enumerate(errors):
@@ -342,7 +356,8 @@ class Replay:
         self.cover["clipped observations"] += sum(abs(v) == 1.0 for v in obs[:30])
         self.check_obs(vec32(rec, "obs", 34), obs, rec)
         if kind != "reset":
-            r = self.reward(self.tracking_errors(x, R, chi, ref), barrier, rate, Va, self.alpha)
+            r = self.reward(self.tracking_errors(x, R, chi, ref), barrier, rate, Va, self.alpha,
+                            x[6])
             self.check("reward", float(rec["reward"]), r, rec)
             self.check("reward output (float32)", float(np.float32(rec["out_reward"])), float(np.float32(r)),
                        rec, tol=0.5 * float(np.spacing(np.float32(abs(r)))) + TOL)

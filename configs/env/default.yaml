@@ -96,6 +96,7 @@ env:
     margin_eps: 1.0e-6
     stall_margin_weight: 0.5  # k_V of the stall-margin barrier k_V log(min(m_V, m_α) + eps) (0: the paper's reward); environment_v2.md §8
     stall_margin_alpha_rad: 0.0  # α where m_α starts to fall to 0 at the stall angle 0.2304 rad (0: no α margin)
+    stall_margin_load: 0.0  # lift-demand share c = (V_stall/V_r)²/cos φ where m_n starts to fall to 0 at c = 1 (0: off)
     tight: [0.05, 0.05, 0.05, 0.05, 0.05, 0.05, 1.0, 1.0, 1.0]
     loose: [0.2, 0.2, 0.2, 0.2, 0.2, 0.2, 5.0, 5.0, 5.0]
     loose_value: 0.3

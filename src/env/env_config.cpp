@@ -186,6 +186,11 @@ void RewardConfig::visit(config::Visitor& v) {
   v.field("margin_eps", margin_eps, positive());
   v.field("stall_margin_weight", stall_margin_weight, non_negative());
   v.field("stall_margin_alpha_rad", stall_margin_alpha_rad, non_negative());
+  v.field("stall_margin_load", stall_margin_load, [] {
+    config::Rule r = range(0.0, 1.0);
+    r.hi_open = true;  // c_m < 1: the margin falls to 0 at c = 1
+    return r;
+  }());
   v.field("tight", tight, nine);
   v.field("loose", loose, nine);
   v.field("loose_value", loose_value, range(0, 1));

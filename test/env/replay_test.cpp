@@ -116,6 +116,7 @@ void write_meta(const std::string& dir, const FlightVecEnv& env) {
   kv("V_stall", sim::stall_point(env.aircraft()).V_stall);  // closed form: dynamics_test.cpp
   kv("alpha_stall", sim::stall_point(env.aircraft()).alpha);
   kv("stall_margin_alpha", r.stall_margin_alpha_rad);
+  kv("stall_margin_load", r.stall_margin_load);
   kv("noise", c.noise.enabled ? 1.0 : 0.0);
   kv("airspeed_filter_s", c.noise.airspeed_filter_s);
   kv("path_limit", c.mode == "train" ? c.termination.path_error_m : HUGE_VAL);
@@ -300,6 +301,7 @@ TEST_CASE("Golden replay recorder (run by test/env/replay.sh)", "[.env_replay]")
   c.noise.airspeed_filter_s = 0.0;  // the raw airspeed
   c.reward.stall_margin_weight = 0.5;
   c.reward.stall_margin_alpha_rad = 0.05;  // the α margin binds in some steps of the record
+  c.reward.stall_margin_load = 0.3;  // the lift-demand margin binds in the record's turns
   c.virtual_vehicle.roll_in_s = 1.5;       // the trim references blend in over 1.5 s of path time
   record(dir + "/sparse", c, EpisodeSet{Protocol::kFlutter, 12, 0, -1}, 6, 330);
 }

@@ -179,6 +179,10 @@ struct RewardConfig {
   double stall_margin_weight = 0.5;
   double stall_margin_alpha_rad =
       0.0;  // α where m_α starts to fall, rad (< the stall angle; 0: off)
+  // lift-demand margin inside the same min: c = (V_stall / V_r)² / cos φ is the share of C_Lmax a
+  // level turn at this bank and airspeed needs; m_n = clip(1 − (c − c_m) / (1 − c_m), 0, 1)
+  // (1 up to c_m, 0 where the turn needs C_Lmax or |φ| ≥ 90°); c_m = stall_margin_load, 0: off
+  double stall_margin_load = 0.0;
   // sparse mode: per term 1 inside `tight`, `loose_value` inside `loose`, else 0 (rad/s, rad, m)
   std::vector<double> tight = {0.05, 0.05, 0.05, 0.05, 0.05, 0.05, 1.0, 1.0, 1.0};
   std::vector<double> loose = {0.2, 0.2, 0.2, 0.2, 0.2, 0.2, 5.0, 5.0, 5.0};

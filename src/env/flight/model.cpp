@@ -60,6 +60,9 @@ FlightModel::FlightModel(const EnvConfig& c, const sim::Aircraft& a, std::size_t
   // m_α = 1 − (α − α_m) / (α_stall − α_m), clipped: the gain 0 leaves m_α = 1 (no α margin)
   k.alpha_m = r.stall_margin_alpha_rad;
   k.inv_alpha_margin = k.alpha_m > 0.0 ? 1.0 / (stall.alpha - k.alpha_m) : 0.0;
+  k.load_m = r.stall_margin_load;
+  k.inv_load_margin = k.load_m > 0.0 ? 1.0 / (1.0 - k.load_m) : 0.0;
+  k.v_stall2 = stall.V_stall * stall.V_stall;
   const EnvelopeConfig& env_lim = cfg.envelope;
   if (env_lim.alpha_limit_rad >= stall.alpha)
     throw std::invalid_argument(

@@ -31,6 +31,8 @@ struct Consts {
   double kv, v_stall, inv_v_margin;  // stall-margin barrier weight, V_stall, 1/(V − V_stall)
   double alpha_m,
       inv_alpha_margin;  // α where m_α starts to fall, 1/(α_stall − α_m) (0: no α margin)
+  double load_m, inv_load_margin,  // lift-demand share where m_n starts to fall, 1/(1 − c_m)
+      v_stall2;                    // V_stall², m²/s² (inv_load_margin 0: no lift-demand margin)
   // α limiter on the elevator (docs/model.md §2): δE += gain · max(α − limit, 0); gain 0: off
   double alpha_limit, alpha_gain;
   // virtual vehicle (docs/model.md §4)

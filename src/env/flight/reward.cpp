@@ -80,7 +80,12 @@ struct RewardKernel {
     const double track = term(0, e0) + term(1, e1) + term(2, e2) + term(3, e3) + term(4, e4) +
                          term(5, e5) + term(6, eb[0]) + term(7, eb[1]) + term(8, eb[2]);
     const double ma = vm::clip(1.0 - (al[i] - c.alpha_m) * c.inv_alpha_margin, 0.0, 1.0);
-    const double m = vm::min(vm::clip((va[i] - c.v_stall) * c.inv_v_margin, 0.0, 1.0), ma);
+    // lift demand of a level turn at this bank and airspeed, as a share of C_Lmax (cos φ ≤ 1e-3:
+    // past 90° of bank no level turn exists, and the margin is 0)
+    const double load = c.v_stall2 / vm::max(va[i] * va[i] * vm::max(cf, 1e-3), 1e-9);
+    const double mn = vm::clip(1.0 - (load - c.load_m) * c.inv_load_margin, 0.0, 1.0);
+    const double m =
+        vm::min(vm::min(vm::clip((va[i] - c.v_stall) * c.inv_v_margin, 0.0, 1.0), ma), mn);
     rew[i] = track + c.input_weight * rin[i] + c.kv * vm::log(m + c.eps);
   }
 };
