@@ -6,6 +6,7 @@ that resamples seeds within each arm and episodes jointly (both arms fly episode
     tools/ab_bootstrap.py A_EPISODES_CSV B_EPISODES_CSV --pair mlp=mlp_n256 --pair film_hc=film_hc_n256
         [--seeds 1,2,3] [--resamples 1000]
 
+Departures are the episodes' flag (docs/model.md §8); lost episodes those with MaxPE above 25 m.
 The CSVs are `hyperrl eval`'s episodes.csv; runs are named VARIANT_sSEED; --pair A=B names arm A's
 variant and arm B's. Markdown on stdout (docs/results/env_v2/nsteps_ab.md was made with it).
 """
@@ -13,6 +14,10 @@ import argparse
 import csv
 import random
 import re
+
+# an episode is lost when its MaxPE passes the training stop (25 m) or is not finite: the departure
+# flag misses losses where α oscillates about the stall angle (docs/environment_v2.md §11)
+LOST_M = 25.0
 
 
 def load(path, variants, seeds):
@@ -22,8 +27,9 @@ def load(path, variants, seeds):
         if not m or m.group(1) not in variants or (seeds and int(m.group(2)) not in seeds):
             continue
         run = out.setdefault((m.group(1), r["protocol"]), {}).setdefault(int(m.group(2)), {})
-        run[int(r["episode"])] = (float(r["maxpe"]), float(r["mpe"]),
-                                  r["departed"] in ("1", "true"))
+        maxpe = float(r["maxpe"])
+        run[int(r["episode"])] = (maxpe, float(r["mpe"]), r["departed"] in ("1", "true"),
+                                  not maxpe <= LOST_M)
     return out
 
 
@@ -48,8 +54,9 @@ def main():
             if not b:
                 continue
             eps = sorted(set.intersection(*[set(r) for r in list(a.values()) + list(b.values())]))
-            for mi, name in ((0, "mean MaxPE"), (1, "mean MPE"), (2, "departures /1000")):
-                scale = 1000.0 if mi == 2 else 1.0
+            for mi, name in ((0, "mean MaxPE"), (1, "mean MPE"), (2, "departures /1000"),
+                             (3, "lost (MaxPE > 25 m) /1000")):
+                scale = 1000.0 if mi >= 2 else 1.0
 
                 def stat(runs, ss, ep):
                     return scale * sum(runs[s][e][mi] for s in ss for e in ep) / (len(ss) * len(ep))

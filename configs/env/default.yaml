@@ -36,8 +36,9 @@ env:
     enabled: true
     speed_min_frac: 0.2
     speed_max_frac: 1.0
-  delay:                      # d ~ U[0, max_fraction · dt] per episode
+  delay:                      # d ~ U[min_fraction, max_fraction] · dt per episode
     enabled: true
+    min_fraction: 0.0
     max_fraction: 1.0
   path:
     airspeed_mps: 21.0
