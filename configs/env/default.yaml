@@ -36,10 +36,10 @@ env:
     enabled: true
     speed_min_frac: 0.2
     speed_max_frac: 1.0
-  delay:                      # d ~ U[min_fraction, max_fraction] · dt per episode
+  delay:                      # d ~ U[0, max_fraction] · dt per evaluation episode
     enabled: true
-    min_fraction: 0.0
     max_fraction: 1.0
+    train_min_fraction: 1.0   # training episodes: d ~ U[train_min_fraction, max_fraction] · dt (0: sessions ≤ 11); environment_v2.md §12
   path:
     airspeed_mps: 21.0
     kappa_set: [-0.02, -0.012, 0.012, 0.02]

@@ -65,9 +65,9 @@ void DeltaCConfig::visit(config::Visitor& v) {
 
 void DelayConfig::visit(config::Visitor& v) {
   v.field("enabled", enabled);
-  v.field("min_fraction", min_fraction, range(0, 1));
   v.field("max_fraction", max_fraction, range(0, 1));
-  check_order(v, "max_fraction", min_fraction, max_fraction);
+  v.field("train_min_fraction", train_min_fraction, range(0, 1));
+  check_order(v, "max_fraction", train_min_fraction, max_fraction);
 }
 
 void PathConfig::visit(config::Visitor& v) {

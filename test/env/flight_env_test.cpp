@@ -11,6 +11,8 @@
 
 #include "hyperrl/core/error.h"
 #include "hyperrl/core/rng.h"
+#include "hyperrl/config/config.h"
+#include "hyperrl/env/env_config.h"
 #include "hyperrl/env/path_error_stats.h"
 #include "hyperrl/sim/aircraft.h"
 
@@ -699,4 +701,46 @@ TEST_CASE("The alpha limiter pushes the elevator nose-down above its limit, and 
   bad.envelope.alpha_limit_rad = 0.3;
   CHECK_THROWS_WITH(FlightVecEnv(bad, aircraft(), options(n, 1)),
                     Catch::Contains("env.envelope.alpha_limit_rad"));
+}
+
+TEST_CASE("train_min_fraction narrows the training episodes' control delay, not the evaluation's",
+          "[episodes]") {
+  // d = (lo + u (max − lo)) dt with the episode's own uniform u: lo = train_min_fraction in the
+  // training stream, 0 in an evaluation set
+  const int n = 64;
+  auto delays = [&](const EnvConfig& c, const EpisodeSet& set) {
+    FlightEnvOptions o = options(n, 1);
+    o.episodes = set;
+    FlightVecEnv env(c, aircraft(), o);
+    Buffers b(n);
+    env.reset(b.out());
+    std::vector<double> d(n);
+    for (int i = 0; i < n; ++i) d[i] = env.snapshot(i).delay;
+    return d;
+  };
+  EnvConfig base, wide;
+  base.delay.train_min_fraction = 0.0;  // the paper's U[0, dt]
+  wide.delay.train_min_fraction = 0.75;
+  const double dt = base.dt;
+  const EpisodeSet train{Protocol::kTrain, 3, 0, -1};
+  const auto d0 = delays(base, train), d1 = delays(wide, train);
+  for (int i = 0; i < n; ++i) {
+    const double u = d0[i] / dt;  // the episode's uniform draw (max_fraction 1)
+    REQUIRE(u >= 0.0);
+    REQUIRE(u <= 1.0);
+    CHECK(d1[i] == Approx((0.75 + 0.25 * u) * dt).epsilon(1e-12));
+    CHECK(d1[i] >= 0.75 * dt);
+  }
+  EnvConfig base_eval = base, wide_eval = wide;
+  base_eval.mode = wide_eval.mode = "eval";
+  const EpisodeSet nominal = base_eval.eval_set(Protocol::kNominal, n);
+  CHECK(delays(base_eval, nominal) == delays(wide_eval, nominal));  // evaluation sets unchanged
+  // a training minimum above the maximum is a config error, named by key
+  const std::string file = std::string(HYPERRL_SOURCE_DIR) + "/configs/env/default.yaml";
+  try {
+    load_env_config(file, {"env.delay.max_fraction=0.5", "env.delay.train_min_fraction=0.75"});
+    FAIL("no error for train_min_fraction > max_fraction");
+  } catch (const config::ConfigError& e) {
+    CHECK_THAT(std::string(e.what()), Catch::Contains("env.delay.max_fraction"));
+  }
 }

@@ -64,11 +64,13 @@ struct DeltaCConfig {
   void visit(config::Visitor& v);
 };
 
-/// Per-episode control delay d ~ U[min_fraction, max_fraction] · dt (docs/model.md §3).
+/// Per-episode control delay d ~ U[0, max_fraction] · dt in the evaluation sets (the paper's "up to
+/// one simulation step") and U[train_min_fraction, max_fraction] · dt in training episodes
+/// (docs/model.md §3).
 struct DelayConfig {
-  bool enabled = true;        // false: d = 0 (one RK4 piece)
-  double min_fraction = 0.0;  // lower bound of d as a fraction of dt, -
-  double max_fraction = 1.0;  // upper bound of d as a fraction of dt, -
+  bool enabled = true;              // false: d = 0 (one RK4 piece)
+  double max_fraction = 1.0;        // upper bound of d as a fraction of dt, -
+  double train_min_fraction = 1.0;  // lower bound of d in training episodes, fraction of dt, -
 
   void visit(config::Visitor& v);
 };

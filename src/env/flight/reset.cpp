@@ -84,9 +84,10 @@ void reset_row(const FlightModel& m, FlightData& d, sim::BatchSim& sim, std::siz
   d.wind_steady[0][i] = ws * std::cos(wind_dir);
   d.wind_steady[1][i] = ws * std::sin(wind_dir);
   d.wind_steady[2][i] = 0.0;
-  const DelayConfig& dl = cfg.delay;  // min 0 gives u · max · dt exactly (the old draw)
-  r.delay = dl.enabled ? (dl.min_fraction + delay_u * (dl.max_fraction - dl.min_fraction)) * cfg.dt
-                       : 0.0;
+  // training episodes start the delay's range at train_min_fraction; 0 gives u · max · dt exactly
+  const DelayConfig& dl = cfg.delay;
+  const double d_lo = set.protocol == Protocol::kTrain ? dl.train_min_fraction : 0.0;
+  r.delay = dl.enabled ? (d_lo + delay_u * (dl.max_fraction - d_lo)) * cfg.dt : 0.0;
   sim.delay[i] = r.delay;
   // Dryden from its stationary law, Δ_C walk, noise stream
   start_disturbances(m, d, sim, i, seed_dry, seed_dc, seed_noise);
