@@ -40,6 +40,9 @@ def main():
     ap.add_argument("--pair", action="append", required=True, help="A_VARIANT=B_VARIANT")
     ap.add_argument("--seeds", default="", help="comma-separated seeds to keep (default: all)")
     ap.add_argument("--resamples", type=int, default=1000)
+    ap.add_argument("--pool", action="store_true",
+                    help="also one row per protocol pooling every pair (seeds resampled within "
+                         "each variant, episodes jointly)")
     args = ap.parse_args()
     pairs = [p.split("=", 1) for p in args.pair]
     seeds = {int(s) for s in args.seeds.split(",") if s}
@@ -72,6 +75,42 @@ def main():
                 lo, hi = d[int(0.025 * len(d))], d[int(0.975 * len(d)) - 1]
                 print("| %s vs %s | %s | %s | %.2f | %.2f | %+.2f [%+.2f, %+.2f] |" %
                       (va, vb, proto, name, pa, pb, pb - pa, lo, hi))
+    if args.pool:
+        pooled(A, B, pairs, args.resamples, rng)
+
+
+def pooled(A, B, pairs, resamples, rng):
+    """Rows over all pairs at once: every variant's seeds count equally within their arm."""
+    for proto in sorted({p for _, p in A}):
+        arms = [(A[(va, proto)], B[(vb, proto)]) for va, vb in pairs
+                if (va, proto) in A and (vb, proto) in B]
+        if not arms:
+            continue
+        eps = sorted(set.intersection(*[set(r) for a, b in arms for r in list(a.values()) +
+                                        list(b.values())]))
+        for mi, name in ((1, "mean MPE"), (3, "lost (MaxPE > 25 m) /1000")):
+            scale = 1000.0 if mi >= 2 else 1.0
+
+            def stat(side, choice, ep):
+                tot, n = 0.0, 0
+                for pair, ss in zip(arms, choice):
+                    runs = pair[side]
+                    tot += sum(runs[s][e][mi] for s in ss for e in ep)
+                    n += len(ss) * len(ep)
+                return scale * tot / n
+
+            full = [sorted(p[0]) for p in arms], [sorted(p[1]) for p in arms]
+            pa, pb = stat(0, full[0], eps), stat(1, full[1], eps)
+            d = []
+            for _ in range(resamples):
+                ep = [rng.choice(eps) for _ in eps]
+                ca = [[rng.choice(ss) for _ in ss] for ss in full[0]]
+                cb = [[rng.choice(ss) for _ in ss] for ss in full[1]]
+                d.append(stat(1, cb, ep) - stat(0, ca, ep))
+            d.sort()
+            lo, hi = d[int(0.025 * len(d))], d[int(0.975 * len(d)) - 1]
+            print("| all %d pairs | %s | %s | %.2f | %.2f | %+.2f [%+.2f, %+.2f] |" %
+                  (len(arms), proto, name, pa, pb, pb - pa, lo, hi))
 
 
 if __name__ == "__main__":
