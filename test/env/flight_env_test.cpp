@@ -9,9 +9,9 @@
 #include <map>
 #include <vector>
 
+#include "hyperrl/config/config.h"
 #include "hyperrl/core/error.h"
 #include "hyperrl/core/rng.h"
-#include "hyperrl/config/config.h"
 #include "hyperrl/env/env_config.h"
 #include "hyperrl/env/path_error_stats.h"
 #include "hyperrl/sim/aircraft.h"

@@ -301,7 +301,7 @@ TEST_CASE("Golden replay recorder (run by test/env/replay.sh)", "[.env_replay]")
   c.noise.airspeed_filter_s = 0.0;  // the raw airspeed
   c.reward.stall_margin_weight = 0.5;
   c.reward.stall_margin_alpha_rad = 0.05;  // the α margin binds in some steps of the record
-  c.reward.stall_margin_load = 0.3;  // the lift-demand margin binds in the record's turns
+  c.reward.stall_margin_load = 0.3;        // the lift-demand margin binds in the record's turns
   c.virtual_vehicle.roll_in_s = 1.5;       // the trim references blend in over 1.5 s of path time
   record(dir + "/sparse", c, EpisodeSet{Protocol::kFlutter, 12, 0, -1}, 6, 330);
 }
