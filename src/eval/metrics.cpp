@@ -36,6 +36,7 @@ EpisodeRecord record_of(const env::EpisodeInfo& info, const std::string& policy,
   r.along_slope = info.along_slope;
   r.mean_excess = info.mean_excess;
   r.mean_along = info.mean_along;
+  r.delay_s = info.delay_s;
   return r;
 }
 
@@ -105,8 +106,8 @@ namespace {
 constexpr const char* kCsvHeader =
     "policy,protocol,episode,actuator,lam_bar,mpe,maxpe,diverged,cause,departed,length,"
     "min_airspeed,max_alpha,max_along,max_cross,max_vertical,peak_tailwind,min_throttle,"
-    "along_slope,mean_excess,mean_along";
-constexpr std::size_t kCsvFields = 21, kCsvFieldsV1 = 9;
+    "along_slope,mean_excess,mean_along,delay_s";
+constexpr std::size_t kCsvFields = 22, kCsvFieldsV2 = 21, kCsvFieldsV1 = 9;
 }  // namespace
 
 std::string episodes_csv(const std::vector<EpisodeRecord>& records) {
@@ -117,7 +118,8 @@ std::string episodes_csv(const std::vector<EpisodeRecord>& records) {
       << num(r.lam_bar) << ',' << num(r.mpe) << ',' << num(r.maxpe) << ',' << (r.diverged ? 1 : 0)
       << ',' << r.cause << ',' << (r.departed ? 1 : 0) << ',' << r.length;
     for (double v : {r.min_airspeed, r.max_alpha, r.max_along, r.max_cross, r.max_vertical,
-                     r.peak_tailwind, r.min_throttle, r.along_slope, r.mean_excess, r.mean_along})
+                     r.peak_tailwind, r.min_throttle, r.along_slope, r.mean_excess, r.mean_along,
+                     r.delay_s})
       o << ',' << num(v);
     o << '\n';
   }
@@ -135,8 +137,11 @@ std::vector<EpisodeRecord> parse_episodes_csv(const std::string& text, const std
     if (lineno == 1) {
       if (line.rfind("policy,protocol,episode", 0) != 0)
         throw Error(name + ": line 1: not a hyperrl episodes CSV (unexpected header)");
-      if (line == kCsvHeader)
+      const std::string header(kCsvHeader);
+      if (line == header)
         fields = kCsvFields;
+      else if (line == header.substr(0, header.rfind(',')))  // before delay_s
+        fields = kCsvFieldsV2;
       else if (line == "policy,protocol,episode,actuator,lam_bar,mpe,maxpe,diverged,cause")
         fields = kCsvFieldsV1;
       else
@@ -161,13 +166,14 @@ std::vector<EpisodeRecord> parse_episodes_csv(const std::string& text, const std
       r.maxpe = std::stod(f[6]);
       r.diverged = f[7] == "1";
       r.cause = f[8];
-      if (fields == kCsvFields) {
+      if (fields >= kCsvFieldsV2) {
         r.departed = f[9] == "1";
         r.length = std::stoll(f[10]);
         double* d[10] = {&r.min_airspeed, &r.max_alpha,     &r.max_along,    &r.max_cross,
                          &r.max_vertical, &r.peak_tailwind, &r.min_throttle, &r.along_slope,
                          &r.mean_excess,  &r.mean_along};
         for (int j = 0; j < 10; ++j) *d[j] = std::stod(f[11 + static_cast<std::size_t>(j)]);
+        if (fields == kCsvFields) r.delay_s = std::stod(f[21]);
       }
       out.push_back(r);
     } catch (const std::exception&) {

@@ -92,6 +92,7 @@ py::dict episode_dict(const env::EpisodeInfo& e) {
   d["along_slope"] = e.along_slope;
   d["mean_excess"] = e.mean_excess;
   d["mean_along"] = e.mean_along;
+  d["delay_s"] = e.delay_s;
   return d;
 }
 
@@ -124,6 +125,7 @@ env::EpisodeInfo episode_of(const py::handle& h) {
   e.along_slope = num("along_slope", NAN);
   e.mean_excess = num("mean_excess", NAN);
   e.mean_along = num("mean_along", NAN);
+  e.delay_s = num("delay_s", NAN);
   return e;
 }
 

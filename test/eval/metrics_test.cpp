@@ -192,6 +192,7 @@ TEST_CASE("eval: per-episode CSV round trip and malformed input", "[eval]") {
   d[2].along_slope = 2.0;
   d[2].mean_excess = 3.0;
   d[2].mean_along = 6.0;
+  d[2].delay_s = 0.0275;
   const auto e = parse_episodes_csv(episodes_csv(d), "y.csv");
   CHECK(e[2].departed);
   CHECK(e[2].length == 812);
@@ -205,7 +206,17 @@ TEST_CASE("eval: per-episode CSV round trip and malformed input", "[eval]") {
   CHECK(e[2].along_slope == 2.0);
   CHECK(e[2].mean_excess == 3.0);
   CHECK(e[2].mean_along == 6.0);
+  CHECK(e[2].delay_s == 0.0275);
   CHECK_FALSE(e[1].departed);
+  // a CSV written before delay_s (21 columns) still reads, its delay unknown
+  std::string v2 = episodes_csv(d);
+  std::string v2_text;
+  std::istringstream lines(v2);
+  for (std::string l; std::getline(lines, l);) v2_text += l.substr(0, l.rfind(',')) + "\n";
+  const auto o = parse_episodes_csv(v2_text, "v2.csv");
+  REQUIRE(o.size() == d.size());
+  CHECK(o[2].mean_along == 6.0);
+  CHECK(std::isnan(o[2].delay_s));
 }
 
 TEST_CASE("eval: worst-case episode and Fig. 2 points", "[eval]") {

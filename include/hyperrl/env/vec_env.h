@@ -48,6 +48,7 @@ struct EpisodeInfo {
   double along_slope = NAN;  // regression slope of e_along on t̂ᵀṗ − V_nom over the steps, s
   double mean_excess = NAN;  // mean t̂ᵀṗ − V_nom: along-path ground speed above nominal, m/s
   double mean_along = NAN;   // mean e_along, m
+  double delay_s = NAN;      // the episode's control delay d, s (docs/model.md §2)
 };
 
 /// True for the causes that end a diverged episode: a non-finite state, an airspeed out of range,

@@ -37,6 +37,7 @@ struct EpisodeRecord {
   double along_slope = NAN;    // regression slope of e_along on the along-path speed excess, s
   double mean_excess = NAN;    // mean along-path ground speed above nominal, m/s
   double mean_along = NAN;     // mean along-track error, m
+  double delay_s = NAN;        // the episode's control delay, s
 
   bool ground() const { return cause == "ground"; }
 };
@@ -75,8 +76,8 @@ std::vector<DeflectionPoint> maxpe_by_deflection(const std::vector<EpisodeRecord
 
 /// Per-episode CSV (header: policy,protocol,episode,actuator,lam_bar,mpe,maxpe,diverged,cause,
 /// then the flight diagnostics: departed,length,min_airspeed,max_alpha,max_along,max_cross,
-/// max_vertical,peak_tailwind,min_throttle,along_slope,mean_excess,mean_along). The reader also
-/// takes the 9-column form.
+/// max_vertical,peak_tailwind,min_throttle,along_slope,mean_excess,mean_along,delay_s). The reader
+/// also takes the 9-column form and the 21-column one written before delay_s (NaN there).
 std::string episodes_csv(const std::vector<EpisodeRecord>& records);
 /// Reads what episodes_csv wrote; throws hyperrl::Error naming the line on malformed input.
 std::vector<EpisodeRecord> parse_episodes_csv(const std::string& text, const std::string& name);

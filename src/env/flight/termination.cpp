@@ -168,6 +168,7 @@ void finish(const FlightModel& m, FlightData& d, sim::BatchSim& sim, std::size_t
     info.actuator = actuator_name(r.spec.actuator);
     info.lam_bar = r.spec.lam_bar;
     write_diag(r.diag, info);
+    info.delay_s = r.delay;
     d.has_pending[i] = 1;
     r.cause = cause;
     if (!d.final_snaps.empty()) d.final_snaps[i] = snapshot(m, d, sim, i);
