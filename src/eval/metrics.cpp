@@ -117,9 +117,9 @@ std::string episodes_csv(const std::vector<EpisodeRecord>& records) {
     o << r.policy << ',' << r.protocol << ',' << r.episode << ',' << r.actuator << ','
       << num(r.lam_bar) << ',' << num(r.mpe) << ',' << num(r.maxpe) << ',' << (r.diverged ? 1 : 0)
       << ',' << r.cause << ',' << (r.departed ? 1 : 0) << ',' << r.length;
-    for (double v : {r.min_airspeed, r.max_alpha, r.max_along, r.max_cross, r.max_vertical,
-                     r.peak_tailwind, r.min_throttle, r.along_slope, r.mean_excess, r.mean_along,
-                     r.delay_s})
+    for (double v :
+         {r.min_airspeed, r.max_alpha, r.max_along, r.max_cross, r.max_vertical, r.peak_tailwind,
+          r.min_throttle, r.along_slope, r.mean_excess, r.mean_along, r.delay_s})
       o << ',' << num(v);
     o << '\n';
   }
