@@ -9,6 +9,7 @@ run:
 model:
   kind: mlp
   hidden: [64, 64]
+  log_std_init: 0.0   # SB3's default (the flight tasks start at -1)
 ppo:
   n_envs: 4
   n_steps: 1024

@@ -8,7 +8,7 @@ that resamples seeds within each arm and episodes jointly (both arms fly episode
 
 Departures are the episodes' flag (docs/model.md §8); lost episodes those with MaxPE above 25 m.
 The CSVs are `hyperrl eval`'s episodes.csv; runs are named VARIANT_sSEED; --pair A=B names arm A's
-variant and arm B's. Markdown on stdout (docs/results/env_v2/nsteps_ab.md was made with it).
+variant and arm B's. Markdown on stdout (the A/B tables of docs/notebook/ were made with it).
 """
 import argparse
 import csv
@@ -16,7 +16,7 @@ import random
 import re
 
 # an episode is lost when its MaxPE passes the training stop (25 m) or is not finite: the departure
-# flag misses losses where α oscillates about the stall angle (docs/environment_v2.md §11)
+# flag misses losses where α oscillates about the stall angle (docs/model.md §8)
 LOST_M = 25.0
 
 

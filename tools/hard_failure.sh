@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The harder-failure sensitivity study (docs/RESULTS.md "Harder failure"; not a fidelity claim):
+# The harder-failure sensitivity study (docs/assumptions.md, "The harder-failure airframe"; not a fidelity claim):
 # MLP, FiLM + HC and LoRA 64 trained and evaluated on the airframe of configs/env/hard_rudder.yaml
 # (tools/reproduce_paper.sh with its aircraft_set), then an out-of-distribution flutter set whose
 # centres reach |λ̄| = 0.75 (training sees |λ| ≤ 0.5).

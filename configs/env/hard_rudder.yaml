@@ -1,4 +1,4 @@
-# The harder-failure sensitivity airframe (docs/RESULTS.md "Harder failure"; not a fidelity claim):
+# The harder-failure sensitivity airframe (docs/assumptions.md, "The harder-failure airframe"; not a fidelity claim):
 # the CZ-150 surrogate with a stronger rudder that couples into drag. The surrogate's rudder is mild
 # by design (a rudder stuck at half its 25 deg gives |beta| <= 12.6 deg and nothing longitudinal);
 # the paper lists dR as a regressor of its identified model and reports a 40 m altitude excursion

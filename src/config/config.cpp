@@ -382,12 +382,20 @@ class Reader final : public Visitor {
   }
   bool reading() const override { return true; }
 
+  void moved(std::string_view key_sv, std::string_view to) override {
+    const std::string key(key_sv);
+    Frame& f = frames_.back();
+    f.known.push_back(key);
+    const YAML::Node n = f.node[key];
+    if (n.IsDefined()) moved_[std::string(to)] = {n, dotted(key)};
+  }
+
  protected:
   bool begin_section(std::string_view key_sv) override {
     const std::string key(key_sv);
     Frame& f = frames_.back();
     f.known.push_back(key);
-    const YAML::Node n = f.node[key];
+    const YAML::Node n = lookup(f, key);
     if (!n.IsDefined() || n.IsNull()) {
       if (strict_ && f.present) add(key, where(f.node, ""), "missing section");
       frames_.push_back({YAML::Node(YAML::NodeType::Map), key, {}, false});
@@ -414,13 +422,27 @@ class Reader final : public Visitor {
     bool present;  // false for a section absent from the file (strict reports the section only)
   };
 
+  /// The node of `key` in frame f, or the node a moved() key left for this path.
+  YAML::Node lookup(const Frame& f, const std::string& key) {
+    YAML::Node n = f.node[key];
+    const auto it = moved_.find(dotted(key));
+    if (it == moved_.end()) return n;
+    if (n.IsDefined()) {
+      add(key, where(n, key), "also set as " + it->second.from + " (its former name); keep one");
+      return n;
+    }
+    return it->second.node;
+  }
+
   std::string dotted(const std::string& key) const {
     std::string p;
     for (std::size_t i = 1; i < frames_.size(); ++i) p += frames_[i].key + ".";
     return p + key;
   }
   std::string where(const YAML::Node& n, const std::string& key) const {
-    const std::string path = dotted(key);
+    std::string path = dotted(key);
+    if (const auto m = moved_.find(path); m != moved_.end() && !doc_.overrides.count(path))
+      path = m->second.from;  // a value found under its former name
     if (auto it = doc_.overrides.find(path); it != doc_.overrides.end())
       return "--set " + it->second;
     const auto m = n.Mark();
@@ -455,7 +477,7 @@ class Reader final : public Visitor {
     const std::string key(key_sv);
     Frame& f = frames_.back();
     f.known.push_back(key);
-    const YAML::Node n = f.node[key];
+    const YAML::Node n = lookup(f, key);
     if (!n.IsDefined()) {
       if (strict_ && f.present) add(key, where(f.node, ""), "missing (required)");
       return;
@@ -476,7 +498,7 @@ class Reader final : public Visitor {
     const std::string key(key_sv);
     Frame& f = frames_.back();
     f.known.push_back(key);
-    const YAML::Node n = f.node[key];
+    const YAML::Node n = lookup(f, key);
     if (!n.IsDefined()) {
       if (strict_ && f.present) add(key, where(f.node, ""), "missing (required)");
       return;
@@ -528,10 +550,16 @@ class Reader final : public Visitor {
     }
   }
 
+  struct Moved {
+    YAML::Node node;
+    std::string from;  // the dotted path it was found at
+  };
+
   const Document::Impl& doc_;
   bool strict_;
   bool root_only_ = false;
   std::vector<Frame> frames_;
+  std::map<std::string, Moved> moved_;  // by the dotted path it now has
   std::vector<Problem> problems_;
 };
 

@@ -104,19 +104,12 @@ void PathConfig::visit(config::Visitor& v) {
 }
 
 void VirtualVehicleConfig::visit(config::Visitor& v) {
-  v.field("law", law, one_of({"airspeed", "progress", "clock", "blend"}));
-  v.field("blend", blend, range(0, 1));
   v.field("k_s", k_s, non_negative());
   v.field("rate_min", rate_min, range(0, 1));
   v.field("rate_max", rate_max, range(1, 10));
-  v.field("roll_in_s", roll_in_s, range(0, 10));
-}
-
-VirtualVehicleConfig::Weights VirtualVehicleConfig::weights() const {
-  if (law == "clock") return {0.0, 1.0, 0.0};
-  if (law == "blend") return {blend, 1.0 - blend, 0.0};
-  if (law == "airspeed") return {1.0, 1.0, -1.0};
-  return {1.0, 0.0, 0.0};  // progress
+  v.moved("law", "env.experimental.virtual_vehicle.law");
+  v.moved("blend", "env.experimental.virtual_vehicle.blend");
+  v.moved("roll_in_s", "env.experimental.virtual_vehicle.roll_in_s");
 }
 
 void FlutterConfig::visit(config::Visitor& v) {
@@ -166,9 +159,37 @@ void ObsScaleConfig::visit(config::Visitor& v) {
   v.field("pos_ned_m", pos_ned_m, positive());
 }
 
-void EnvelopeConfig::visit(config::Visitor& v) {
+void ExperimentalConfig::VirtualVehicle::visit(config::Visitor& v) {
+  v.field("law", law, one_of({"airspeed", "progress", "clock", "blend"}));
+  v.field("blend", blend, range(0, 1));
+  v.field("roll_in_s", roll_in_s, range(0, 10));
+}
+
+ExperimentalConfig::VirtualVehicle::Weights ExperimentalConfig::VirtualVehicle::weights() const {
+  if (law == "clock") return {0.0, 1.0, 0.0};
+  if (law == "blend") return {blend, 1.0 - blend, 0.0};
+  if (law == "airspeed") return {1.0, 1.0, -1.0};
+  return {1.0, 0.0, 0.0};  // progress
+}
+
+void ExperimentalConfig::Reward::visit(config::Visitor& v) {
+  v.field("stall_margin_alpha_rad", stall_margin_alpha_rad, non_negative());
+  v.field("stall_margin_load", stall_margin_load, [] {
+    config::Rule r = range(0.0, 1.0);
+    r.hi_open = true;  // c_m < 1: the margin falls to 0 at c = 1
+    return r;
+  }());
+}
+
+void ExperimentalConfig::Envelope::visit(config::Visitor& v) {
   v.field("alpha_limit_rad", alpha_limit_rad, non_negative());
   v.field("alpha_gain", alpha_gain, non_negative());
+}
+
+void ExperimentalConfig::visit(config::Visitor& v) {
+  v.section("virtual_vehicle", virtual_vehicle);
+  v.section("reward", reward);
+  v.section("envelope", envelope);
 }
 
 void RewardConfig::visit(config::Visitor& v) {
@@ -187,12 +208,8 @@ void RewardConfig::visit(config::Visitor& v) {
   }());
   v.field("margin_eps", margin_eps, positive());
   v.field("stall_margin_weight", stall_margin_weight, non_negative());
-  v.field("stall_margin_alpha_rad", stall_margin_alpha_rad, non_negative());
-  v.field("stall_margin_load", stall_margin_load, [] {
-    config::Rule r = range(0.0, 1.0);
-    r.hi_open = true;  // c_m < 1: the margin falls to 0 at c = 1
-    return r;
-  }());
+  v.moved("stall_margin_alpha_rad", "env.experimental.reward.stall_margin_alpha_rad");
+  v.moved("stall_margin_load", "env.experimental.reward.stall_margin_load");
   v.field("tight", tight, nine);
   v.field("loose", loose, nine);
   v.field("loose_value", loose_value, range(0, 1));
@@ -245,8 +262,9 @@ void EnvConfig::visit(config::Visitor& v) {
   v.section("scenario", scenario);
   v.section("obs_scale", obs_scale);
   v.section("reward", reward);
-  v.section("envelope", envelope);
   v.section("termination", termination);
+  v.moved("envelope", "env.experimental.envelope");
+  v.section("experimental", experimental);
   if (v.reading() && episode_s / dt < 1.0)
     v.fail("episode_s", "must be at least one step (dt = " + std::to_string(dt) + " s)");
 }

@@ -353,7 +353,7 @@ TEST_CASE("The virtual vehicle regulates the along-track error", "[property]") {
   EnvConfig c = quiet_config();
   const std::string law = GENERATE(as<std::string>{}, "blend", "clock", "progress", "airspeed");
   INFO("law " << law);
-  c.virtual_vehicle.law = law;
+  c.experimental.virtual_vehicle.law = law;
   c.path.start_offset_m = 5.0;
   c.path.straight_min_s = 8.0;  // stay on the first straight
   FlightVecEnv env(c, aircraft(), options(16, 1));
@@ -389,7 +389,7 @@ TEST_CASE("A steady tailwind leaves the lag of docs/model.md §4 under each virt
   for (const Law& l : {Law{"clock", 0.0, false}, Law{"blend", 0.5, false},
                        Law{"progress", 1.0, false}, Law{"airspeed", 1.0, true}}) {
     INFO("law " << l.name);
-    c.virtual_vehicle.law = l.name;
+    c.experimental.virtual_vehicle.law = l.name;
     const int n = 8;
     FlightVecEnv env(c, aircraft(), options(n, 1));
     Buffers b(n);
@@ -659,8 +659,8 @@ TEST_CASE("The alpha limiter pushes the elevator nose-down above its limit, and 
   const int n = 8;
   auto run = [&](double limit, double gain) {
     EnvConfig c = quiet_config();
-    c.envelope.alpha_limit_rad = limit;
-    c.envelope.alpha_gain = gain;
+    c.experimental.envelope.alpha_limit_rad = limit;
+    c.experimental.envelope.alpha_gain = gain;
     FlightVecEnv env(c, aircraft(), options(n, 1));
     Buffers b(n);
     env.reset(b.out());
@@ -698,9 +698,9 @@ TEST_CASE("The alpha limiter pushes the elevator nose-down above its limit, and 
   }
   // a limit at or above the stall angle is refused with the key's name
   EnvConfig bad = quiet_config();
-  bad.envelope.alpha_limit_rad = 0.3;
+  bad.experimental.envelope.alpha_limit_rad = 0.3;
   CHECK_THROWS_WITH(FlightVecEnv(bad, aircraft(), options(n, 1)),
-                    Catch::Contains("env.envelope.alpha_limit_rad"));
+                    Catch::Contains("env.experimental.envelope.alpha_limit_rad"));
 }
 
 TEST_CASE("train_min_fraction narrows the training episodes' control delay, not the evaluation's",

@@ -72,10 +72,10 @@ void write_meta(const std::string& dir, const FlightVecEnv& env) {
   kv("k_s", c.virtual_vehicle.k_s);
   kv("rate_min", c.virtual_vehicle.rate_min);
   kv("rate_max", c.virtual_vehicle.rate_max);
-  kv("roll_in", c.virtual_vehicle.roll_in_s);
+  kv("roll_in", c.experimental.virtual_vehicle.roll_in_s);
   // the law of docs/model.md §4 as weights of (t̂ᵀv_I / V, 1, Ṽ_r / V); the tailwind test of
   // flight_env_test.cpp checks each law against its closed-form lag
-  const VirtualVehicleConfig::Weights w = c.virtual_vehicle.weights();
+  const ExperimentalConfig::VirtualVehicle::Weights w = c.experimental.virtual_vehicle.weights();
   kv("w_progress", w.progress);
   kv("w_clock", w.clock);
   kv("w_air", w.air);
@@ -115,8 +115,8 @@ void write_meta(const std::string& dir, const FlightVecEnv& env) {
   kv("stall_margin_weight", r.stall_margin_weight);
   kv("V_stall", sim::stall_point(env.aircraft()).V_stall);  // closed form: dynamics_test.cpp
   kv("alpha_stall", sim::stall_point(env.aircraft()).alpha);
-  kv("stall_margin_alpha", r.stall_margin_alpha_rad);
-  kv("stall_margin_load", r.stall_margin_load);
+  kv("stall_margin_alpha", c.experimental.reward.stall_margin_alpha_rad);
+  kv("stall_margin_load", c.experimental.reward.stall_margin_load);
   kv("noise", c.noise.enabled ? 1.0 : 0.0);
   kv("airspeed_filter_s", c.noise.airspeed_filter_s);
   kv("path_limit", c.mode == "train" ? c.termination.path_error_m : HUGE_VAL);
@@ -287,21 +287,24 @@ TEST_CASE("Golden replay recorder (run by test/env/replay.sh)", "[.env_replay]")
   c.path.turn_max_deg = 90.0;
   // dense reward, training mixture (nominal, stuck from the start, stuck at an onset), the
   // airspeed-corrected virtual vehicle
-  c.virtual_vehicle.law = "airspeed";
+  c.experimental.virtual_vehicle.law = "airspeed";
   c.noise.airspeed_filter_s = 0.5;     // the low-passed airspeed feeds the observation and the law
   c.reward.stall_margin_weight = 0.1;  // V margin only (the default's form)
   record(dir + "/dense", c, EpisodeSet{Protocol::kTrain, 11, 0, -1}, 6, 330);
   // sparse reward, flutter (λ_val changes every few steps); the other virtual-vehicle law and
   // rate units
   c.reward.mode = "sparse";
-  c.virtual_vehicle.law = "blend";
-  c.virtual_vehicle.blend = 0.3;
+  c.experimental.virtual_vehicle.law = "blend";
+  c.experimental.virtual_vehicle.blend = 0.3;
   c.reward.rate_units = "raw";
   c.reward.rate_weights = {1.0, 2.0, 0.5, 30.0};
   c.noise.airspeed_filter_s = 0.0;  // the raw airspeed
   c.reward.stall_margin_weight = 0.5;
-  c.reward.stall_margin_alpha_rad = 0.05;  // the α margin binds in some steps of the record
-  c.reward.stall_margin_load = 0.3;        // the lift-demand margin binds in the record's turns
-  c.virtual_vehicle.roll_in_s = 1.5;       // the trim references blend in over 1.5 s of path time
+  c.experimental.reward.stall_margin_alpha_rad =
+      0.05;  // the α margin binds in some steps of the record
+  c.experimental.reward.stall_margin_load =
+      0.3;  // the lift-demand margin binds in the record's turns
+  c.experimental.virtual_vehicle.roll_in_s =
+      1.5;  // the trim references blend in over 1.5 s of path time
   record(dir + "/sparse", c, EpisodeSet{Protocol::kFlutter, 12, 0, -1}, 6, 330);
 }

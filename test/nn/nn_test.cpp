@@ -235,7 +235,9 @@ TEST_CASE("gradients reach trunk, heads, U and V; λ dedup changes nothing", "[n
       CHECK(max_diff(g, grads[1].at(name)) <= 1e-5 * (1.0 + g.abs().max().item<double>()));
     }
     CHECK(grads[0].count("trunk.l0.weight") == 1);
-    CHECK(max_diff(evals[0].log_prob, evals[1].log_prob) < 1e-5);
+    // float rounding, relative to the log-density's size (it grows as 1/σ² for these actions)
+    const double lp = evals[0].log_prob.abs().max().item<double>();
+    CHECK(max_diff(evals[0].log_prob, evals[1].log_prob) < 1e-5 * (1.0 + lp));
     CHECK(max_diff(evals[0].value, evals[1].value) < 1e-5);
   }
   // With U = 0 at init the first gradient reaches U (and V only through it: zero).

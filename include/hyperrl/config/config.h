@@ -76,6 +76,14 @@ class Visitor {
       end_section();
     }
   }
+  /// A key (field or section) of this section that now lives at the dotted path `to` (from the
+  /// document's root, e.g. "env.experimental.envelope"): a reader takes the value found here as the
+  /// value of `to`, which must be visited later in the same read (files written before the move
+  /// keep loading; both places set is a problem). Writers write `to` only.
+  virtual void moved(std::string_view key, std::string_view to) {
+    (void)key;
+    (void)to;
+  }
   /// Adds a problem at the current section (used by cross-field checks in visit()).
   virtual void fail(std::string_view key, const std::string& message) = 0;
   /// True while reading (cross-field checks only make sense then).

@@ -95,29 +95,13 @@ struct PathConfig {
   void visit(config::Visitor& v);
 };
 
-/// Virtual vehicle (docs/model.md §4): τ⁺ = τ + Δt · clip(r, rate_min, rate_max) with
-///   progress: r = (t̂ᵀ v_I + k_s e_along) / V_nom  (follows the aircraft's own progress),
-///   clock:    r = 1 + k_s e_along / V_nom          (the nominal clock, the first reproduction's
-///   law), blend:    r = w (t̂ᵀ v_I / V_nom) + (1 − w) + k_s e_along / V_nom, airspeed: r = (t̂ᵀ v_I
-///   − (Ṽ_r − V_nom) + k_s e_along) / V_nom  (the nominal airspeed through the
-///             air mass: wind makes no along-track lag, flying slower or faster than V_nom does).
+/// Virtual vehicle (docs/model.md §4): τ⁺ = τ + Δt · clip(r, rate_min, rate_max) with the
+/// progress law r = (t̂ᵀ v_I + k_s e_along) / V_nom (it follows the aircraft's own progress; the
+/// other laws are experimental, ExperimentalConfig).
 struct VirtualVehicleConfig {
-  std::string law = "progress";  // progress | blend | clock | airspeed (docs/assumptions.md, v2)
-  double blend = 0.5;            // w of the blend law (1 = progress, 0 = clock), -
-  double k_s = 0.5;              // along-track gain, 1/s
-  double rate_min = 0.0;         // lower clip of dτ/dt, -
-  double rate_max = 2.0;         // upper clip of dτ/dt, -
-  // The trim references (φ, θ, ω, δ, f, χ − ψ) of a segment after the first blend in linearly
-  // from the previous segment's over this much path time, s; 0: they step at the segment change
-  // (the paper's concatenated primitives). docs/model.md §4.
-  double roll_in_s = 0.0;
-
-  /// The law as the weights of (t̂ᵀv_I / V_nom, 1, Ṽ_r / V_nom) in dτ/dt (the only place a law
-  /// name becomes numbers).
-  struct Weights {
-    double progress, clock, air;
-  };
-  Weights weights() const;
+  double k_s = 0.5;       // along-track gain, 1/s
+  double rate_min = 0.0;  // lower clip of dτ/dt, -
+  double rate_max = 2.0;  // upper clip of dτ/dt, -
 
   void visit(config::Visitor& v);
 };
@@ -175,17 +159,10 @@ struct RewardConfig {
   std::string rate_units = "scaled";  // scaled: Δδ_cmd / s (action units) | raw: rad and rev/s
   std::vector<double> rate_weights = {1.0, 1.0, 1.0, 10.0};  // per channel (dE, dA, dR, n), -
   double margin_eps = 1e-6;                                  // eps inside the barrier log, -
-  // stall-margin barrier k_V log(min(m_V, m_α) + eps) on the true airspeed and angle of attack,
-  // m_V = clip((V_r − V_stall) / (V_nom − V_stall), 0, 1),
-  // m_α = clip((α_stall − α) / (α_stall − stall_margin_alpha_rad), 0, 1), or 1 when that is 0
-  // (docs/model.md §7; weight 0: off, the paper's reward; environment_v2.md §8)
+  // stall-margin barrier k_V log(m_V + eps) on the true airspeed,
+  // m_V = clip((V_r − V_stall) / (V_nom − V_stall), 0, 1) (docs/model.md §7; weight 0: off, the
+  // paper's reward); experimental α and lift-demand margins join the min (ExperimentalConfig)
   double stall_margin_weight = 0.5;
-  double stall_margin_alpha_rad =
-      0.0;  // α where m_α starts to fall, rad (< the stall angle; 0: off)
-  // lift-demand margin inside the same min: c = (V_stall / V_r)² / cos φ is the share of C_Lmax a
-  // level turn at this bank and airspeed needs; m_n = clip(1 − (c − c_m) / (1 − c_m), 0, 1)
-  // (1 up to c_m, 0 where the turn needs C_Lmax or |φ| ≥ 90°); c_m = stall_margin_load, 0: off
-  double stall_margin_load = 0.0;
   // sparse mode: per term 1 inside `tight`, `loose_value` inside `loose`, else 0 (rad/s, rad, m)
   std::vector<double> tight = {0.05, 0.05, 0.05, 0.05, 0.05, 0.05, 1.0, 1.0, 1.0};
   std::vector<double> loose = {0.2, 0.2, 0.2, 0.2, 0.2, 0.2, 5.0, 5.0, 5.0};
@@ -195,14 +172,52 @@ struct RewardConfig {
   void visit(config::Visitor& v);
 };
 
-/// An optional angle-of-attack limiter between the policy and the elevator (docs/model.md §2;
-/// environment_v2.md §11): the elevator command the aircraft receives is raised (nose-down) by
-/// alpha_gain · (α − alpha_limit_rad) whenever the true α of the last step exceeds the limit, then
-/// clipped to the elevator's limits. Not in the paper: off (0) by default. The reward and the
-/// observation keep the policy's own command.
-struct EnvelopeConfig {
-  double alpha_limit_rad = 0.0;  // α above which the limiter acts, rad (< the stall angle; 0: off)
-  double alpha_gain = 4.0;       // rad of nose-down elevator per rad of α above the limit, -
+/// Switches kept from A/Bs that were measured and not adopted (docs/assumptions.md, "Experimental
+/// switches"; each notebook entry names the commit it ran at). All are off by default, none is
+/// part of the shipped configuration, and any may be removed. YAML section `env.experimental:`;
+/// the keys' earlier homes (env.virtual_vehicle.law, ...) are read as aliases (old run files).
+struct ExperimentalConfig {
+  /// Other virtual-vehicle laws (docs/model.md §4), in r = w_p t̂ᵀv_I / V_nom + w_c + w_a Ṽ_r /
+  /// V_nom
+  /// + k_s e_along / V_nom: progress (1, 0, 0; the default), clock (0, 1, 0: the first
+  /// environment's law), blend (w, 1 − w, 0), airspeed (1, 1, −1: wind makes no along-track lag).
+  struct VirtualVehicle {
+    std::string law = "progress";  // progress | blend | clock | airspeed
+    double blend = 0.5;            // w of the blend law (1 = progress, 0 = clock), -
+    // the trim references (φ, θ, ω, δ, f, χ − ψ) of a segment after the first blend in linearly
+    // from the previous segment's over this much path time, s; 0: they step (the paper's)
+    double roll_in_s = 0.0;
+    /// The law as the weights of (t̂ᵀv_I / V_nom, 1, Ṽ_r / V_nom) in dτ/dt (the only place a law
+    /// name becomes numbers).
+    struct Weights {
+      double progress, clock, air;
+    };
+    Weights weights() const;
+    void visit(config::Visitor& v);
+  };
+  /// More margins inside the stall-margin barrier's min (docs/model.md §7).
+  struct Reward {
+    // m_α = clip((α_stall − α) / (α_stall − stall_margin_alpha_rad), 0, 1); 0: off (m_α = 1)
+    double stall_margin_alpha_rad = 0.0;  // rad, < the stall angle
+    // lift demand: c = (V_stall / V_r)² / cos φ is the share of C_Lmax a level turn at this bank
+    // and airspeed needs; m_n = clip(1 − (c − c_m) / (1 − c_m), 0, 1); c_m = stall_margin_load,
+    // 0: off
+    double stall_margin_load = 0.0;
+    void visit(config::Visitor& v);
+  };
+  /// An angle-of-attack limiter between the policy and the elevator (docs/model.md §2): the
+  /// elevator command the aircraft receives is raised (nose-down) by alpha_gain · (α −
+  /// alpha_limit_rad) whenever the true α of the last step exceeds the limit, then clipped to the
+  /// elevator's limits. The reward and the observation keep the policy's own command.
+  struct Envelope {
+    double alpha_limit_rad =
+        0.0;                  // α above which the limiter acts, rad (< the stall angle; 0: off)
+    double alpha_gain = 4.0;  // rad of nose-down elevator per rad of α above the limit, -
+    void visit(config::Visitor& v);
+  };
+  VirtualVehicle virtual_vehicle;
+  Reward reward;
+  Envelope envelope;
 
   void visit(config::Visitor& v);
 };
@@ -241,8 +256,8 @@ struct EnvConfig {
   ScenarioConfig scenario;
   ObsScaleConfig obs_scale;
   RewardConfig reward;
-  EnvelopeConfig envelope;
   TerminationConfig termination;
+  ExperimentalConfig experimental;
 
   /// Episode length in steps, round(episode_s / dt).
   int64_t episode_steps() const;

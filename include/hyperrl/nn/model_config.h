@@ -22,8 +22,9 @@ struct ModelConfig {
   bool spectral_norm = false;  // spectral normalisation of the main networks' hidden layers
   std::vector<int> hidden = {64, 64};  // main-network hidden widths (actor and critic), each >= 1
   int hyper_hidden = 32;               // hypernetwork trunk width (two tanh layers), >= 1
-  double log_std_init = 0.0;           // initial log standard deviation of the Gaussian policy
-  bool lora_zero_u = true;             // LoRA U = 0 at init (the policy starts as the base network)
+  double log_std_init =
+      -1.0;                 // initial log std of the Gaussian policy (SB3: 0; docs/assumptions.md)
+  bool lora_zero_u = true;  // LoRA U = 0 at init (the policy starts as the base network)
   double hyper_head_gain =
       1.4142135623730951;    // orthogonal gain of the hypernetwork heads (SB3: √2)
   bool dedup_lambda = true;  // run the hypernetwork once per distinct λ row of a batch

@@ -1,6 +1,7 @@
 // The `ppo:` config section: PPO hyperparameters with Stable-Baselines3's meaning (SB3 PPO, 2.x;
-// docs/model.md §9). Defaults are SB3's where the paper gives none; rollout size, minibatch and
-// epochs are our choices (docs/assumptions.md, "PPO (issue 6)"). Plain C++, no torch.
+// docs/model.md §9). The defaults are the shipped policies' settings: SB3's where the paper gives
+// none; rollout size, minibatch, epochs, training length and the lr schedule are our choices
+// (docs/assumptions.md, "PPO"). Plain C++, no torch.
 #pragma once
 
 #include <cstdint>
@@ -15,13 +16,13 @@ namespace hyperrl::rl {
 /// YAML section `ppo:`.
 struct PpoConfig {
   int n_envs = 64;        // environments stepped together (rows of the VecEnv), >= 1
-  int n_steps = 64;       // steps per env per rollout; rollout = n_envs * n_steps samples
+  int n_steps = 256;      // steps per env per rollout (10.24 s of flight); n_envs * n_steps samples
   int batch_size = 1024;  // minibatch size (samples), >= 2
   int n_epochs = 5;       // passes over the rollout per update
   double lr = 3e-4;       // Adam learning rate (initial value for lr_schedule linear)
-  std::string lr_schedule = "constant";  // constant | linear (lr * remaining fraction, SB3)
-  double adam_eps = 1e-5;                // Adam epsilon (SB3 PPO: 1e-5)
-  double gamma = 0.99;                   // discount, (0, 1]
+  std::string lr_schedule = "linear";  // linear (lr * remaining fraction, SB3) | constant
+  double adam_eps = 1e-5;              // Adam epsilon (SB3 PPO: 1e-5)
+  double gamma = 0.99;                 // discount, (0, 1]
   double reward_scale = 1.0;   // the learner's rewards are multiplied by this (> 0; 1 = as SB3);
                                // keeps the value targets ~ r/(1 − γ) in range at long horizons
   double gae_lambda = 0.95;    // GAE λ, [0, 1]
@@ -31,10 +32,10 @@ struct PpoConfig {
   double vf_coef = 0.5;        // value-loss coefficient
   double max_grad_norm = 0.5;  // global gradient-norm clip, > 0
   double target_kl = 0.0;      // early stop at approx_kl > 1.5 target_kl; 0 = off (SB3's None)
-  bool normalize_advantage = true;    // per-minibatch (std + 1e-8), SB3
-  int64_t total_timesteps = 1000000;  // env steps to train for (all envs together)
-  int eval_every = 10;                // iterations between evaluations on the fixed set; 0 = never
-  int checkpoint_every = 10;  // iterations between checkpoints (and at the end); 0 = end only
+  bool normalize_advantage = true;     // per-minibatch (std + 1e-8), SB3
+  int64_t total_timesteps = 10000000;  // env steps to train for (all envs together)
+  int eval_every = 20;                 // iterations between evaluations on the fixed set; 0 = never
+  int checkpoint_every = 20;  // iterations between checkpoints (and at the end); 0 = end only
   std::string rollout_inference = "fast";  // fast: plain-C++ snapshot forward; torch: torch forward
   bool fused_update = true;  // the update's forward + backward by the fused pass (nn/fused.h) where
                              // the architecture allows (not spectral norm); false: autograd

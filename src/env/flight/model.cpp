@@ -50,34 +50,36 @@ FlightModel::FlightModel(const EnvConfig& c, const sim::Aircraft& a, std::size_t
     throw std::invalid_argument("env.path.airspeed_mps " + std::to_string(k.V) +
                                 " m/s is not above the aircraft's stall speed " +
                                 std::to_string(stall.V_stall) + " m/s");
-  if (r.stall_margin_alpha_rad >= stall.alpha)
-    throw std::invalid_argument(
-        "env.reward.stall_margin_alpha_rad " + std::to_string(r.stall_margin_alpha_rad) +
-        " rad is not below the aircraft's stall angle " + std::to_string(stall.alpha) + " rad");
+  const ExperimentalConfig& x = cfg.experimental;
+  if (x.reward.stall_margin_alpha_rad >= stall.alpha)
+    throw std::invalid_argument("env.experimental.reward.stall_margin_alpha_rad " +
+                                std::to_string(x.reward.stall_margin_alpha_rad) +
+                                " rad is not below the aircraft's stall angle " +
+                                std::to_string(stall.alpha) + " rad");
   k.kv = r.stall_margin_weight;
   k.v_stall = stall.V_stall;
   k.inv_v_margin = 1.0 / (k.V - stall.V_stall);
   // m_α = 1 − (α − α_m) / (α_stall − α_m), clipped: the gain 0 leaves m_α = 1 (no α margin)
-  k.alpha_m = r.stall_margin_alpha_rad;
+  k.alpha_m = x.reward.stall_margin_alpha_rad;
   k.inv_alpha_margin = k.alpha_m > 0.0 ? 1.0 / (stall.alpha - k.alpha_m) : 0.0;
-  k.load_m = r.stall_margin_load;
+  k.load_m = x.reward.stall_margin_load;
   k.inv_load_margin = k.load_m > 0.0 ? 1.0 / (1.0 - k.load_m) : 0.0;
   k.v_stall2 = stall.V_stall * stall.V_stall;
-  const EnvelopeConfig& env_lim = cfg.envelope;
+  const ExperimentalConfig::Envelope& env_lim = x.envelope;
   if (env_lim.alpha_limit_rad >= stall.alpha)
     throw std::invalid_argument(
-        "env.envelope.alpha_limit_rad " + std::to_string(env_lim.alpha_limit_rad) +
+        "env.experimental.envelope.alpha_limit_rad " + std::to_string(env_lim.alpha_limit_rad) +
         " rad is not below the aircraft's stall angle " + std::to_string(stall.alpha) + " rad");
   k.alpha_limit = env_lim.alpha_limit_rad;
   k.alpha_gain = env_lim.alpha_limit_rad > 0.0 ? env_lim.alpha_gain : 0.0;
   const VirtualVehicleConfig& vv = cfg.virtual_vehicle;
-  const VirtualVehicleConfig::Weights w = vv.weights();
+  const ExperimentalConfig::VirtualVehicle::Weights w = x.virtual_vehicle.weights();
   k.w_progress = w.progress;
   k.w_clock = w.clock;
   k.w_air = w.air;
   k.ks = vv.k_s;
   k.rmin = cfg.virtual_vehicle.rate_min;
-  k.roll_in = cfg.virtual_vehicle.roll_in_s;
+  k.roll_in = x.virtual_vehicle.roll_in_s;
   k.rmax = cfg.virtual_vehicle.rate_max;
   const std::array<double, kObsDim> sc = obs_scales(cfg.obs_scale, ac);
   for (int j = 0; j < kObsDim; ++j) k.inv_obs[j] = 1.0 / sc[j];

@@ -1,0 +1,116 @@
+#!/usr/bin/env python3
+"""The repository's text checks, run by .ci/run (plain python3, no torch).
+
+  language  no tracked file tells history by numbered development rounds ("session 12",
+            "session12_ab.md") or by tracker numbers ("issue 14"); history is told by commit hash
+            and date. `Catch::Session` and unnumbered uses of the word are fine.
+  links     every relative link in README.md and docs/**/*.md resolves to a file (anchors are not
+            checked), and every file under docs/results/ and docs/notebook/ is reachable by links
+            from docs/README.md.
+
+tools/check_docs.py [language|links]... (default: both). Exit 1 with one line per problem.
+"""
+import os
+import re
+import subprocess
+import sys
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+# "session 12", "sessions 1-3", "session-5", "session_12", "session12"; "issue 14", "issues 12 and 13", "issue #3"
+ROUND = re.compile(r"\bsessions?[ _-]?(?:#\s*)?\d", re.IGNORECASE)
+TRACKER = re.compile(r"\bissues?[ _-]?#?\s?\d", re.IGNORECASE)
+BINARY = (".png", ".pt", ".bin", ".gz", ".weights", ".pdf", ".jpg")
+
+
+def tracked():
+    out = subprocess.run(["git", "ls-files", "-z"], cwd=ROOT, capture_output=True, check=True)
+    return [p for p in out.stdout.decode().split("\0") if p]
+
+
+def check_language(files):
+    bad = []
+    me = os.path.relpath(os.path.abspath(__file__), ROOT)
+    for path in files:
+        if ROUND.search(path):
+            bad.append(f"{path}: the file name numbers a development round")
+        if path == me or path.endswith(BINARY):
+            continue
+        try:
+            with open(os.path.join(ROOT, path), encoding="utf-8") as f:
+                lines = f.read().splitlines()
+        except (UnicodeDecodeError, FileNotFoundError, IsADirectoryError):
+            continue
+        for i, line in enumerate(lines, 1):
+            for rx, what in ((ROUND, "a numbered development round"), (TRACKER, "a tracker issue number")):
+                m = rx.search(line)
+                if m:
+                    bad.append(f"{path}:{i}: {what} ({m.group(0)!r}); tell history by commit hash and date")
+    return bad
+
+
+LINK = re.compile(r"\[[^\]]*\]\(([^)\s]+)(?:\s+\"[^\"]*\")?\)")
+
+
+def md_links(path):
+    """The relative link targets of one Markdown file, as repository paths."""
+    with open(os.path.join(ROOT, path), encoding="utf-8") as f:
+        text = f.read()
+    text = re.sub(r"```.*?```", "", text, flags=re.DOTALL)  # links inside code blocks are examples
+    base = os.path.dirname(path)
+    for target in LINK.findall(text):
+        if re.match(r"^[a-z]+:", target) or target.startswith("#"):
+            continue
+        target = target.split("#", 1)[0]
+        yield os.path.normpath(os.path.join(base, target))
+
+
+def check_links(files):
+    bad = []
+    present = set(files)
+    mds = [p for p in files if p == "README.md" or (p.startswith("docs/") and p.endswith(".md"))]
+    for md in mds:
+        for target in md_links(md):
+            if target not in present and not os.path.isdir(os.path.join(ROOT, target)):
+                bad.append(f"{md}: link to {target}, which is not a tracked file")
+    # reachability from the docs index
+    index = "docs/README.md"
+    if index not in present:
+        return bad + [f"{index} is missing"]
+    seen, todo = set(), [index]
+    while todo:
+        md = todo.pop()
+        if md in seen:
+            continue
+        seen.add(md)
+        if md.endswith(".md") and md in present:
+            todo.extend(t for t in md_links(md) if t in present)
+    for p in files:
+        if (p.startswith("docs/results/") or p.startswith("docs/notebook/")) and p not in seen:
+            bad.append(f"{p}: not linked from docs/README.md or a page it links")
+    return bad
+
+
+def main(argv):
+    what = argv or ["language", "links"]
+    files = tracked()
+    bad = []
+    for w in what:
+        if w == "language":
+            bad += check_language(files)
+        elif w == "links":
+            bad += check_links(files)
+        else:
+            print(f"check_docs: unknown check {w!r} (language, links)", file=sys.stderr)
+            return 2
+    for line in bad:
+        print(line)
+    if bad:
+        print(f"check_docs: {len(bad)} problem(s)", file=sys.stderr)
+        return 1
+    print(f"check_docs: {', '.join(what)}: clean ({len(files)} tracked files)")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))
