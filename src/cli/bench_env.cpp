@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "commands.h"
+#include "env_options.h"
 #include "hyperrl/env/episode_runner.h"
 #include "hyperrl/env/flight_env.h"
 
@@ -17,8 +18,7 @@ void add_bench_env_command(CLI::App& app) {
     int steps = 500;
     int warmup = 50;
     double amplitude = 0.3;
-    std::string config;
-    std::vector<std::string> set;
+    EnvOptions env;
   };
   auto o = std::make_shared<Opts>();
   auto* sub = bench_command(app)->add_subcommand(
@@ -29,15 +29,21 @@ void add_bench_env_command(CLI::App& app) {
   sub->add_option("--steps", o->steps, "Timed steps")->capture_default_str();
   sub->add_option("--warmup", o->warmup, "Untimed steps first")->capture_default_str();
   sub->add_option("--amplitude", o->amplitude, "Random actions ~ U[-a, a]")->capture_default_str();
-  sub->add_option("--config", o->config, "YAML file with an env: section (defaults otherwise)");
-  sub->add_option("--set", o->set, "Override, e.g. --set env.noise.enabled=false");
+  o->env.add(sub,
+             "seed of the episodes (the training stream of run.seed S; with env.mode=eval, the "
+             "static set of env.eval_seed S; default: 1 and env.eval_seed)");
   on_run(sub, [o]() -> int {
-    env::EnvConfig cfg;
-    if (!o->config.empty() || !o->set.empty()) cfg = env::load_env_config(o->config, o->set);
+    env::EnvConfig cfg = o->env.load();
     env::FlightEnvOptions opt;
     opt.num_envs = o->envs;
     opt.threads = o->threads;
-    if (cfg.mode == "eval") opt.episodes = cfg.eval_set(env::Protocol::kStatic, -1);
+    if (cfg.mode == "eval") {
+      if (o->env.seed >= 0) cfg.eval_seed = o->env.seed;
+      opt.episodes = cfg.eval_set(env::Protocol::kStatic, -1);
+    } else if (o->env.seed >= 0) {
+      opt.episodes =
+          env::EpisodeSet{env::Protocol::kTrain, static_cast<uint64_t>(o->env.seed), 0, -1};
+    }
     env::FlightVecEnv e(cfg, opt);
     const std::size_t n = static_cast<std::size_t>(o->envs);
     env::StepBuffers b(e);

@@ -9,6 +9,7 @@
 #include <sstream>
 
 #include "commands.h"
+#include "env_options.h"
 #include "hyperrl/core/error.h"
 #include "hyperrl/core/fs.h"
 #include "hyperrl/env/env_config.h"
@@ -33,10 +34,8 @@ void add_eval_command(CLI::App& app) {
     std::vector<std::string> policies;
     std::string protocols = "static,flutter";
     int64_t episodes = 1000;
-    int64_t seed = -1;
     std::string out = "eval";
-    std::string env_file;
-    std::vector<std::string> sets;
+    EnvOptions env;
     int rows = 1000;
     int threads = 2;
     bool traces = true;
@@ -55,12 +54,8 @@ void add_eval_command(CLI::App& app) {
   sub->add_option("--episodes", o->episodes, "episodes per protocol set")
       ->capture_default_str()
       ->check(CLI::Range(int64_t{1}, int64_t{100000000}));
-  sub->add_option("--seed", o->seed, "seed of the episode sets (default: env.eval_seed)")
-      ->check(CLI::NonNegativeNumber);
+  o->env.add(sub, "seed of the episode sets (default: env.eval_seed)");
   sub->add_option("--out", o->out, "output directory")->capture_default_str();
-  sub->add_option("--env", o->env_file,
-                  "YAML file with an env: section (default: built-in defaults)");
-  sub->add_option("--set", o->sets, "override an env key: --set env.wind.enabled=false");
   sub->add_option("--rows", o->rows, "episodes flown at once")
       ->capture_default_str()
       ->check(CLI::Range(1, 1000000));
@@ -79,16 +74,11 @@ void add_eval_command(CLI::App& app) {
   sub->add_flag("--lambda-sensitivity", o->sensitivity,
                 "also measure the mean ‖∂a/∂λ‖ on the states flown (sensitivity.csv; 13x slower)");
   on_run(sub, [o] {
-    env::EnvConfig cfg;
-    if (!o->env_file.empty()) {
-      cfg = env::load_env_config(o->env_file, o->sets);
-    } else if (!o->sets.empty()) {
-      throw Error("eval: --set needs --env FILE");
-    }
+    env::EnvConfig cfg = o->env.load();
     std::vector<env::Protocol> protocols;
     for (const auto& p : split(o->protocols)) protocols.push_back(env::parse_protocol(p));
     if (protocols.empty()) throw Error("eval: --protocol lists no protocol");
-    if (o->seed >= 0) cfg.eval_seed = o->seed;  // --seed picks other episode sets
+    if (o->env.seed >= 0) cfg.eval_seed = o->env.seed;  // --seed picks other episode sets
 
     std::vector<std::unique_ptr<eval::Policy>> policies;
     for (const auto& p : o->policies) {

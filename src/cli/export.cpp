@@ -31,9 +31,9 @@ void add_export_command(CLI::App& app) {
   sub->add_option("target", o->target, "run directory (its policy.weights) or a weights file")
       ->required();
   sub->add_option("--out", o->out, "TorchScript file to write (default: RUN/policy.pt)");
-  sub->add_option(
-      "--env-config", o->env_file,
-      "YAML with the env: section for observation scales (default: the run's config.yaml)");
+  sub->add_option("--env", o->env_file,
+                  "YAML with the env: section for observation scales (default: the run's "
+                  "config.yaml)");
   sub->add_option("--aircraft", o->aircraft, "aircraft YAML (default: env.aircraft)");
   on_run(sub, [o] {
     const std::string weights = nn::find_policy_weights(o->target);

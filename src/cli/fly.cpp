@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "commands.h"
+#include "env_options.h"
 #include "hyperrl/core/error.h"
 #include "hyperrl/core/fs.h"
 #include "hyperrl/env/env_config.h"
@@ -20,9 +21,9 @@ namespace hyperrl::cli {
 
 void add_fly_command(CLI::App& app) {
   struct Opts {
-    std::string policy, scenario = "static", trace, env_file;
+    std::string policy, scenario = "static", trace;
     int64_t episode = 0;
-    int64_t seed = -1;
+    EnvOptions env;
   };
   auto o = std::make_shared<Opts>();
   auto* sub = app.add_subcommand(
@@ -37,16 +38,12 @@ void add_fly_command(CLI::App& app) {
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
   sub->add_option("--trace", o->trace, "write the episode's per-step history to this CSV");
-  sub->add_option("--env-config", o->env_file,
-                  "YAML whose env: section configures the environment");
-  sub->add_option("--seed", o->seed,
-                  "seed of the episode set (as hyperrl eval --seed; default: env.eval_seed)")
-      ->check(CLI::NonNegativeNumber);
+  o->env.add(sub, "seed of the episode set (as hyperrl eval --seed; default: env.eval_seed)");
   on_run(sub, [o] {
     std::unique_ptr<eval::Policy> policy = eval::load_policy(o->policy);
-    env::EnvConfig cfg = o->env_file.empty() ? env::EnvConfig{} : env::load_env_config(o->env_file);
+    env::EnvConfig cfg = o->env.load();
     cfg.mode = "eval";
-    if (o->seed >= 0) cfg.eval_seed = o->seed;
+    if (o->env.seed >= 0) cfg.eval_seed = o->env.seed;
     const env::EpisodeSet episode = cfg.eval_set(env::parse_protocol(o->scenario), 1, o->episode);
     env::FlightEnvOptions eo;
     eo.num_envs = 1;

@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "commands.h"
+#include "env_options.h"
 #include "hyperrl/core/error.h"
 #include "hyperrl/core/fs.h"
 #include "hyperrl/env/episode_runner.h"
@@ -19,10 +20,8 @@ void add_simulate_command(CLI::App& app) {
     std::string controller = "trim";
     std::string scenario = "static";
     int64_t episode = 0;
-    int64_t seed = -1;
     std::string trace = "trace.csv";
-    std::string config;
-    std::vector<std::string> set;
+    EnvOptions env;
   };
   auto o = std::make_shared<Opts>();
   auto* sub =
@@ -34,16 +33,12 @@ void add_simulate_command(CLI::App& app) {
       ->check(CLI::IsMember({"static", "flutter", "nominal"}))
       ->capture_default_str();
   sub->add_option("--episode", o->episode, "Episode index K of the set")->capture_default_str();
-  sub->add_option("--seed", o->seed, "Seed of the episode set (default: env.eval_seed)")
-      ->check(CLI::NonNegativeNumber);
   sub->add_option("--trace", o->trace, "Output CSV")->capture_default_str();
-  sub->add_option("--config", o->config, "YAML file with an env: section (defaults otherwise)");
-  sub->add_option("--set", o->set, "Override, e.g. --set env.wind.enabled=false");
+  o->env.add(sub, "seed of the episode set (as hyperrl eval --seed; default: env.eval_seed)");
   on_run(sub, [o]() -> int {
-    env::EnvConfig cfg;
-    if (!o->config.empty() || !o->set.empty()) cfg = env::load_env_config(o->config, o->set);
+    env::EnvConfig cfg = o->env.load();
     cfg.mode = "eval";
-    if (o->seed >= 0) cfg.eval_seed = o->seed;
+    if (o->env.seed >= 0) cfg.eval_seed = o->env.seed;
     env::FlightEnvOptions opt;
     opt.num_envs = 1;
     opt.episodes = cfg.eval_set(env::parse_protocol(o->scenario), 1, o->episode);

@@ -64,9 +64,12 @@ void add_train_command(CLI::App& app) {
       ->check(CLI::Range(1.0, 86400.0));
   on_run(sub, [o] {
     rl::TrainerOptions opts;
+    // a terminal: one line updated in place; a log file: a line every 10 s; debug: every iteration
     const bool tty = ::isatty(STDOUT_FILENO) != 0;
-    opts.progress_line = tty;
-    opts.log_iterations = !tty;
+    using Mode = rl::ProgressStyle::Mode;
+    opts.console.mode = globals().log_level == "debug" || globals().log_level == "trace"
+                            ? Mode::kEveryIteration
+                            : (tty ? Mode::kLine : Mode::kPeriodic);
     // Where this process sits: flags over torchrun's variables over SLURM's.
     rl::WorldSpec spec = rl::world_from_environment();
     if (o->world_size > 0 || o->rank >= 0) {
@@ -94,7 +97,7 @@ void add_train_command(CLI::App& app) {
       spdlog::info("distributed: {}, {} of ppo.n_envs = {} envs", spec.describe(),
                    cfg.ppo.n_envs / spec.size, cfg.ppo.n_envs);
       if (spec.rank > 0) {  // rank 0 reports for the world
-        opts.progress_line = opts.log_iterations = false;
+        opts.console.mode = Mode::kQuiet;
         spdlog::set_level(spdlog::level::warn);
       }
     }

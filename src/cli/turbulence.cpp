@@ -4,6 +4,7 @@
 #include <vector>
 
 #include "commands.h"
+#include "env_options.h"
 #include "hyperrl/core/error.h"
 #include "hyperrl/core/fs.h"
 #include "hyperrl/env/dryden.h"
@@ -14,10 +15,8 @@ namespace hyperrl::cli {
 void add_turbulence_command(CLI::App& app) {
   struct Opts {
     double seconds = 600.0;
-    int64_t seed = 1;
     std::string out = "gusts.csv";
-    std::string config;
-    std::vector<std::string> set;
+    EnvOptions env;
   };
   auto o = std::make_shared<Opts>();
   auto* sub =
@@ -26,16 +25,14 @@ void add_turbulence_command(CLI::App& app) {
   sub->add_option("--seconds", o->seconds, "Length of the series, s (at most one day)")
       ->capture_default_str()
       ->check(CLI::Range(0.04, 86400.0));
-  sub->add_option("--seed", o->seed, "Random seed")->capture_default_str();
   sub->add_option("--out", o->out, "Output CSV (t_s,u_mps,v_mps,w_mps)")->capture_default_str();
-  sub->add_option("--config", o->config, "YAML file with an env: section (defaults otherwise)");
-  sub->add_option("--set", o->set, "Override, e.g. --set env.dryden.altitude_m=100");
+  o->env.add(sub, "seed of the gust series (default: 1)");
   on_run(sub, [o]() -> int {
-    env::EnvConfig cfg;
-    if (!o->config.empty() || !o->set.empty()) cfg = env::load_env_config(o->config, o->set);
+    const env::EnvConfig cfg = o->env.load();
+    const uint64_t seed = o->env.seed >= 0 ? static_cast<uint64_t>(o->env.seed) : 1;
     if (!(o->seconds > 0)) throw Error("--seconds must be > 0");
     const int64_t steps = static_cast<int64_t>(o->seconds / cfg.dt);
-    const env::DrydenSeries series = env::dryden_series(cfg, static_cast<uint64_t>(o->seed), steps);
+    const env::DrydenSeries series = env::dryden_series(cfg, seed, steps);
     const env::DrydenDiscrete& d = series.filter;
     std::string text = "t_s,u_mps,v_mps,w_mps\n";
     char line[128];

@@ -5,6 +5,7 @@
 #include <spdlog/spdlog.h>
 #include <sys/stat.h>
 
+#include <algorithm>
 #include <cctype>
 #include <cmath>
 #include <cstdio>
@@ -142,31 +143,107 @@ void RunDir::append_progress(const IterationLog& l) const {
   append_file(file("progress.csv"), progress_row(l) + "\n");  // a failed row is an error, not a gap
 }
 
-void report_progress(const IterationLog& l, int64_t total_timesteps, int64_t nonfinite_before,
-                     const ProgressStyle& style) {
-  const double remaining = static_cast<double>(total_timesteps - l.total_timesteps);
+namespace {
+
+/// 3 significant digits, "-" for NaN (no episode ended yet).
+std::string sig3(double v) {
+  if (std::isnan(v)) return "-";
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.3g", v);
+  return buf;
+}
+
+/// A step count as 950, 12.3k, 4.56M.
+std::string steps(double v) {
+  char buf[32];
+  if (v >= 1e6)
+    std::snprintf(buf, sizeof buf, "%.3gM", v / 1e6);
+  else if (v >= 1e4)
+    std::snprintf(buf, sizeof buf, "%.3gk", v / 1e3);
+  else
+    std::snprintf(buf, sizeof buf, "%.0f", v);
+  return buf;
+}
+
+}  // namespace
+
+ConsoleReport::ConsoleReport(ProgressStyle style, int64_t total_timesteps)
+    : style_(style), total_(total_timesteps) {}
+
+std::string ConsoleReport::progress(const IterationLog& l, int64_t nonfinite_before) const {
+  const double done = static_cast<double>(l.total_timesteps);
+  const double remaining = static_cast<double>(total_) - done;
   const double eta = l.fps > 0 ? remaining / l.fps : std::nan("");
-  char buf[256];
-  std::snprintf(buf, sizeof buf,
-                "iter %lld  %lld/%lld steps  %.0f steps/s  ETA %s  reward %.3g  MPE %s",
-                static_cast<long long>(l.iteration), static_cast<long long>(l.total_timesteps),
-                static_cast<long long>(total_timesteps), l.fps, hms(eta).c_str(), l.ep_rew_mean,
-                std::isnan(l.mpe_mean) ? "-" : (fmt_num(l.mpe_mean) + " m").c_str());
-  std::string line = buf;
+  std::string line = "iter " + std::to_string(l.iteration) + "  " + steps(done) + "/" +
+                     steps(static_cast<double>(total_)) + " steps (" +
+                     std::to_string(static_cast<int>(100.0 * done / std::max<double>(total_, 1))) +
+                     " %)  " + steps(l.fps) + " steps/s  ETA " + hms(eta) + "  return " +
+                     sig3(l.ep_rew_mean);
+  if (!std::isnan(l.mpe_mean)) line += "  MPE " + sig3(l.mpe_mean) + " m";
   if (l.nonfinite_resets != nonfinite_before)
     line += "  non-finite resets " + std::to_string(l.nonfinite_resets) + " (+" +
             std::to_string(l.nonfinite_resets - nonfinite_before) + ")";
-  if (style.progress_line) {
-    std::printf("\r\033[K%s", line.c_str());
-    std::fflush(stdout);
-  } else if (style.log_iterations) {
-    spdlog::info("{}  kl {:.4f}  clip {:.3f}  ev {:.3f}{}", line, l.approx_kl, l.clip_fraction,
-                 l.explained_variance,
-                 std::isnan(l.eval_maxpe_mean) && std::isnan(l.eval_return_mean)
-                     ? std::string()
-                     : "  eval return " + fmt_num(l.eval_return_mean) + " MaxPE " +
-                           fmt_num(l.eval_maxpe_mean));
+  return line;
+}
+
+void ConsoleReport::iteration(const IterationLog& l, int64_t nonfinite_before, bool best) {
+  const bool validated = !std::isnan(l.eval_return_mean) || !std::isnan(l.eval_maxpe_mean);
+  std::string eval;
+  if (validated) {
+    eval = std::isnan(l.eval_maxpe_mean)
+               ? "return " + sig3(l.eval_return_mean)
+               : "MaxPE " + sig3(l.eval_maxpe_mean) + " m, MPE " + sig3(l.eval_mpe_mean) +
+                     " m, return " + sig3(l.eval_return_mean);
+    if (best) {
+      best_maxpe_ = l.eval_maxpe_mean;
+      best_return_ = l.eval_return_mean;
+      best_steps_ = l.total_timesteps;
+      best_iteration_ = l.iteration;
+      eval += " (best)";
+    }
   }
+  switch (style_.mode) {
+    case ProgressStyle::Mode::kQuiet:
+      return;
+    case ProgressStyle::Mode::kLine:
+      if (validated) {
+        std::printf("\r\033[Kvalidation at %s steps: %s\n",
+                    steps(static_cast<double>(l.total_timesteps)).c_str(), eval.c_str());
+      }
+      std::printf("\r\033[K%s", progress(l, nonfinite_before).c_str());
+      std::fflush(stdout);
+      line_open_ = true;
+      return;
+    case ProgressStyle::Mode::kPeriodic: {
+      if (validated) pending_eval_ = eval;
+      const bool last = l.total_timesteps >= total_;
+      if (l.time_elapsed - last_line_s_ < style_.interval_s && !last) return;
+      last_line_s_ = l.time_elapsed;
+      std::string line = progress(l, nonfinite_before);
+      if (!pending_eval_.empty()) line += "  | validation " + pending_eval_;
+      pending_eval_.clear();
+      spdlog::info("{}", line);
+      return;
+    }
+    case ProgressStyle::Mode::kEveryIteration:
+      spdlog::debug("{}  kl {:.4f}  clip {:.3f}  ev {:.3f}{}", progress(l, nonfinite_before),
+                    l.approx_kl, l.clip_fraction, l.explained_variance,
+                    validated ? "  | validation " + eval : std::string());
+      return;
+  }
+}
+
+void ConsoleReport::finish(int64_t done, double seconds) {
+  if (style_.mode == ProgressStyle::Mode::kQuiet) return;
+  if (line_open_) std::printf("\n");
+  line_open_ = false;
+  spdlog::info("done: {} steps in {} ({} steps/s)", steps(static_cast<double>(done)), hms(seconds),
+               steps(seconds > 0 ? static_cast<double>(done) / seconds : 0.0));
+  if (best_iteration_ >= 0)
+    spdlog::info("best validation: {} at {} steps (iteration {}); kept as best.weights",
+                 std::isnan(best_maxpe_) ? "return " + sig3(best_return_)
+                                         : "MaxPE " + sig3(best_maxpe_) + " m",
+                 steps(static_cast<double>(best_steps_)), best_iteration_);
 }
 
 }  // namespace hyperrl::rl

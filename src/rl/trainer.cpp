@@ -101,6 +101,7 @@ struct Trainer::Impl {
   LearnerConfig cfg;
   std::string config_yaml;  // the whole experiment, resolved
   TrainerOptions opts;
+  ConsoleReport console{ProgressStyle{}, 0};
   RunDir dir;
   TrainEnvs envs;
   std::shared_ptr<World> world;  // a world of one for a single process
@@ -207,6 +208,7 @@ Trainer::Trainer(LearnerConfig cfg, std::string config_yaml, TrainEnvs envs, Tra
   m.cfg = std::move(cfg);
   m.config_yaml = std::move(config_yaml);
   m.opts = std::move(opts);
+  m.console = ConsoleReport(m.opts.console, m.cfg.ppo.total_timesteps);
   m.world = m.opts.world ? m.opts.world : std::make_shared<World>();
   m.dir = RunDir(m.root() ? m.opts.run_dir : "");  // rank 0 writes the run directory
   configure_threads(m.cfg.run);
@@ -324,10 +326,12 @@ IterationLog Trainer::iterate() {
   log.n_updates = u.n_updates;
   log.eval_return_mean = log.eval_mpe_mean = log.eval_maxpe_mean = kNaN;
   // 5. Validate on the fixed set and keep the best model.
+  bool best = false;
   if (m.envs.validation && (st.iteration % ppo.eval_every == 0 || finished())) {
     const double score = m.validate(&log);
     // a non-finite score (a diverged validation episode) never makes the best model
     if (std::isfinite(score) && (std::isnan(st.best_eval) || score > st.best_eval)) {
+      best = true;
       st.best_eval = score;
       if (m.dir.enabled()) nn::save_weights(*m.model, m.dir.file("best.weights"));
     }
@@ -336,8 +340,7 @@ IterationLog Trainer::iterate() {
   // 6. Checkpoint on schedule.
   if (m.saving() && ppo.checkpoint_every > 0 && st.iteration % ppo.checkpoint_every == 0)
     save_checkpoint(m.dir.file("checkpoint.pt"));
-  report_progress(log, ppo.total_timesteps, m.nonfinite_logged,
-                  {m.opts.progress_line, m.opts.log_iterations});
+  m.console.iteration(log, m.nonfinite_logged, best);
   m.nonfinite_logged = log.nonfinite_resets;
   return log;
 }
@@ -370,7 +373,7 @@ void Trainer::train(int64_t max_iterations, const std::function<bool()>& should_
     iterate();
     ++done;
   }
-  if (m.opts.progress_line) std::printf("\n");
+  m.console.finish(m.st.num_timesteps - m.start_timesteps, seconds_since(m.t_start));
   spdlog::info("{} training episodes; {} ended by a non-finite state", m.st.episodes.total,
                m.envs.train->nonfinite_resets());
   if (!m.world->single())
@@ -384,8 +387,8 @@ void Trainer::train(int64_t max_iterations, const std::function<bool()>& should_
   save_checkpoint(m.opts.run_dir + "/checkpoint.pt");
   if (!m.root()) return;
   nn::save_weights(*m.model, m.dir.file("policy.weights"));
-  spdlog::info("run directory {}: checkpoint.pt, policy.weights{}", m.dir.path(),
-               m.dir.has("best.weights") ? ", best.weights" : "");
+  spdlog::info("run directory {}: config.yaml, progress.csv, checkpoint.pt, policy.weights{}",
+               m.dir.path(), m.dir.has("best.weights") ? ", best.weights" : "");
 }
 
 std::string Trainer::checkpoint_bytes() const {

@@ -2,6 +2,7 @@
 // and the file names the trainer writes there, plus the console progress report. Torch-free.
 #pragma once
 
+#include <cmath>
 #include <cstdint>
 #include <string>
 
@@ -60,15 +61,39 @@ class RunDir {
   std::string path_;
 };
 
-/// How the console report looks.
+/// How the console report of a training run looks.
 struct ProgressStyle {
-  bool progress_line = false;   // one updating terminal line (for a TTY)
-  bool log_iterations = false;  // one plain log line per iteration (when not a TTY)
+  enum class Mode {
+    kQuiet,           // nothing per iteration (other ranks of a world, tests)
+    kLine,            // a terminal: one progress line updated in place, a line per validation
+    kPeriodic,        // not a terminal: a progress line every interval_s seconds
+    kEveryIteration,  // --log-level debug: a full line per iteration (with kl, clip, ev)
+  };
+  Mode mode = Mode::kQuiet;
+  double interval_s = 10.0;  // kPeriodic
 };
 
-/// Prints an iteration's report: steps, speed, ETA, reward, MPE (where the task has a path), and
-/// the non-finite reset count whenever it changed since `nonfinite_before`.
-void report_progress(const IterationLog& l, int64_t total_timesteps, int64_t nonfinite_before,
-                     const ProgressStyle& style);
+/// The console report of a training run: steps, steps/s, ETA, return and MPE (where the task has a
+/// path) to 3 significant digits, the non-finite reset count whenever it changes, the validations,
+/// and a summary at the end. progress.csv keeps every iteration at full precision.
+class ConsoleReport {
+ public:
+  ConsoleReport(ProgressStyle style, int64_t total_timesteps);
+  /// One iteration; `best` is whether its validation (if any) made the best model.
+  void iteration(const IterationLog& l, int64_t nonfinite_before, bool best);
+  /// Ends the in-place line and prints the summary: steps, time, the best validation.
+  void finish(int64_t total_timesteps_done, double seconds);
+
+ private:
+  std::string progress(const IterationLog& l, int64_t nonfinite_before) const;
+  ProgressStyle style_;
+  int64_t total_;
+  double last_line_s_ = -1e300;  // time_elapsed of the last periodic line
+  bool line_open_ = false;       // an in-place line is on the terminal
+  std::string pending_eval_;     // the last validation since the last periodic line
+  // the best validation so far
+  double best_maxpe_ = std::nan(""), best_return_ = std::nan("");
+  int64_t best_steps_ = -1, best_iteration_ = -1;
+};
 
 }  // namespace hyperrl::rl

@@ -24,9 +24,8 @@ class World;
 
 /// How a Trainer reports and where it writes.
 struct TrainerOptions {
-  std::string run_dir;          // run directory; "" writes nothing (tests, benchmarks)
-  bool progress_line = false;   // one updating terminal line (for a TTY)
-  bool log_iterations = false;  // one plain log line per iteration (when not a TTY)
+  std::string run_dir;    // run directory; "" writes nothing (tests, benchmarks)
+  ProgressStyle console;  // the console report (run_dir.h); quiet by default
   // The data-parallel world this Trainer is one rank of (null: a single process). Every rank gets
   // the same config and run_dir; rank 0 alone writes the run directory and validates. The train
   // env holds this rank's share of ppo.n_envs rows (rl::row_share) on run.train_set().shard(...).
