@@ -33,7 +33,14 @@ add_test(NAME cli.bad_input COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/bad_inp
 add_test(NAME cli.blas COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/blas.sh $<TARGET_FILE:hyperrl>)
 add_test(NAME cli.full_disk COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/full_disk.sh
          $<TARGET_FILE:hyperrl> ${PROJECT_SOURCE_DIR})
-set_tests_properties(cli.help cli.bad_input cli.blas cli.full_disk PROPERTIES LABELS "cli;fast")
+add_test(NAME cli.defaults COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/defaults.sh
+         $<TARGET_FILE:hyperrl> ${PROJECT_SOURCE_DIR})
+set_tests_properties(cli.help cli.bad_input cli.blas cli.full_disk cli.defaults
+                     PROPERTIES LABELS "cli;fast")
+# RESULTS.md's tables re-derived from the committed per-episode data (docs/results/data/), and the
+# C++ evaluation's Table I against that independent re-derivation.
+add_test(NAME docs.results_tables COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tools/results_tables.py check)
+set_tests_properties(docs.results_tables PROPERTIES LABELS "docs;fast")
 # Data-parallel training over loopback: 2 ranks against 1 process, resume, lost ranks (≈ 40 s;
 # the limit leaves room for the ASan build, several times slower).
 add_test(NAME cli.distributed COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/distributed.sh

@@ -25,7 +25,8 @@ BINARY = (".png", ".pt", ".bin", ".gz", ".weights", ".pdf", ".jpg")
 
 def tracked():
     out = subprocess.run(["git", "ls-files", "-z"], cwd=ROOT, capture_output=True, check=True)
-    return [p for p in out.stdout.decode().split("\0") if p]
+    # tracked, and present in the work tree (a deletion not yet committed is not a file)
+    return [p for p in out.stdout.decode().split("\0") if p and os.path.isfile(os.path.join(ROOT, p))]
 
 
 def check_language(files):

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Bad command-line input gets a clear error and a non-zero exit, never a silent default or a
-# pooled result (issue 16): each case must fail and name the problem.
+# pooled result: each case must fail and name the problem.
 set -u
 source "$(dirname "$0")/common.sh"
 # expect_error NAME SUBSTRING CMD...: CMD exits non-zero and its output contains SUBSTRING

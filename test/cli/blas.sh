@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The BLAS a user really runs (issue 14): after tools/install_deps.sh, torch's libblas.so.3 is the
+# The BLAS a user really runs: after tools/install_deps.sh, torch's libblas.so.3 is the
 # serial OpenBLAS, with one thread, and `hyperrl bench` says so. Fails on a machine whose
 # alternatives select the pthread build (run tools/install_deps.sh) or a non-OpenBLAS BLAS.
 set -u

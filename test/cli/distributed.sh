@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Data-parallel training over loopback (issue 15, docs/distributed.md): a world of 2 ranks collects
+# Data-parallel training over loopback (docs/distributed.md): a world of 2 ranks collects
 # the same episodes as one process with all the envs and makes the same update to within float
 # summation order; world size 1 is the single process bit for bit; --resume of a 2-rank run is
 # exact; the run directory is one that `hyperrl eval` reads; a rank that dies or hangs ends the run

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# A full disk never yields a success exit or a damaged earlier file (issue 16). The disk is made
+# A full disk never yields a success exit or a damaged earlier file. The disk is made
 # "full" for one command by a file-size limit (ulimit -f, with SIGXFSZ ignored, so write(2) fails
 # with EFBIG exactly where ENOSPC would fail it): every writer must report the failure, exit
 # non-zero, print no success line, and leave the files of the earlier run byte for byte as they were.

@@ -1,4 +1,4 @@
-# a complex (sequence) key: no section holds one (an internal error before; issue 16)
+# a complex (sequence) key: no section holds one (an internal error before)
 ppo:
   ? [a, b]
   : 1

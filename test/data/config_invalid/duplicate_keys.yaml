@@ -1,4 +1,4 @@
-# two values for one key: yaml-cpp would keep the first silently (issue 16)
+# two values for one key: yaml-cpp would keep the first silently
 ppo:
   lr: 1.0e-4
   n_epochs: 5

@@ -1,4 +1,4 @@
-# 60 unknown keys: the list stops after 50 (400,000 printed 16 MB before; issue 16)
+# 60 unknown keys: the list stops after 50 (400,000 printed 16 MB before)
 ppo:
   unknown_00: 1
   unknown_01: 1
