@@ -1,6 +1,7 @@
 # The quick experiment: FiLM + HC on the CZ-150 path-following task, a visible drop in path error in
-# about 3 minutes on 2 cores (eval MaxPE ~700 m -> ~15 m, rollout MPE ~11 m -> ~5 m). `hyperrl train`
-# (no file) runs this one. It differs from the shipped configuration in its length and rollouts.
+# about 30 s on 2 cores (validation MaxPE ~11 m after 1.2 M steps, 5-8 m at 3 M; rollout MPE ~2 m).
+# `hyperrl train` (no file) runs this one. It differs from the shipped configuration in its length
+# and rollouts.
 run:
   name: quick
 model:
