@@ -7,8 +7,9 @@
                                   differs from its data (CTest docs.results_tables)
 
 Data (docs/results/data/, written by the commands in RESULTS.md "Reproduce"):
-  episodes.csv.gz   `hyperrl eval models/*.pt --protocol static,flutter,nominal --episodes 1000`:
-                    one row per episode and policy (the reported sets, env.eval_seed 20240601)
+  episodes.csv.gz   `hyperrl eval models/*.pt autopilot autopilot_lambda --protocol
+                    static,flutter,nominal --episodes 1000`: one row per episode and policy or
+                    built-in controller (the reported sets, env.eval_seed 20240601)
   table1.csv        the same evaluation's own Table I (C++, src/eval/metrics.cpp); `check`
                     re-derives it here, independently, from the episodes
   lipschitz.csv     `hyperrl report` of the shipped weights: the actor's Lipschitz bounds
@@ -30,6 +31,8 @@ import sys
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 DATA = os.path.join(ROOT, "docs", "results", "data")
 POLICIES = ["mlp", "film", "film_hc", "lora8", "lora16", "lora16_hc", "lora32", "lora48", "lora64"]
+# the built-in classical controllers fly the same episodes (docs/autopilot.md)
+CONTROLLERS = POLICIES + ["autopilot", "autopilot_lambda"]
 ACTUATORS = ["right_aileron", "left_aileron", "rudder"]
 LOST_M = 25.0
 
@@ -188,10 +191,10 @@ def table4():
 
 
 def fig2_csv(rows):
-    """The data of Fig. 2: mean MaxPE per policy, protocol, actuator and λ̄."""
+    """The data of Fig. 2: mean MaxPE per policy (the nine), protocol, actuator and λ̄."""
     acc = {}
     for r in rows:
-        if r["protocol"] == "nominal" or not math.isfinite(r["maxpe"]):
+        if r["protocol"] == "nominal" or r["policy"] not in POLICIES or not math.isfinite(r["maxpe"]):
             continue
         k = (r["policy"], r["protocol"], r["actuator"], float(r["lam_bar"]))
         s = acc.setdefault(k, [0, 0.0])
@@ -207,8 +210,8 @@ def fig2_csv(rows):
 
 def generated(rows):
     return {
-        "summary": table_summary(rows, POLICIES),
-        "table1": table1(rows, POLICIES),
+        "summary": table_summary(rows, CONTROLLERS),
+        "table1": table1(rows, CONTROLLERS),
         "table2": table2(rows),
         "table3": table3(rows),
         "table4": table4(),

@@ -41,5 +41,6 @@ void add_turbulence_command(CLI::App& app);    // src/cli/turbulence.cpp
 void add_simulate_command(CLI::App& app);      // src/cli/simulate.cpp
 void add_bench_env_command(CLI::App& app);     // src/cli/bench_env.cpp
 void add_bench_train_command(CLI::App& app);   // src/cli/bench_train.cpp
+void add_autopilot_command(CLI::App& app);     // src/cli/autopilot.cpp
 
 }  // namespace hyperrl::cli

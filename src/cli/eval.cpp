@@ -47,7 +47,8 @@ void add_eval_command(CLI::App& app) {
   auto* sub =
       app.add_subcommand("eval", "Evaluate policies on identical fixed episode sets (Table I)");
   sub->add_option("policies", o->policies,
-                  "run directories, weights files or TorchScript .pt files")
+                  "run directories, weights files, TorchScript .pt files, or the built-in "
+                  "controllers autopilot and autopilot_lambda")
       ->required();
   sub->add_option("--protocol", o->protocols, "comma-separated: static, flutter, nominal")
       ->capture_default_str();
@@ -82,7 +83,13 @@ void add_eval_command(CLI::App& app) {
 
     std::vector<std::unique_ptr<eval::Policy>> policies;
     for (const auto& p : o->policies) {
-      auto pol = eval::load_policy(p, o->module_forward);
+      if (eval::is_builtin_controller(p) && o->sensitivity)
+        throw Error(
+            "eval: --lambda-sensitivity perturbs λ within a step, which a stateful "
+            "controller such as '" +
+            p + "' cannot take; leave it out of that run");
+      auto pol = eval::is_builtin_controller(p) ? eval::builtin_controller(p, cfg)
+                                                : eval::load_policy(p, o->module_forward);
       if (o->lambda == "nominal") pol = eval::with_nominal_lambda(std::move(pol));
       policies.push_back(std::move(pol));
     }

@@ -29,7 +29,8 @@ void add_fly_command(CLI::App& app) {
   auto* sub = app.add_subcommand(
       "fly", "Fly one evaluation episode with an exported policy; print MPE/MaxPE");
   sub->add_option("policy", o->policy,
-                  "exported TorchScript file (or a run directory / weights file)")
+                  "exported TorchScript file (or a run directory / weights file, or the built-in "
+                  "controller autopilot or autopilot_lambda)")
       ->required();
   sub->add_option("--scenario", o->scenario, "episode set: static | flutter | nominal")
       ->check(CLI::IsMember({"static", "flutter", "nominal"}))
@@ -40,8 +41,10 @@ void add_fly_command(CLI::App& app) {
   sub->add_option("--trace", o->trace, "write the episode's per-step history to this CSV");
   o->env.add(sub, "seed of the episode set (as hyperrl eval --seed; default: env.eval_seed)");
   on_run(sub, [o] {
-    std::unique_ptr<eval::Policy> policy = eval::load_policy(o->policy);
     env::EnvConfig cfg = o->env.load();
+    std::unique_ptr<eval::Policy> policy = eval::is_builtin_controller(o->policy)
+                                               ? eval::builtin_controller(o->policy, cfg)
+                                               : eval::load_policy(o->policy);
     cfg.mode = "eval";
     if (o->env.seed >= 0) cfg.eval_seed = o->env.seed;
     const env::EpisodeSet episode = cfg.eval_set(env::parse_protocol(o->scenario), 1, o->episode);
@@ -58,7 +61,8 @@ void add_fly_command(CLI::App& app) {
     };
     const env::EpisodeInfo e =
         env::run_episodes(venv, episode, act,
-                          o->trace.empty() ? env::StepObserver() : env::trace_writer(venv, trace))
+                          o->trace.empty() ? env::StepObserver() : env::trace_writer(venv, trace),
+                          [&](const uint8_t* first, int n) { policy->start(first, n); })
             .front();
     std::printf("%s: %s episode %lld (%s, %s, lambda %.3f), %lld steps, end: %s\n",
                 policy->label().c_str(), o->scenario.c_str(), static_cast<long long>(e.index),

@@ -52,6 +52,7 @@ int main(int argc, char** argv) {
   cli::add_turbulence_command(app);
   cli::add_simulate_command(app);
   cli::add_bench_env_command(app);
+  cli::add_autopilot_command(app);
 
   try {
     app.parse(argc, argv);

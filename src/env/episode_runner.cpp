@@ -34,7 +34,7 @@ StepOutputs StepBuffers::outputs() {
 }
 
 std::vector<EpisodeInfo> run_episodes(VecEnv& env, const EpisodeSet& set, const PolicyFn& policy,
-                                      const StepObserver& observe) {
+                                      const StepObserver& observe, const StartFn& start) {
   if (!set.bounded()) throw Error("run_episodes: the set is unbounded: " + set.describe());
   StepBuffers b(env);
   const StepOutputs out = b.outputs();
@@ -43,9 +43,14 @@ std::vector<EpisodeInfo> run_episodes(VecEnv& env, const EpisodeSet& set, const 
   std::vector<EpisodeInfo> done;
   done.reserve(static_cast<std::size_t>(set.count));
   if (observe) observe(0, done);
+  std::vector<uint8_t> first(static_cast<std::size_t>(b.rows), 1);
   for (int64_t t = 1; !env.all_done(); ++t) {
+    if (start) start(first.data(), b.rows);
     policy(b.obs.data(), b.lam_or_null(), b.rows, b.act.data());
     env.step(b.act.data(), out);
+    for (int i = 0; i < b.rows; ++i)
+      first[static_cast<std::size_t>(i)] =
+          b.terminated[static_cast<std::size_t>(i)] | b.truncated[static_cast<std::size_t>(i)];
     const std::vector<EpisodeInfo> ended = env.take_finished();
     if (observe) observe(t, ended);
     done.insert(done.end(), ended.begin(), ended.end());

@@ -13,6 +13,7 @@
 #include "hyperrl/core/error.h"
 #include "hyperrl/core/fs.h"
 #include "hyperrl/core/rng.h"
+#include "hyperrl/env/autopilot.h"
 #include "hyperrl/env/episode_runner.h"
 #include "hyperrl/env/flight_env.h"
 #include "hyperrl/env/trace.h"
@@ -172,6 +173,33 @@ std::unique_ptr<Policy> trim_policy() {
 }
 
 namespace {
+class AutopilotPolicy final : public Policy {
+ public:
+  AutopilotPolicy(const env::EnvConfig& cfg, bool aware)
+      : ap_(cfg, env::load_aircraft(cfg), aware) {}
+  void act(const float* obs, const float* lam, int n, float* actions) override {
+    ap_.act(obs, lam, n, actions);
+  }
+  void start(const uint8_t* first, int n) override { ap_.start(first, n); }
+
+ private:
+  env::Autopilot ap_;
+};
+}  // namespace
+
+bool is_builtin_controller(const std::string& name) {
+  return name == "autopilot" || name == "autopilot_lambda";
+}
+
+std::unique_ptr<Policy> builtin_controller(const std::string& name, const env::EnvConfig& cfg) {
+  if (!is_builtin_controller(name))
+    throw Error("unknown built-in controller '" + name + "' (autopilot, autopilot_lambda)");
+  auto p = std::make_unique<AutopilotPolicy>(cfg, name == "autopilot_lambda");
+  p->set_label(name);
+  return p;
+}
+
+namespace {
 class NominalLambdaPolicy final : public Policy {
  public:
   explicit NominalLambdaPolicy(std::unique_ptr<Policy> inner) : inner_(std::move(inner)) {
@@ -181,6 +209,7 @@ class NominalLambdaPolicy final : public Policy {
     zeros_.assign(static_cast<std::size_t>(n) * env::kLamDim, 0.0f);
     inner_->act(obs, zeros_.data(), n, actions);
   }
+  void start(const uint8_t* first, int n) override { inner_->start(first, n); }
 
  private:
   std::unique_ptr<Policy> inner_;
@@ -252,6 +281,10 @@ env::PolicyFn act_of(Policy& policy) {
   };
 }
 
+env::StartFn start_of(Policy& policy) {
+  return [&policy](const uint8_t* first, int n) { policy.start(first, n); };
+}
+
 }  // namespace
 
 std::vector<EpisodeRecord> run_protocol(Policy& policy, const env::EnvConfig& cfg,
@@ -273,7 +306,8 @@ std::vector<EpisodeRecord> run_protocol(Policy& policy, const env::EnvConfig& cf
   };
   std::vector<EpisodeRecord> records;
   records.reserve(static_cast<std::size_t>(set.count));
-  for (const env::EpisodeInfo& info : env::run_episodes(venv, set, act_of(policy), count)) {
+  for (const env::EpisodeInfo& info :
+       env::run_episodes(venv, set, act_of(policy), count, start_of(policy))) {
     records.push_back(record_of(info, policy.label(), env::to_string(set.protocol)));
   }
   return records;
@@ -290,7 +324,9 @@ int64_t write_trace(Policy& policy, const env::EnvConfig& cfg, const env::Episod
   env::FlightVecEnv venv(eval_config(cfg), eo);
   std::ostringstream f;
   const int64_t steps =
-      env::run_episodes(venv, episode, act_of(policy), env::trace_writer(venv, f)).front().length;
+      env::run_episodes(venv, episode, act_of(policy), env::trace_writer(venv, f), start_of(policy))
+          .front()
+          .length;
   write_file_atomic(path, f.str());
   return steps;
 }

@@ -22,6 +22,7 @@
 #include "hyperrl/config/config.h"
 #include "hyperrl/core/error.h"
 #include "hyperrl/core/version.h"
+#include "hyperrl/env/autopilot.h"
 #include "hyperrl/env/dryden.h"
 #include "hyperrl/env/env_config.h"
 #include "hyperrl/env/episode_runner.h"
@@ -431,6 +432,59 @@ The returned arrays view the env's buffers: copy them to keep them past the next
       .def(
           "set_state", [](PyFlightVecEnv& e, const py::bytes& b) { e.env().load_state(b); },
           py::arg("state"));
+
+  py::class_<env::Autopilot>(m, "Autopilot",
+                             "The built-in classical autopilot (docs/autopilot.md), for the "
+                             "observations and λ of a FlightVecEnv: call start(mask) after reset "
+                             "(all rows) and after each step (terminated | truncated), then "
+                             "act(obs, lam) for the actions.")
+      .def(py::init([](bool failure_aware, const py::object& config, const py::object& overrides) {
+             const env::EnvConfig cfg = env_config_of(config, overrides);
+             return std::make_unique<env::Autopilot>(cfg, env::load_aircraft(cfg), failure_aware);
+           }),
+           py::arg("failure_aware") = false, py::arg("config") = py::none(),
+           py::arg("overrides") = py::none())
+      .def(
+          "start",
+          [](env::Autopilot& a,
+             const py::array_t<bool, py::array::c_style | py::array::forcecast>& first) {
+            if (first.ndim() != 1) throw py::value_error("start: a 1-D mask of rows");
+            std::vector<uint8_t> m(static_cast<std::size_t>(first.shape(0)));
+            for (py::ssize_t i = 0; i < first.shape(0); ++i)
+              m[static_cast<std::size_t>(i)] = first.at(i) ? 1 : 0;
+            a.start(m.data(), static_cast<int>(m.size()));
+          },
+          py::arg("first"), "Rows that start an episode (their integrators reset).")
+      .def(
+          "act",
+          [](env::Autopilot& a,
+             const py::array_t<float, py::array::c_style | py::array::forcecast>& obs,
+             const py::array_t<float, py::array::c_style | py::array::forcecast>& lam) {
+            if (obs.ndim() != 2 || obs.shape(1) != env::kObsDim || lam.ndim() != 2 ||
+                lam.shape(1) != env::kLamDim || lam.shape(0) != obs.shape(0))
+              throw py::value_error("act: obs [n, 34] and lam [n, 6]");
+            const int n = static_cast<int>(obs.shape(0));
+            py::array_t<float> act({static_cast<py::ssize_t>(n), static_cast<py::ssize_t>(4)});
+            a.act(obs.data(), lam.data(), n, act.mutable_data());
+            return act;
+          },
+          py::arg("obs"), py::arg("lam"), "Actions [n, 4] (the policies' action space).")
+      .def_property_readonly("gains", [](const env::Autopilot& a) {
+        const env::AutopilotGains& g = a.gains();
+        py::dict d;
+        d["kp_phi"] = g.kp_phi;
+        d["kd_phi"] = g.kd_phi;
+        d["kp_theta"] = g.kp_theta;
+        d["kd_theta"] = g.kd_theta;
+        d["kp_h"] = g.kp_h;
+        d["ki_h"] = g.ki_h;
+        d["kp_V"] = g.kp_V;
+        d["ki_V"] = g.ki_V;
+        d["k_beta"] = g.k_beta;
+        d["k_r"] = g.k_r;
+        d["ki_beta"] = g.ki_beta;
+        return d;
+      });
 
   m.def(
       "summarise",

@@ -3,7 +3,7 @@
 set -eu
 bin=$1
 help=$("$bin" --help)
-for sub in config train eval report export fly info trim bench turbulence simulate; do
+for sub in config train eval report export fly info trim bench turbulence simulate autopilot; do
   grep -qE "^\s+$sub\b" <<<"$help" || { echo "subcommand '$sub' missing from --help"; exit 1; }
 done
 "$bin" --version | grep -qE '^hyperrl [0-9]+\.[0-9]+\.[0-9]+$'

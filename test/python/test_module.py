@@ -223,6 +223,26 @@ class EvaluationSets(unittest.TestCase):
                                                                 ep[0]["return"]), out.stdout)
         self.assertIn("%d steps, end %s" % (ep[0]["length"], ep[0]["cause"]), out.stdout)
 
+    def test_autopilot_flies_as_the_cli(self):
+        # the built-in autopilot from Python flies episode k as `hyperrl fly autopilot` does
+        k = 2
+        out = subprocess.run([BINARY, "fly", "autopilot_lambda", "--scenario", "static",
+                              "--episode", str(k), "--set", "env.episode_s=6"],
+                             capture_output=True, text=True, cwd=SOURCE)
+        self.assertEqual(out.returncode, 0, out.stderr)
+        env = hyperrl.FlightVecEnv(1, protocol="static", episodes=1, first=k,
+                                   overrides={"env.episode_s": 6.0})
+        ap = hyperrl.Autopilot(failure_aware=True, overrides={"env.episode_s": 6.0})
+        obs, info = env.reset()
+        ap.start(np.ones(1, bool))
+        ep = []
+        while not env.all_done:
+            obs, _, term, trunc, info = env.step(ap.act(obs, info["lam"]))
+            ap.start(term | trunc)
+            ep += info["episodes"]
+        self.assertIn("MPE %.3f m, MaxPE %.3f m" % (ep[0]["mpe"], ep[0]["maxpe"]), out.stdout)
+        self.assertGreater(ap.gains["kp_phi"], 0.0)
+
 
 class Physics(unittest.TestCase):
     def test_dryden_intensities_match_mil_f_8785c(self):

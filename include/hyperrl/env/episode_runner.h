@@ -35,10 +35,15 @@ using PolicyFn = std::function<void(const float* obs, const float* lam, int n, f
 /// episodes that ended in it, in the order the env reported them (row order within a step).
 using StepObserver = std::function<void(int64_t step, const std::vector<EpisodeInfo>& ended)>;
 
+/// Called before the policy acts with the rows that start an episode in this step (all rows at the
+/// first step; then the rows whose episode ended in the step before): where a stateful controller
+/// resets its rows.
+using StartFn = std::function<void(const uint8_t* first, int n)>;
+
 /// Flies the bounded set `set` on `env` (set_episodes, reset, then steps until all_done()) with
 /// `policy`. Returns every finished episode, ordered by episode index; throws hyperrl::Error when
 /// the set is unbounded or not every episode finished.
 std::vector<EpisodeInfo> run_episodes(VecEnv& env, const EpisodeSet& set, const PolicyFn& policy,
-                                      const StepObserver& observe = {});
+                                      const StepObserver& observe = {}, const StartFn& start = {});
 
 }  // namespace hyperrl::env

@@ -20,6 +20,12 @@ class Policy {
   virtual ~Policy() = default;
   /// obs [n, 34], lam [n, 6] -> actions [n, 4]. A row's action must not depend on n or other rows.
   virtual void act(const float* obs, const float* lam, int n, float* actions) = 0;
+  /// The rows that start an episode before this act() (a stateful controller resets them; the
+  /// learned policies are memoryless and ignore it).
+  virtual void start(const uint8_t* first, int n) {
+    (void)first;
+    (void)n;
+  }
   /// Short label for tables (the run or file name).
   const std::string& label() const { return label_; }
   void set_label(std::string l) { label_ = std::move(l); }
@@ -41,6 +47,13 @@ std::string policy_label(const std::string& path);
 /// The zero-action policy (the trim command): a baseline and a test double.
 std::unique_ptr<Policy> trim_policy();
 
+/// The built-in controllers that fly wherever a policy does: "autopilot" (the classical autopilot,
+/// env/autopilot.h) and "autopilot_lambda" (its failure-aware form, which reads λ).
+bool is_builtin_controller(const std::string& name);
+/// One of them, built for the environment `cfg` (its aircraft, scales and step); throws
+/// hyperrl::Error for another name.
+std::unique_ptr<Policy> builtin_controller(const std::string& name, const env::EnvConfig& cfg);
+
 /// `inner` shown λ = 0 (the nominal vector: no failure) whatever failure the episode applies. The
 /// change of the error against the same policy with the true λ measures how much the policy uses
 /// its conditioning (docs/statistics.md). Keeps the inner label.
@@ -53,6 +66,7 @@ class LambdaSensitivity final : public Policy {
  public:
   explicit LambdaSensitivity(Policy& inner, float h = 1e-2f);
   void act(const float* obs, const float* lam, int n, float* actions) override;
+  void start(const uint8_t* first, int n) override { inner_.start(first, n); }
   int64_t states() const { return states_; }
   double mean_norm() const;  // mean ‖∂a/∂λ‖_F over the states (NaN if none)
   std::vector<double> mean_component() const;  // per λ component j: mean Σ_i |∂a_i/∂λ_j|
