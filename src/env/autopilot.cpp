@@ -316,6 +316,7 @@ Autopilot::Autopilot(const EnvConfig& cfg, const sim::Aircraft& ac, bool failure
   const sim::StallPoint sp = sim::stall_point(ac_);
   V_stall_ = sp.V_stall;
   CL_max_ = sp.CL_max;
+  dE_stop_ = -(ac_.p.Cm_0 + ac_.p.Cm_alpha * design_.alpha_margin * sp.alpha) / ac_.p.Cm_dE;
   scale_ = obs_scales(cfg.obs_scale, ac_);
   act_scale_ = action_scales(ac_);
   limits_ = command_limits(ac_);
@@ -425,6 +426,11 @@ std::array<double, 4> Autopilot::law(const ApInputs& in, const float* lam, ApSta
     lo[j] = std::max(limits_.lo[j] - in.ref[j], -act_scale_[j]);
     hi[j] = std::min(limits_.hi[j] - in.ref[j], act_scale_[j]);
   }
+  // the elevator stop (nose-up is the sign of −a_θ3's elevator: negative here)
+  if (lin_.a_theta3 < 0)
+    lo[0] = std::min(std::max(lo[0], dE_stop_ - in.ref[0]), hi[0]);
+  else
+    hi[0] = std::max(std::min(hi[0], dE_stop_ - in.ref[0]), lo[0]);
   // lateral: L1 guidance -> roll -> aileron (Park, Deyst & How 2004): the point L1 ahead on the
   // path is seen at η = e_χ + asin(e_y / L1) off the velocity; the lateral acceleration
   // 2 V² / L1 sin η towards it is flown as a bank about the reference's

@@ -64,7 +64,10 @@ struct AutopilotDesign {
   // lift protection: the lift coefficient the accelerometer and airspeed give,
   // Ĉ_L = −m f_z / (q̄ S), is held below lift_margin · C_L,max by nose-down elevator
   // cl_gain · (Ĉ_L − limit) (and the altitude integrator stops while it acts)
-  double cl_gain = 2.0;          // rad of elevator per unit of C_L above the limit
+  double cl_gain = 2.0;  // rad of elevator per unit of C_L above the limit
+  // elevator stop: never more nose-up than the elevator that trims the pitching moment at
+  // alpha_margin · α_stall, δE = −(C_m0 + C_mα α) / C_mδE (a static α limit: no vane needed)
+  double alpha_margin = 0.8;
   double theta_max = 0.15;       // pitch command limit around the reference, rad (8.6°)
   double surface_rate = 4.0;     // command rate limit of the surfaces, rad/s
   double throttle_rate = 400.0;  // command rate limit of the propeller speed, rev/s²
@@ -138,7 +141,7 @@ class Autopilot {
   Linearization lin_;
   AutopilotGains gains_;
   bool aware_;
-  double dt_, V_, V_stall_, CL_max_;
+  double dt_, V_, V_stall_, CL_max_, dE_stop_;
   std::array<double, kObsDim> scale_{};
   std::array<double, kActDim> act_scale_{};
   CommandLimits limits_{};
