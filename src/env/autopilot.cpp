@@ -205,23 +205,20 @@ Linearization linearize(const sim::Aircraft& ac, const sim::TrimResult& trim) {
   const sim::StepInputs in{};
   const sim::StateVector x0 = trim.x;
   const sim::Command u0 = trim.cmd;
-  for (int j = 0; j < sim::kStateSize; ++j) {
+  // one central difference per state (A's columns) and per command (B's)
+  for (int j = 0; j < sim::kStateSize + sim::kNumCommands; ++j) {
+    const bool state = j < sim::kStateSize;
     sim::StateVector xp = x0, xm = x0;
-    const double h = step_of(x0[j]);
-    xp[j] += h;
-    xm[j] -= h;
-    const sim::StateVector fp = sim::derivatives(ac, xp, u0, in),
-                           fm = sim::derivatives(ac, xm, u0, in);
-    for (int i = 0; i < sim::kStateSize; ++i) L.A[i][j] = (fp[i] - fm[i]) / (2 * h);
-  }
-  for (int j = 0; j < sim::kNumCommands; ++j) {
     sim::Command up = u0, um = u0;
-    const double h = step_of(u0[j]);
-    up[j] += h;
-    um[j] -= h;
-    const sim::StateVector fp = sim::derivatives(ac, x0, up, in),
-                           fm = sim::derivatives(ac, x0, um, in);
-    for (int i = 0; i < sim::kStateSize; ++i) L.B[i][j] = (fp[i] - fm[i]) / (2 * h);
+    double& p = state ? xp[j] : up[j - sim::kStateSize];
+    double& m = state ? xm[j] : um[j - sim::kStateSize];
+    const double h = step_of(p);
+    p += h;
+    m -= h;
+    const sim::StateVector fp = sim::derivatives(ac, xp, up, in),
+                           fm = sim::derivatives(ac, xm, um, in);
+    for (int i = 0; i < sim::kStateSize; ++i)
+      (state ? L.A[i][j] : L.B[i][j - sim::kStateSize]) = (fp[i] - fm[i]) / (2 * h);
   }
   const auto& A = L.A;
   const double V = L.V;

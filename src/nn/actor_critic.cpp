@@ -368,6 +368,7 @@ Evaluation ActorCriticImpl::evaluate(const torch::Tensor& obs, const torch::Tens
   e.log_prob = gaussian_log_prob(mean, log_std, actions);
   e.entropy = gaussian_entropy(log_std).expand({obs.size(0)});
   e.value = value;
+  e.mean = mean;
   return e;
 }
 

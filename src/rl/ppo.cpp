@@ -24,6 +24,10 @@ RolloutTensors RolloutTensors::index(const torch::Tensor& idx) const {
   return r;
 }
 
+torch::Tensor bound_loss(const torch::Tensor& mean) {
+  return (torch::relu(mean - 1.0).pow(2) + torch::relu(-1.0 - mean).pow(2)).sum(1);
+}
+
 LossTerms ppo_loss(const nn::Evaluation& ev, const RolloutTensors& mb, const LossOptions& opt) {
   LossTerms t;
   const torch::Tensor values = ev.value.flatten();
@@ -44,6 +48,7 @@ LossTerms ppo_loss(const nn::Evaluation& ev, const RolloutTensors& mb, const Los
   // Entropy bonus.
   t.entropy_loss = -torch::mean(ev.entropy);
   t.loss = t.policy_loss + opt.ent_coef * t.entropy_loss + opt.vf_coef * t.value_loss;
+  if (opt.bound_coef > 0.0) t.loss = t.loss + opt.bound_coef * bound_loss(ev.mean).mean();
   // Diagnostics without a graph.
   {
     torch::NoGradGuard ng;
@@ -93,6 +98,7 @@ const float kHalfLog2Pi = static_cast<float>(0.5 * std::log(2.0 * M_PI));
 // A minibatch's loss as sums over its samples (one process's or one rank's).
 struct LossSums {
   double pg = 0, vl = 0, el = 0;  // Σ −min(A ρ, A clip(ρ)), Σ (R − V_pred)², Σ −entropy
+  double bl = 0;                  // Σ of the bounds loss (bound_loss) over the samples
   double kl = 0, clipped = 0;     // Σ (ρ − 1) − log ρ, #{|ρ − 1| > ε}
 };
 
@@ -133,6 +139,7 @@ LossSums fused_loss(const torch::Tensor& mean, const torch::Tensor& value,
   const float lo = static_cast<float>(1 - c.clip_range), hi = static_cast<float>(1 + c.clip_range);
   const float eps = static_cast<float>(c.clip_range), cvf = static_cast<float>(c.clip_range_vf);
   const double pg_scale = -1.0 / divisor, vl_scale = -2.0 * c.vf_coef / divisor;
+  const float bound = static_cast<float>(c.bound_coef / divisor);
   LossSums s;
   for (int64_t i = 0; i < B; ++i) {
     const float* a = act + i * A;
@@ -153,6 +160,13 @@ LossSums fused_loss(const torch::Tensor& mean, const torch::Tensor& value,
     for (int64_t j = 0; j < A; ++j) {
       gm[i * A + j] = g_lp * z[j] * inv_sigma[j];
       g_ls[j] += static_cast<double>(g_lp) * (z[j] * z[j] - 1.0f);
+    }
+    if (bound > 0.0f) {  // + bound_coef Σ_j relu(μ − 1)² + relu(−1 − μ)², its gradient 2 (...)
+      for (int64_t j = 0; j < A; ++j) {
+        const float up = std::max(m[j] - 1.0f, 0.0f), down = std::max(-1.0f - m[j], 0.0f);
+        s.bl += static_cast<double>(up) * up + static_cast<double>(down) * down;
+        gm[i * A + j] += bound * 2.0f * (up - down);
+      }
     }
     float vp = v[i];
     bool passes = true;
@@ -356,7 +370,7 @@ bool PpoLearner::minibatch_step(const RolloutTensors& mb, LossTerms* terms) {
     terms->policy_loss = scalar(s.pg / n);
     terms->value_loss = scalar(s.vl / n);
     terms->entropy_loss = scalar(s.el / n);
-    terms->loss = scalar((s.pg + c.ent_coef * s.el + c.vf_coef * s.vl) / n);
+    terms->loss = scalar((s.pg + c.ent_coef * s.el + c.vf_coef * s.vl + c.bound_coef * s.bl) / n);
     terms->approx_kl = scalar(s.kl / n);
     terms->clip_fraction = scalar(s.clipped / n);
     if (c.target_kl > 0.0 && s.kl / n > 1.5 * c.target_kl) return false;
@@ -369,6 +383,7 @@ bool PpoLearner::minibatch_step(const RolloutTensors& mb, LossTerms* terms) {
   opt.clip_range_vf = c.clip_range_vf;
   opt.ent_coef = c.ent_coef;
   opt.vf_coef = c.vf_coef;
+  opt.bound_coef = c.bound_coef;
   opt.normalize_advantage = c.normalize_advantage;
   const nn::Evaluation ev = impl_->model->evaluate(mb.obs, mb.lam, mb.actions);
   *terms = ppo_loss(ev, mb, opt);
@@ -427,11 +442,13 @@ bool PpoLearner::world_minibatch_step(const RolloutTensors& data, const std::vec
     step = !(diag[0].item<double>() / M > 1.5 * c.target_kl);
   }
   // This rank's share of the world's mean losses: its samples' sums over the world's count.
-  torch::Tensor pg = torch::zeros({}), vl = torch::zeros({}), el = torch::zeros({});
+  torch::Tensor pg = torch::zeros({}), vl = torch::zeros({}), el = torch::zeros({}),
+                bl = torch::zeros({});
   if (mine && fused) {
     pg = torch::scalar_tensor(sums.pg);
     vl = torch::scalar_tensor(sums.vl);
     el = torch::scalar_tensor(sums.el);
+    bl = torch::scalar_tensor(sums.bl);
   } else if (mine) {
     torch::Tensor adv = mb.advantages;
     if (normalize) adv = (adv - adv_mean) / (adv_std + 1e-8);
@@ -444,6 +461,7 @@ bool PpoLearner::world_minibatch_step(const RolloutTensors& data, const std::vec
           mb.old_values + torch::clamp(values - mb.old_values, -c.clip_range_vf, c.clip_range_vf);
     vl = (mb.returns - values_pred).pow(2).sum();
     el = -ev.entropy.sum();
+    if (c.bound_coef > 0.0) bl = bound_loss(ev.mean).sum();
   }
   // The gradients (when stepping), the loss sums and (without the KL stop) the diagnostics,
   // summed over the world in one all-reduce.
@@ -453,7 +471,7 @@ bool PpoLearner::world_minibatch_step(const RolloutTensors& data, const std::vec
       impl_->fused->backward(impl_->g_mean, impl_->g_value, impl_->g_log_std);
     } else {
       impl_->zero_grads();
-      if (mine) ((pg + c.ent_coef * el + c.vf_coef * vl) / M).backward();
+      if (mine) ((pg + c.ent_coef * el + c.vf_coef * vl + c.bound_coef * bl) / M).backward();
     }
     if (impl_->flat) {
       parts.push_back(impl_->flat->grad);

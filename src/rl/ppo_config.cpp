@@ -19,6 +19,7 @@ void PpoConfig::visit(config::Visitor& v) {
   v.field("clip_range", clip_range, config::positive());
   v.field("clip_range_vf", clip_range_vf, config::non_negative());
   v.field("ent_coef", ent_coef, config::non_negative());
+  v.field("bound_coef", bound_coef, config::non_negative());
   v.field("vf_coef", vf_coef, config::non_negative());
   // passed to torch as a float: at most 1e30 (1e39 overflowed into an internal error)
   v.field("max_grad_norm", max_grad_norm, config::open_closed(0.0, 1e30));

@@ -56,10 +56,10 @@ constexpr Column kColumns[] = {
 };
 // clang-format on
 
-std::string fmt_num(double v) {
+std::string fmt_num(double v, int digits = 9) {
   if (std::isnan(v)) return "";
   char buf[64];
-  std::snprintf(buf, sizeof buf, "%.9g", v);
+  std::snprintf(buf, sizeof buf, "%.*g", digits, v);
   return buf;
 }
 
@@ -146,12 +146,7 @@ void RunDir::append_progress(const IterationLog& l) const {
 namespace {
 
 /// 3 significant digits, "-" for NaN (no episode ended yet).
-std::string sig3(double v) {
-  if (std::isnan(v)) return "-";
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.3g", v);
-  return buf;
-}
+std::string sig3(double v) { return std::isnan(v) ? "-" : fmt_num(v, 3); }
 
 /// A step count as 950, 12.3k, 4.56M.
 std::string steps(double v) {

@@ -94,7 +94,7 @@ TEST_CASE("PPO loss terms and their gradients match SB3", "[rl][golden]") {
     opt.clip_range_vf = c == "vfclip" ? 0.3 : 0.0;
     opt.ent_coef = 0.01;
     opt.vf_coef = 0.5;
-    const rl::LossTerms t = rl::ppo_loss({log_prob, entropy, values}, mb, opt);
+    const rl::LossTerms t = rl::ppo_loss({log_prob, entropy, values, torch::Tensor()}, mb, opt);
     t.loss.backward();
     INFO("case " << c);
     CHECK(t.loss.item<float>() == Approx(g.scalar(c + ".loss")).epsilon(1e-6));

@@ -312,6 +312,49 @@ TEST_CASE("world: a 2-rank PPO update is the single learner's over the whole rol
   }
 }
 
+TEST_CASE("the bounds loss: the fused and autograd updates agree and pull a saturated mean back",
+          "[rl]") {
+  const int64_t T = 6, od = 5, ad = 2;
+  const nn::Dims dims{static_cast<int>(od), 0, static_cast<int>(ad)};
+  const rl::RolloutTensors data = rollout(T, od, ad);
+  const auto saturated = [&] {  // the action mean pushed to about +2.5 and −2 (beyond the clip)
+    auto m = model(dims);
+    torch::NoGradGuard ng;
+    for (auto& p : m->named_parameters())
+      if (p.key().rfind("actor", 0) == 0 && p.key().find("bias") != std::string::npos &&
+          p.value().numel() == ad)
+        p.value().add_(torch::tensor({2.5f, -2.0f}));
+    return m;
+  };
+  const auto update = [&](bool fused, double coef) {
+    auto m = saturated();
+    rl::PpoConfig c;
+    c.batch_size = 8;
+    c.n_epochs = 3;
+    c.lr = 1e-2;
+    c.fused_update = fused;
+    c.bound_coef = coef;
+    rl::PpoLearner(m, c).update(
+        data, 1.0, [rng = Rng(9, 0)](int64_t n) mutable { return rl::random_permutation(n, rng); });
+    return m;
+  };
+  const auto f = update(true, 1.0), a = update(false, 1.0), off = update(true, 0.0);
+  const auto pf = f->parameters(), pa = a->parameters();
+  double worst = 0;
+  for (size_t i = 0; i < pf.size(); ++i)
+    worst = std::max(worst, (pf[i] - pa[i]).abs().max().item<double>());
+  CHECK(worst < 1e-5);  // the hand-written gradient is autograd's
+  torch::NoGradGuard ng;
+  const auto mean_of = [&](const std::shared_ptr<nn::ActorCriticImpl>& m) {
+    return m->evaluate(data.obs, {}, data.actions).mean;
+  };
+  const double b0 = rl::bound_loss(mean_of(saturated())).mean().item<double>();
+  const double b_off = rl::bound_loss(mean_of(off)).mean().item<double>();
+  const double b_on = rl::bound_loss(mean_of(f)).mean().item<double>();
+  CHECK(b0 > 1.0);
+  CHECK(b_on < 0.7 * b_off);  // the term pulls the means back towards [−1, 1]
+}
+
 TEST_CASE("two learners in two threads of one process give the sequential result", "[rl]") {
   require_thread_safe_blas();
   const int64_t T = 6, od = 5, ad = 2;

@@ -173,7 +173,7 @@ struct RewardConfig {
 };
 
 /// Switches kept from A/Bs that were measured and not adopted (docs/assumptions.md, "Experimental
-/// switches"; each notebook entry names the commit it ran at). All are off by default, none is
+/// switches", with the evidence against each). All are off by default, none is
 /// part of the shipped configuration, and any may be removed. YAML section `env.experimental:`;
 /// the keys' earlier homes (env.virtual_vehicle.law, ...) are read as aliases (old run files).
 struct ExperimentalConfig {

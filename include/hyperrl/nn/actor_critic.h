@@ -22,6 +22,7 @@ struct Evaluation {
   torch::Tensor log_prob;  // [B] log π(a | o, λ), summed over action dims
   torch::Tensor entropy;   // [B] entropy of π(· | o, λ), summed over action dims
   torch::Tensor value;     // [B] V(o, λ)
+  torch::Tensor mean;      // [B, act] the Gaussian's mean
 };
 
 /// Log-density of a diagonal Gaussian, summed over the last dim: mean [B, act], log_std [act],

@@ -44,6 +44,7 @@ struct LossOptions {
   double clip_range_vf = 0.0;       // value clip; 0 = off
   double ent_coef = 0.0;            // entropy coefficient
   double vf_coef = 0.5;             // value-loss coefficient
+  double bound_coef = 0.0;          // bounds loss on the action mean beyond ±1 (PpoConfig)
   bool normalize_advantage = true;  // per-minibatch (A − mean) / (std + 1e-8), only when M > 1
 };
 
@@ -59,6 +60,10 @@ struct LossTerms {
 
 /// SB3's PPO objective for minibatch `mb` given the current policy's evaluation of it.
 LossTerms ppo_loss(const nn::Evaluation& ev, const RolloutTensors& mb, const LossOptions& opt);
+
+/// The bounds loss of each sample's action mean [B, act] -> [B]:
+/// Σ_j max(0, μ_j − 1)² + max(0, −1 − μ_j)² (PpoConfig::bound_coef).
+torch::Tensor bound_loss(const torch::Tensor& mean);
 
 /// torch.nn.utils.clip_grad_norm_ (torch 1.13, L2): total = ‖(‖g_i‖)_i‖, every g_i *= min(1,
 /// max_norm / (total + 1e-6)). Parameters without a gradient are skipped. Returns the total norm.

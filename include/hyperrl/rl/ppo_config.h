@@ -29,10 +29,14 @@ struct PpoConfig {
   double clip_range = 0.2;     // surrogate clip ε, > 0
   double clip_range_vf = 0.0;  // value clip; 0 = off (SB3's None)
   double ent_coef = 0.0;       // entropy coefficient
-  double vf_coef = 0.5;        // value-loss coefficient
-  double max_grad_norm = 0.5;  // global gradient-norm clip, > 0
-  double target_kl = 0.0;      // early stop at approx_kl > 1.5 target_kl; 0 = off (SB3's None)
-  bool normalize_advantage = true;     // per-minibatch (std + 1e-8), SB3
+  // bounds loss on the action mean (rl_games' bounds_loss): + bound_coef · mean over samples of
+  // Σ_j max(0, μ_j − 1)² + max(0, −1 − μ_j)²; beyond ±1 the environment clips, so the surrogate
+  // alone never pulls a saturated mean back (docs/assumptions.md, "PPO"). 0: off
+  double bound_coef = 0.0;
+  double vf_coef = 0.5;             // value-loss coefficient
+  double max_grad_norm = 0.5;       // global gradient-norm clip, > 0
+  double target_kl = 0.0;           // early stop at approx_kl > 1.5 target_kl; 0 = off (SB3's None)
+  bool normalize_advantage = true;  // per-minibatch (std + 1e-8), SB3
   int64_t total_timesteps = 10000000;  // env steps to train for (all envs together)
   int eval_every = 20;                 // iterations between evaluations on the fixed set; 0 = never
   int checkpoint_every = 20;  // iterations between checkpoints (and at the end); 0 = end only
