@@ -1,9 +1,10 @@
 #!/usr/bin/env python3
 """The repository's text checks, run by .ci/run (plain python3, no torch).
 
-  language  no tracked file tells history by numbered development rounds ("session 12",
-            "session12_ab.md") or by tracker numbers ("issue 14"); history is told by commit hash
-            and date. `Catch::Session` and unnumbered uses of the word are fine.
+  language  no tracked file tells history by numbered development rounds (the word for a
+            round followed by its number, in the text or a file name) or by tracker numbers (the
+            word for a tracker entry followed by its number); history is told by commit hash
+            and date. `Catch::Session` and unnumbered uses of either word are fine.
   links     every relative link in README.md and docs/**/*.md resolves to a file (anchors are not
             checked), and every file under docs/results/ and docs/notebook/ is reachable by links
             from docs/README.md.
@@ -17,7 +18,7 @@ import sys
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
-# "session 12", "sessions 1-3", "session-5", "session_12", "session12"; "issue 14", "issues 12 and 13", "issue #3"
+# the round word with a number after a space, dash, underscore or nothing; the tracker word likewise
 ROUND = re.compile(r"\bsessions?[ _-]?(?:#\s*)?\d", re.IGNORECASE)
 TRACKER = re.compile(r"\bissues?[ _-]?#?\s?\d", re.IGNORECASE)
 BINARY = (".png", ".pt", ".bin", ".gz", ".weights", ".pdf", ".jpg")
@@ -31,11 +32,10 @@ def tracked():
 
 def check_language(files):
     bad = []
-    me = os.path.relpath(os.path.abspath(__file__), ROOT)
     for path in files:
         if ROUND.search(path):
             bad.append(f"{path}: the file name numbers a development round")
-        if path == me or path.endswith(BINARY):
+        if path.endswith(BINARY):
             continue
         try:
             with open(os.path.join(ROOT, path), encoding="utf-8") as f:

@@ -88,8 +88,7 @@ void add_eval_command(CLI::App& app) {
             "eval: --lambda-sensitivity perturbs λ within a step, which a stateful "
             "controller such as '" +
             p + "' cannot take; leave it out of that run");
-      auto pol = eval::is_builtin_controller(p) ? eval::builtin_controller(p, cfg)
-                                                : eval::load_policy(p, o->module_forward);
+      auto pol = eval::load_policy_or_controller(p, cfg, o->module_forward);
       if (o->lambda == "nominal") pol = eval::with_nominal_lambda(std::move(pol));
       policies.push_back(std::move(pol));
     }

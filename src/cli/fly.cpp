@@ -42,9 +42,7 @@ void add_fly_command(CLI::App& app) {
   o->env.add(sub, "seed of the episode set (as hyperrl eval --seed; default: env.eval_seed)");
   on_run(sub, [o] {
     env::EnvConfig cfg = o->env.load();
-    std::unique_ptr<eval::Policy> policy = eval::is_builtin_controller(o->policy)
-                                               ? eval::builtin_controller(o->policy, cfg)
-                                               : eval::load_policy(o->policy);
+    std::unique_ptr<eval::Policy> policy = eval::load_policy_or_controller(o->policy, cfg);
     cfg.mode = "eval";
     if (o->env.seed >= 0) cfg.eval_seed = o->env.seed;
     const env::EpisodeSet episode = cfg.eval_set(env::parse_protocol(o->scenario), 1, o->episode);

@@ -21,8 +21,7 @@ double clamp(double v, double lo, double hi) { return std::min(std::max(v, lo), 
 /// Central difference step for a value of size x.
 double step_of(double x) { return 1e-6 * std::max(1.0, std::abs(x)); }
 
-/// A reduced single-input linear model ẋ = A x + B u (the design model of one loop), and with
-/// `C` its regulated output.
+/// A reduced single-input linear model ẋ = A x + B u (the design model of one loop).
 struct DesignModel {
   Eigen::MatrixXd A;
   Eigen::VectorXd B;
@@ -76,20 +75,19 @@ Eigen::VectorXd place(const Eigen::MatrixXd& A, const Eigen::VectorXd& B,
 }
 
 /// The longitudinal rows and columns (w, q, θ) of the Jacobian, input δE (the actuator state).
-DesignModel pitch_model(const Linearization& L, const AutopilotGains& g) {
+DesignModel pitch_model(const Linearization& L) {
   const int idx[3] = {sim::kW, sim::kQ, sim::kTheta};
   DesignModel m{Eigen::MatrixXd(3, 3), Eigen::VectorXd(3)};
   for (int i = 0; i < 3; ++i) {
     for (int j = 0; j < 3; ++j) m.A(i, j) = L.A[idx[i]][idx[j]];
     m.B(i) = L.A[idx[i]][sim::kDE];
   }
-  (void)g;
   return m;
 }
 
 /// The pitch loop closed on (w, q, θ); the step input is θ_c (B k_pθ).
 DesignModel pitch_closed(const Linearization& L, const AutopilotGains& g) {
-  DesignModel m = pitch_model(L, g);
+  DesignModel m = pitch_model(L);
   const Eigen::RowVector3d K(0, g.kd_theta, g.kp_theta);
   m.A -= m.B * K;
   m.B *= g.kp_theta;
@@ -246,7 +244,6 @@ Linearization linearize(const sim::Aircraft& ac, const sim::TrimResult& trim) {
 
 AutopilotGains design_gains(const Linearization& L, const AutopilotDesign& d) {
   AutopilotGains g;
-  const double V = L.V;
   if (L.a_phi2 == 0 || L.a_theta3 == 0 || L.a_V2 == 0 || L.fy_beta == 0)
     throw Error("autopilot: the linearisation has no control authority (a zero input gain)");
   // roll (Beard & McLain §6.3.1): ω_φ² = a_φ2 k_pφ, 2 ζ_φ ω_φ = a_φ1 + a_φ2 k_dφ
@@ -263,7 +260,7 @@ AutopilotGains design_gains(const Linearization& L, const AutopilotDesign& d) {
     if (L.a_theta2 <= 0)
       throw Error("autopilot: the airframe has no pitch stiffness (a_theta2 <= 0)");
     g.kd_theta = (2 * d.short_period_zeta * std::sqrt(L.a_theta2) - L.a_theta1) / L.a_theta3;
-    const DesignModel m = pitch_model(L, g);
+    const DesignModel m = pitch_model(L);
     const std::complex<double> p(-d.pitch_wn, 0.0);
     const Eigen::MatrixXcd S =
         p * Eigen::MatrixXcd::Identity(3, 3) - m.A.cast<std::complex<double>>();
@@ -297,7 +294,6 @@ AutopilotGains design_gains(const Linearization& L, const AutopilotDesign& d) {
     g.k_r = k(1);
     g.ki_beta = k(2);
   }
-  (void)V;
   for (double v : {g.kp_theta, g.kd_theta, g.kp_h, g.ki_h, g.k_beta, g.k_r, g.ki_beta})
     if (!std::isfinite(v)) throw Error("autopilot: the pole placement has no solution");
   return g;
@@ -349,51 +345,44 @@ ApInputs Autopilot::inputs(const float* o) const {
   return in;
 }
 
-std::array<double, 4> Autopilot::feed_forward(const float* lam, double kappa, double gamma) {
-  std::array<double, 4> zero{};
-  if (!aware_ || lam == nullptr) return zero;
-  int mode = -1;
-  double value = 0;
-  for (int a = 0; a < 3; ++a)
-    if (lam[2 * a] > 0.5f) {
-      mode = a;  // 0 right aileron, 1 left aileron, 2 rudder (LamIndex order)
-      value = lam[2 * a + 1];
-    }
-  if (mode < 0) return zero;
-  const auto key = std::make_tuple(mode, static_cast<int>(std::lround(value * 32)),
-                                   static_cast<int>(std::lround(kappa * 1e4)),
-                                   static_cast<int>(std::lround(gamma * 1e4)));
+std::tuple<int, int, int, int> Autopilot::ff_key(const float* lam, std::pair<int, int> seg) const {
+  if (aware_ && lam != nullptr)
+    for (int a = 0; a < 3; ++a)  // LamIndex order: (fail, value) per surface
+      if (lam[2 * a] > 0.5f)
+        return {a, static_cast<int>(std::lround(lam[2 * a + 1] * 32)), seg.first, seg.second};
+  return {-1, 0, 0, 0};
+}
+
+std::array<double, 4> Autopilot::feed_forward(const std::tuple<int, int, int, int>& key) {
+  const auto [mode, lam32, kk, kg] = key;
+  if (mode < 0) return {};
   std::lock_guard<std::mutex> lock(ff_mutex_);
   if (auto it = ff_.find(key); it != ff_.end()) return it->second;
   std::array<double, 4> ff{};
   try {
     sim::TrimRequest req;
     req.airspeed = V_;
-    req.kappa = std::get<2>(key) * 1e-4;
-    req.gamma = std::get<3>(key) * 1e-4;
+    req.kappa = kk * 1e-4;
+    req.gamma = kg * 1e-4;
     const sim::TrimResult nominal = sim::solve_trim(ac_, req);
     req.mode = mode == 0   ? sim::TrimMode::kStuckRightAileron
                : mode == 1 ? sim::TrimMode::kStuckLeftAileron
                            : sim::TrimMode::kStuckRudder;
-    req.stuck_lambda = std::get<1>(key) / 32.0;
+    req.stuck_lambda = lam32 / 32.0;
     const sim::TrimResult stuck = sim::solve_trim(ac_, req, {}, &nominal);
     sim::Command c = stuck.cmd;
     if (mode == 0) c[sim::kCmdA] = stuck.x[sim::kDAl];  // the free aileron carries the command
     if (mode == 1) c[sim::kCmdA] = stuck.x[sim::kDAr];
     if (mode == 2) c[sim::kCmdR] = nominal.cmd[sim::kCmdR];  // the stuck rudder ignores it
-    for (int j = 0; j < 4; ++j)
-      ff[static_cast<std::size_t>(j)] =
-          c[static_cast<std::size_t>(j)] - nominal.cmd[static_cast<std::size_t>(j)];
+    for (std::size_t j = 0; j < 4; ++j) ff[j] = c[j] - nominal.cmd[j];
   } catch (const std::exception&) {
-    ff = zero;  // no trim with that surface stuck there: feedback alone
+    ff = {};  // no trim with that surface stuck there: feedback alone
   }
   ff_.emplace(key, ff);
   return ff;
 }
 
-std::pair<double, double> Autopilot::reference_trim(double kappa, double gamma) {
-  const auto key = std::make_pair(static_cast<int>(std::lround(kappa * 1e4)),
-                                  static_cast<int>(std::lround(gamma * 1e4)));
+std::pair<double, double> Autopilot::reference_trim(std::pair<int, int> key) {
   std::lock_guard<std::mutex> lock(ff_mutex_);
   if (auto it = ref_trim_.find(key); it != ref_trim_.end()) return it->second;
   // no trim there (the env would not fly such a segment): level flight's
@@ -416,7 +405,17 @@ std::array<double, 4> Autopilot::law(const ApInputs& in, const float* lam, ApSta
   const AutopilotDesign& d = design_;
   const bool ail_stuck = aware_ && lam && (lam[kLamFailAr] > 0.5f || lam[kLamFailAl] > 0.5f);
   const bool rud_stuck = aware_ && lam && lam[kLamFailR] > 0.5f;
-  const std::array<double, 4> ff = feed_forward(lam, in.kappa, in.gamma);
+  const std::pair<int, int> seg{static_cast<int>(std::lround(in.kappa * 1e4)),
+                                static_cast<int>(std::lround(in.gamma * 1e4))};
+  if (seg != st.seg) {
+    st.seg = seg;
+    st.seg_trim = reference_trim(seg);
+  }
+  if (const auto key = ff_key(lam, seg); key != st.ff_key) {
+    st.ff_key = key;
+    st.ff = feed_forward(key);
+  }
+  const std::array<double, 4>& ff = st.ff;
   // the offsets each channel may take: the environment's action box and the command limits
   std::array<double, 4> lo{}, hi{};
   for (std::size_t j = 0; j < 4; ++j) {
@@ -436,7 +435,7 @@ std::array<double, 4> Autopilot::law(const ApInputs& in, const float* lam, ApSta
       clamp(in.e_chi + std::asin(clamp(in.e_y / d.l1_m, -1.0, 1.0)), -kPi / 2, kPi / 2);
   const double dphi_raw = -std::atan(2 * v_meas * v_meas / (kG * d.l1_m) * std::sin(eta));
   // limits around the reference bank, and on the bank itself
-  const auto [phi_ref, fz_ref] = reference_trim(in.kappa, in.gamma);
+  const auto [phi_ref, fz_ref] = st.seg_trim;
   const double c = V_stall_ * V_stall_ / (v_meas * v_meas) / d.lift_margin;
   const double bank_max = std::min(d.bank_max, c >= 1.0 ? 0.0 : std::acos(c));
   const double dphi_lo = std::min(0.0, std::max(-d.phi_max, -bank_max - phi_ref));
@@ -558,40 +557,80 @@ ApInputs inputs_from_state(const sim::Aircraft& ac, const Linearization& L,
   return in;
 }
 
-/// y'' + 2ζω y' + ω² y = b1 u' + b0 u for a step u = 1 (y(0) = y'(0) = 0), sampled every dt.
-std::vector<double> second_order_step(double w, double z, double b1, double b0, double dt,
-                                      std::size_t n) {
-  // controllable canonical form: x1' = x2, x2' = −ω² x1 − 2ζω x2 + u, y = b0 x1 + b1 x2
-  std::vector<double> y(n, 0.0);
-  double x1 = 0, x2 = 0;
-  const int sub = 40;
-  const double h = dt / sub;
-  const auto f = [&](double a, double b, double& da, double& db) {
-    da = b;
-    db = -w * w * a - 2 * z * w * b + 1.0;
+/// One loop's design model for the checks: its reduced model with the loop's own feedback open,
+/// that feedback u = −K x, how a unit command step enters the closed loop (ẋ = (A − B K) x +
+/// Bref), the regulated output, and the actuator lag in front of the loop (0: none).
+struct LoopModel {
+  DesignModel open;
+  Eigen::RowVectorXd K, C;
+  Eigen::VectorXd Bref;
+  double tau = 0;
+};
+
+LoopModel loop_model(const Autopilot& ap, ApLoop loop) {
+  const Linearization& L = ap.linearization();
+  const AutopilotGains& g = ap.gains();
+  const sim::AircraftParams& p = ap.aircraft().p;
+  LoopModel m;
+  const auto two = [](double a00, double a01, double a10, double a11, double b0, double b1) {
+    DesignModel d{Eigen::MatrixXd(2, 2), Eigen::VectorXd(2)};
+    d.A << a00, a01, a10, a11;
+    d.B << b0, b1;
+    return d;
   };
-  for (std::size_t k = 0; k < n; ++k) {
-    y[k] = b0 * x1 + b1 * x2;
-    for (int s = 0; s < sub; ++s) {
-      double k1a, k1b, k2a, k2b, k3a, k3b, k4a, k4b;
-      f(x1, x2, k1a, k1b);
-      f(x1 + h / 2 * k1a, x2 + h / 2 * k1b, k2a, k2b);
-      f(x1 + h / 2 * k2a, x2 + h / 2 * k2b, k3a, k3b);
-      f(x1 + h * k3a, x2 + h * k3b, k4a, k4b);
-      x1 += h / 6 * (k1a + 2 * k2a + 2 * k3a + k4a);
-      x2 += h / 6 * (k1b + 2 * k2b + 2 * k3b + k4b);
-    }
+  switch (loop) {
+    case ApLoop::kRoll:  // (φ, p): ṗ = −a_φ1 p + a_φ2 δA, δA = k_pφ (φ_c − φ) − k_dφ p
+      m.open = two(0, 1, 0, -L.a_phi1, 0, L.a_phi2);
+      m.K = g.kp_phi * unit(2, 0) + g.kd_phi * unit(2, 1);
+      m.Bref = m.open.B * g.kp_phi;
+      m.C = unit(2, 0);
+      m.tau = p.tau_surface;
+      break;
+    case ApLoop::kAirspeed:  // (V, ∫V): V̇ = −a_V1 V + a_V2 n, n = −k_pV ΔV − k_iV ∫ΔV
+      m.open = two(-L.a_V1, 0, 1, 0, L.a_V2, 0);
+      m.K = g.kp_V * unit(2, 0) + g.ki_V * unit(2, 1);
+      m.Bref = m.open.B * g.kp_V - unit(2, 1).transpose();
+      m.C = unit(2, 0);
+      m.tau = p.tau_n;
+      break;
+    case ApLoop::kPitch:
+      m.open = pitch_model(L);
+      m.K = g.kd_theta * unit(3, 1) + g.kp_theta * unit(3, 2);
+      m.Bref = m.open.B * g.kp_theta;
+      m.C = unit(3, 2);
+      m.tau = p.tau_surface;
+      break;
+    case ApLoop::kAltitude:  // the pitch loop inside, closed
+      m.open = altitude_model(L, g);
+      m.K = g.kp_h * unit(5, 3) + g.ki_h * unit(5, 4);
+      m.Bref = m.open.B * g.kp_h - unit(5, 4).transpose();
+      m.C = unit(5, 3);
+      break;
+    case ApLoop::kSideslip:
+      m.open = rudder_model(L, g);
+      m.C = unit(5, 0) / L.V;  // β = v / V
+      m.K = g.k_beta * m.C + g.k_r * unit(5, 2) + g.ki_beta * unit(5, 4);
+      m.Bref = m.open.B * g.k_beta - unit(5, 4).transpose();
+      m.tau = p.tau_surface;
+      break;
+    case ApLoop::kCrossTrack:  // the roll and rudder loops inside, closed
+      m.open = cross_track_model(L, g);
+      m.K = l1_row(L, ap.design());
+      m.Bref = m.open.B * m.K(6);  // e_y − e_y,c: the command enters through the e_y term
+      m.C = unit(7, 6);
+      break;
   }
-  return y;
+  return m;
 }
+
+/// A − B K of a loop model.
+Eigen::MatrixXd closed(const LoopModel& m) { return m.open.A - m.open.B * m.K; }
 
 }  // namespace
 
 StepResponse step_response(Autopilot& ap, ApLoop loop, double amplitude, double seconds,
                            bool linear) {
   const Linearization& L = ap.linearization();
-  const AutopilotGains& g = ap.gains();
-  const AutopilotDesign& d = ap.design();
   const double dt = ap.dt();
   const auto n = static_cast<std::size_t>(std::llround(seconds / dt)) + 1;
   StepResponse r;
@@ -669,96 +708,25 @@ StepResponse step_response(Autopilot& ap, ApLoop loop, double amplitude, double 
     X = linear ? lin_step(X, u) : sim::rk4_step(ac, X, u, sim::StepInputs{}, dt);
   }
   // the design's response
-  const double V = L.V;
-  switch (loop) {
-    case ApLoop::kRoll: {  // s² + (a_φ1 + a_φ2 k_dφ) s + a_φ2 k_pφ
-      const double z = (L.a_phi1 + L.a_phi2 * g.kd_phi) / (2 * d.roll_wn);
-      r.y_design = second_order_step(d.roll_wn, z, 0, d.roll_wn * d.roll_wn, dt, n);
-      break;
-    }
-    case ApLoop::kCrossTrack: {
-      DesignModel m = cross_track_model(L, g);
-      const Eigen::RowVectorXd K = l1_row(L, d);
-      const Eigen::VectorXd B = m.B;
-      m.A -= B * K;
-      m.B = B * K(6);  // e_y − e_y,c: the command enters through the e_y term
-      r.y_design = model_step(m, unit(7, 6), dt, n);
-      break;
-    }
-    case ApLoop::kPitch:
-      r.y_design = model_step(pitch_closed(L, g), unit(3, 2), dt, n);
-      break;
-    case ApLoop::kAltitude: {
-      DesignModel m = altitude_model(L, g);
-      const Eigen::RowVectorXd K = g.kp_h * unit(5, 3) + g.ki_h * unit(5, 4);
-      const Eigen::VectorXd B = m.B;
-      m.A -= B * K;
-      m.B = B * g.kp_h - unit(5, 4).transpose();
-      (void)V;
-      r.y_design = model_step(m, unit(5, 3), dt, n);
-      break;
-    }
-    case ApLoop::kAirspeed:
-      r.y_design = second_order_step(d.airspeed_wn, d.airspeed_zeta,
-                                     2 * d.airspeed_zeta * d.airspeed_wn - L.a_V1,
-                                     d.airspeed_wn * d.airspeed_wn, dt, n);
-      break;
-    case ApLoop::kSideslip: {
-      DesignModel m = rudder_model(L, g);
-      const Eigen::RowVectorXd Mb = unit(5, 0) / L.V;
-      const Eigen::RowVectorXd K = g.k_beta * Mb + g.k_r * unit(5, 2) + g.ki_beta * unit(5, 4);
-      const Eigen::VectorXd B = m.B;
-      m.A -= B * K;
-      m.B = B * g.k_beta - unit(5, 4).transpose();
-      r.y_design = model_step(m, Mb, dt, n);
-      break;
-    }
-  }
+  const LoopModel lm = loop_model(ap, loop);
+  r.y_design = model_step(DesignModel{closed(lm), lm.Bref}, lm.C, dt, n);
   for (double& v : r.y_design) v *= amplitude;
   return r;
 }
 
 LoopMargins loop_margins(const Autopilot& ap, ApLoop loop) {
   using C = std::complex<double>;
-  const Linearization& L = ap.linearization();
-  const AutopilotGains& g = ap.gains();
-  const AutopilotDesign& d = ap.design();
-  const sim::Aircraft& ac = ap.aircraft();
   const double delay = 1.5 * ap.dt();
-  const double tau_s = ac.p.tau_surface, tau_n = ac.p.tau_n;
-  const auto lag = [](C s, double tau) { return 1.0 / (tau * s + 1.0); };
-  // K (sI − A)⁻¹ B of a design model, the loop broken at its input
-  const auto loop_of = [](const DesignModel& m, const Eigen::RowVectorXd& K, C s) {
-    const int n = static_cast<int>(m.A.rows());
-    const Eigen::MatrixXcd S = s * Eigen::MatrixXcd::Identity(n, n) - m.A.cast<C>();
-    return (K.cast<C>() * S.partialPivLu().solve(m.B.cast<C>()))(0);
-  };
-  const DesignModel pitch = pitch_model(L, g), alt = altitude_model(L, g), rud = rudder_model(L, g),
-                    xtk = cross_track_model(L, g);
+  // K (sI − A)⁻¹ B of the loop's design model, broken at its input, with its actuator lag and
+  // the computer's delay
+  const LoopModel lm = loop_model(ap, loop);
+  const int nx = static_cast<int>(lm.open.A.rows());
   const auto open = [&](double w) -> C {
     const C s(0, w);
-    const C e = std::exp(-s * delay);
-    switch (loop) {
-      case ApLoop::kRoll:
-        return (g.kp_phi + g.kd_phi * s) * L.a_phi2 / (s * (s + L.a_phi1)) * lag(s, tau_s) * e;
-      case ApLoop::kPitch:
-        return loop_of(pitch, g.kd_theta * unit(3, 1) + g.kp_theta * unit(3, 2), s) *
-               lag(s, tau_s) * e;
-      case ApLoop::kAirspeed:
-        return (g.kp_V * s + g.ki_V) * L.a_V2 / (s * (s + L.a_V1)) * lag(s, tau_n) * e;
-      case ApLoop::kCrossTrack:
-        return loop_of(xtk, l1_row(L, d), s) * e;
-      case ApLoop::kAltitude:
-        return loop_of(alt, g.kp_h * unit(5, 3) + g.ki_h * unit(5, 4), s) * e;
-      case ApLoop::kSideslip:
-        return loop_of(rud,
-                       g.k_beta / L.V * unit(5, 0) + g.k_r * unit(5, 2) + g.ki_beta * unit(5, 4),
-                       s) *
-               lag(s, tau_s) * e;
-    }
-    return C(0);
+    const Eigen::MatrixXcd S = s * Eigen::MatrixXcd::Identity(nx, nx) - lm.open.A.cast<C>();
+    const C k = (lm.K.cast<C>() * S.partialPivLu().solve(lm.open.B.cast<C>()))(0);
+    return k / (lm.tau * s + 1.0) * std::exp(-s * delay);
   };
-  (void)d;
   LoopMargins m;
   m.gain_margin_db = std::numeric_limits<double>::infinity();
   // a log sweep: the first |L| = 1 crossing downwards, the first phase crossing of −180°
@@ -797,37 +765,7 @@ LoopMargins loop_margins(const Autopilot& ap, ApLoop loop) {
 namespace hyperrl::env {
 
 std::vector<std::complex<double>> design_poles(const Autopilot& ap, ApLoop loop) {
-  const Linearization& L = ap.linearization();
-  const AutopilotGains& g = ap.gains();
-  Eigen::MatrixXd A;
-  switch (loop) {
-    case ApLoop::kPitch:
-      A = pitch_closed(L, g).A;
-      break;
-    case ApLoop::kAltitude: {
-      const DesignModel m = altitude_model(L, g);
-      A = m.A - m.B * (g.kp_h * unit(5, 3) + g.ki_h * unit(5, 4));
-      break;
-    }
-    case ApLoop::kSideslip: {
-      const DesignModel m = rudder_model(L, g);
-      A = m.A - m.B * (g.k_beta / L.V * unit(5, 0) + g.k_r * unit(5, 2) + g.ki_beta * unit(5, 4));
-      break;
-    }
-    case ApLoop::kRoll:
-      A.resize(2, 2);
-      A << 0, 1, -L.a_phi2 * g.kp_phi, -(L.a_phi1 + L.a_phi2 * g.kd_phi);
-      break;
-    case ApLoop::kAirspeed:
-      A.resize(2, 2);
-      A << 0, 1, -L.a_V2 * g.ki_V, -(L.a_V1 + L.a_V2 * g.kp_V);
-      break;
-    case ApLoop::kCrossTrack: {
-      const DesignModel m = cross_track_model(L, g);
-      A = m.A - m.B * l1_row(L, ap.design());
-      break;
-    }
-  }
+  const Eigen::MatrixXd A = closed(loop_model(ap, loop));
   Eigen::EigenSolver<Eigen::MatrixXd> es(A);
   std::vector<std::complex<double>> out;
   for (int i = 0; i < es.eigenvalues().size(); ++i) out.push_back(es.eigenvalues()(i));

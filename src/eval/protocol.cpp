@@ -199,6 +199,12 @@ std::unique_ptr<Policy> builtin_controller(const std::string& name, const env::E
   return p;
 }
 
+std::unique_ptr<Policy> load_policy_or_controller(const std::string& path,
+                                                  const env::EnvConfig& cfg, bool module_forward) {
+  return is_builtin_controller(path) ? builtin_controller(path, cfg)
+                                     : load_policy(path, module_forward);
+}
+
 namespace {
 class NominalLambdaPolicy final : public Policy {
  public:

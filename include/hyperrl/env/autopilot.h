@@ -1,6 +1,6 @@
 // A classical autopilot on the flight task (docs/autopilot.md): successive loop closure in the
-// structure of Beard & McLain, *Small Unmanned Aircraft* (2012), ch. 6 (autopilot) and ch. 10
-// (vector-field path following), with gains designed from the surrogate's linearisation at the
+// structure of Beard & McLain, *Small Unmanned Aircraft* (2012), ch. 6 (autopilot), with L1 path
+// guidance (Park, Deyst & How 2004), and gains designed from the surrogate's linearisation at the
 // nominal trim. It flies the same episodes as the policies and sees exactly what they see: the
 // 34-entry observation (measured − reference errors, the trim feed-forward δ_ref, κ and γ of the
 // segment, the course; docs/model.md §6) and, in its failure-aware form, λ. Its output is the
@@ -9,6 +9,7 @@
 #pragma once
 
 #include <array>
+#include <climits>
 #include <complex>
 #include <cstdint>
 #include <map>
@@ -73,7 +74,7 @@ struct AutopilotDesign {
   double throttle_rate = 400.0;  // command rate limit of the propeller speed, rev/s²
 };
 
-/// The gains the design gives: roll, course and airspeed by Beard & McLain's ch. 6 formulas; pitch,
+/// The gains the design gives: roll and airspeed by Beard & McLain's ch. 6 formulas; pitch,
 /// altitude and the rudder by placing each loop's poles on its rows of the Jacobian (w, q, θ, h
 /// for the longitudinal loops, v, p, r, φ with the roll loop closed for the rudder).
 struct AutopilotGains {
@@ -103,6 +104,11 @@ struct ApState {
   double i_h = 0, i_V = 0, i_beta = 0;
   std::array<double, 4> last{};  // last command offset from δ_ref (rate limit); NaN: none yet
   bool fresh = true;
+  // the segment's and the failure's trims, looked up again only when their keys change
+  std::pair<int, int> seg{INT32_MIN, INT32_MIN};              // (κ, γ) in steps of 1e-4
+  std::pair<double, double> seg_trim{};                       // its reference bank and f_z
+  std::tuple<int, int, int, int> ff_key{INT32_MIN, 0, 0, 0};  // (surface, λ · 32, κ, γ)
+  std::array<double, 4> ff{};                                 // its feed-forward
 };
 
 /// The controller. `failure_aware` adds the failure-aware terms: the stuck-surface trim from
@@ -131,10 +137,14 @@ class Autopilot {
   double dt() const { return dt_; }
 
  private:
-  std::array<double, 4> feed_forward(const float* lam, double kappa, double gamma);
+  /// The feed-forward's key: the stuck surface (0 right aileron, 1 left aileron, 2 rudder; −1
+  /// none, or not failure-aware), λ in steps of 1/32, and the segment `seg`.
+  std::tuple<int, int, int, int> ff_key(const float* lam, std::pair<int, int> seg) const;
+  /// Stuck-surface trim − nominal trim command for `key` (zero without a failure), cached.
+  std::array<double, 4> feed_forward(const std::tuple<int, int, int, int>& key);
   /// A segment's reference bank and normal specific force: the nominal trim's φ and f_z at
   /// (V_nom, κ, γ), cached.
-  std::pair<double, double> reference_trim(double kappa, double gamma);
+  std::pair<double, double> reference_trim(std::pair<int, int> seg);
 
   sim::Aircraft ac_;
   AutopilotDesign design_;

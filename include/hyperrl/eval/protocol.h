@@ -53,6 +53,11 @@ bool is_builtin_controller(const std::string& name);
 /// One of them, built for the environment `cfg` (its aircraft, scales and step); throws
 /// hyperrl::Error for another name.
 std::unique_ptr<Policy> builtin_controller(const std::string& name, const env::EnvConfig& cfg);
+/// What `hyperrl eval` and `fly` accept as a policy: a built-in controller's name (built for
+/// `cfg`), else a run directory or policy file (load_policy).
+std::unique_ptr<Policy> load_policy_or_controller(const std::string& path,
+                                                  const env::EnvConfig& cfg,
+                                                  bool module_forward = false);
 
 /// `inner` shown λ = 0 (the nominal vector: no failure) whatever failure the episode applies. The
 /// change of the error against the same policy with the true λ measures how much the policy uses
