@@ -118,6 +118,12 @@ class Replay:
         sat = [m["dE_max"], m["dA_max"], m["dR_max"]]
         n_lo = max(m["n_min"], m["n_valid_min"])
         self.lo = np.array([-sat[0], -sat[1], -sat[2], n_lo])
+        # §2: the elevator stop at the deflection whose static pitching moment trims
+        # f · α_stall, C_m0 + C_mα α + C_mδE δE = 0
+        f_stop = m.get("elevator_stop_alpha", 0.0)
+        if f_stop > 0.0:
+            stop = -(m["Cm_0"] + m["Cm_alpha"] * f_stop * m["alpha_stall"]) / m["Cm_dE"]
+            self.lo[0] = max(self.lo[0], stop)
         self.hi = np.array([sat[0], sat[1], sat[2], m["n_max"]])
         self.s = np.array([sat[0], sat[1], sat[2], 0.5 * (m["n_max"] - n_lo)])
         # §7: the rate penalty in action units (Δδ / s) or raw (rad, rev/s)

@@ -11,6 +11,7 @@ env:
   dt: 0.04
   episode_s: 60
   eval_seed: 20240601
+  elevator_stop_alpha: 0.8
   wind:
     enabled: true
     speed_min_mps: 3

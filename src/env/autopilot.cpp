@@ -309,7 +309,7 @@ Autopilot::Autopilot(const EnvConfig& cfg, const sim::Aircraft& ac, bool failure
   const sim::StallPoint sp = sim::stall_point(ac_);
   V_stall_ = sp.V_stall;
   CL_max_ = sp.CL_max;
-  dE_stop_ = -(ac_.p.Cm_0 + ac_.p.Cm_alpha * design_.alpha_margin * sp.alpha) / ac_.p.Cm_dE;
+  dE_stop_ = sim::elevator_trimming(ac_, design_.alpha_margin * sp.alpha);
   scale_ = obs_scales(cfg.obs_scale, ac_);
   act_scale_ = action_scales(ac_);
   limits_ = command_limits(ac_);

@@ -252,6 +252,11 @@ void EnvConfig::visit(config::Visitor& v) {
   v.field("dt", dt, config::open_closed(0, 0.5));
   v.field("episode_s", episode_s, config::open_closed(0, 3600));
   v.field("eval_seed", eval_seed, non_negative());
+  v.field("elevator_stop_alpha", elevator_stop_alpha, [] {
+    config::Rule r = range(0.0, 1.0);
+    r.hi_open = true;  // a stop at the stall itself stops nothing
+    return r;
+  }());
   v.section("wind", wind);
   v.section("dryden", dryden);
   v.section("noise", noise);

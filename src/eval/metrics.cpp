@@ -26,17 +26,9 @@ EpisodeRecord record_of(const env::EpisodeInfo& info, const std::string& policy,
   r.diverged = env::is_divergence(info.cause);
   r.departed = info.departed != 0;
   r.length = info.length;
-  r.min_airspeed = info.min_airspeed;
-  r.max_alpha = info.max_alpha;
-  r.max_along = info.max_along;
-  r.max_cross = info.max_cross;
-  r.max_vertical = info.max_vertical;
-  r.peak_tailwind = info.peak_tailwind;
-  r.min_throttle = info.min_throttle;
-  r.along_slope = info.along_slope;
-  r.mean_excess = info.mean_excess;
-  r.mean_along = info.mean_along;
-  r.delay_s = info.delay_s;
+#define HYPERRL_X(name) r.name = info.name;
+  HYPERRL_EPISODE_DIAGNOSTICS(HYPERRL_X)
+#undef HYPERRL_X
   return r;
 }
 
@@ -69,6 +61,18 @@ std::map<SummaryKey, Summary> summarise(const std::vector<EpisodeRecord>& record
     for (const auto* r : rs)
       if (std::isfinite(r->maxpe)) ss += (r->maxpe - s.maxpe_mean) * (r->maxpe - s.maxpe_mean);
     s.maxpe_sd = scored > 1 ? std::sqrt(ss / (n - 1.0)) : 0.0;
+    const auto mean_of = [&](double EpisodeRecord::*f) {
+      double t = 0;
+      int64_t k = 0;
+      for (const auto* r : rs)
+        if (std::isfinite(r->*f)) t += r->*f, ++k;
+      return k > 0 ? t / static_cast<double>(k) : NAN;
+    };
+    double EpisodeRecord::*rate[3] = {&EpisodeRecord::rate_rms_e, &EpisodeRecord::rate_rms_a,
+                                      &EpisodeRecord::rate_rms_r};
+    double EpisodeRecord::*hf[3] = {&EpisodeRecord::hf_share_e, &EpisodeRecord::hf_share_a,
+                                    &EpisodeRecord::hf_share_r};
+    for (int j = 0; j < 3; ++j) s.rate_rms[j] = mean_of(rate[j]), s.hf_share[j] = mean_of(hf[j]);
     out[key] = s;
   }
   return out;
@@ -103,24 +107,44 @@ static std::string num(double v) {
 }
 
 namespace {
-constexpr const char* kCsvHeader =
-    "policy,protocol,episode,actuator,lam_bar,mpe,maxpe,diverged,cause,departed,length,"
-    "min_airspeed,max_alpha,max_along,max_cross,max_vertical,peak_tailwind,min_throttle,"
-    "along_slope,mean_excess,mean_along,delay_s";
-constexpr std::size_t kCsvFields = 22, kCsvFieldsV2 = 21, kCsvFieldsV1 = 9;
+// the columns every episodes CSV has, then departed,length and the diagnostics
+constexpr const char* kCsvBase = "policy,protocol,episode,actuator,lam_bar,mpe,maxpe,diverged,cause";
+constexpr std::size_t kCsvBaseFields = 9;
+
+std::vector<std::string> split_csv(const std::string& line) {
+  std::vector<std::string> f;
+  std::stringstream ss(line);
+  for (std::string x; std::getline(ss, x, ',');) f.push_back(x);
+  if (!line.empty() && line.back() == ',') f.emplace_back();
+  return f;
+}
+
+const std::vector<std::string>& csv_columns() {
+  static const std::vector<std::string> c = [] {
+    std::vector<std::string> v = split_csv(kCsvBase);
+    v.insert(v.end(), {"departed", "length"});
+#define HYPERRL_X(name) v.push_back(#name);
+    HYPERRL_EPISODE_DIAGNOSTICS(HYPERRL_X)
+#undef HYPERRL_X
+    return v;
+  }();
+  return c;
+}
+
 }  // namespace
 
 std::string episodes_csv(const std::vector<EpisodeRecord>& records) {
   std::ostringstream o;
-  o << kCsvHeader << '\n';
+  const std::vector<std::string>& cols = csv_columns();
+  for (std::size_t j = 0; j < cols.size(); ++j) o << (j ? "," : "") << cols[j];
+  o << '\n';
   for (const auto& r : records) {
     o << r.policy << ',' << r.protocol << ',' << r.episode << ',' << r.actuator << ','
       << num(r.lam_bar) << ',' << num(r.mpe) << ',' << num(r.maxpe) << ',' << (r.diverged ? 1 : 0)
       << ',' << r.cause << ',' << (r.departed ? 1 : 0) << ',' << r.length;
-    for (double v :
-         {r.min_airspeed, r.max_alpha, r.max_along, r.max_cross, r.max_vertical, r.peak_tailwind,
-          r.min_throttle, r.along_slope, r.mean_excess, r.mean_along, r.delay_s})
-      o << ',' << num(v);
+#define HYPERRL_X(name) o << ',' << num(r.name);
+    HYPERRL_EPISODE_DIAGNOSTICS(HYPERRL_X)
+#undef HYPERRL_X
     o << '\n';
   }
   return o.str();
@@ -131,27 +155,24 @@ std::vector<EpisodeRecord> parse_episodes_csv(const std::string& text, const std
   std::string line;
   std::vector<EpisodeRecord> out;
   int lineno = 0;
-  std::size_t fields = kCsvFields;
+  std::size_t fields = 0;
+  const std::vector<std::string>& cols = csv_columns();
   while (std::getline(in, line)) {
     ++lineno;
     if (lineno == 1) {
       if (line.rfind("policy,protocol,episode", 0) != 0)
         throw Error(name + ": line 1: not a hyperrl episodes CSV (unexpected header)");
-      const std::string header(kCsvHeader);
-      if (line == header)
-        fields = kCsvFields;
-      else if (line == header.substr(0, header.rfind(',')))  // before delay_s
-        fields = kCsvFieldsV2;
-      else if (line == "policy,protocol,episode,actuator,lam_bar,mpe,maxpe,diverged,cause")
-        fields = kCsvFieldsV1;
-      else
-        throw Error(name + ": line 1: unknown episodes CSV header '" + line + "'");
+      // a prefix of today's columns: a CSV written before the later diagnostics existed
+      const std::vector<std::string> h = split_csv(line);
+      const bool prefix = h.size() >= kCsvBaseFields && h.size() <= cols.size() &&
+                          std::equal(h.begin(), h.end(), cols.begin()) &&
+                          h.size() != kCsvBaseFields + 1;  // departed without length
+      if (!prefix) throw Error(name + ": line 1: unknown episodes CSV header '" + line + "'");
+      fields = h.size();
       continue;
     }
     if (line.empty()) continue;
-    std::vector<std::string> f;
-    std::stringstream ss(line);
-    for (std::string x; std::getline(ss, x, ',');) f.push_back(x);
+    const std::vector<std::string> f = split_csv(line);
     if (f.size() != fields)
       throw Error(name + ": line " + std::to_string(lineno) + ": expected " +
                   std::to_string(fields) + " fields, got " + std::to_string(f.size()));
@@ -166,15 +187,16 @@ std::vector<EpisodeRecord> parse_episodes_csv(const std::string& text, const std
       r.maxpe = std::stod(f[6]);
       r.diverged = f[7] == "1";
       r.cause = f[8];
-      if (fields >= kCsvFieldsV2) {
+      if (fields > kCsvBaseFields) {
         r.departed = f[9] == "1";
         r.length = std::stoll(f[10]);
-        double* d[10] = {&r.min_airspeed, &r.max_alpha,     &r.max_along,    &r.max_cross,
-                         &r.max_vertical, &r.peak_tailwind, &r.min_throttle, &r.along_slope,
-                         &r.mean_excess,  &r.mean_along};
-        for (int j = 0; j < 10; ++j) *d[j] = std::stod(f[11 + static_cast<std::size_t>(j)]);
-        if (fields == kCsvFields) r.delay_s = std::stod(f[21]);
       }
+      std::size_t j = kCsvBaseFields + 2;
+#define HYPERRL_X(name) \
+  if (j < fields) r.name = std::stod(f[j]); \
+  ++j;
+      HYPERRL_EPISODE_DIAGNOSTICS(HYPERRL_X)
+#undef HYPERRL_X
       out.push_back(r);
     } catch (const std::exception&) {
       throw Error(name + ": line " + std::to_string(lineno) + ": malformed number");
@@ -202,6 +224,14 @@ static std::vector<std::string> actuators_of(const std::map<SummaryKey, Summary>
     if (std::find(order.begin(), order.end(), a) == order.end()) out.push_back(a);
   return out;
 }
+// "e/a/r" of three values scaled by k (the smoothness cells: °/s and %)
+static std::string triple(const double v[3], double k, int prec) {
+  return fmt(v[0] * k, prec) + "/" + fmt(v[1] * k, prec) + "/" + fmt(v[2] * k, prec);
+}
+static std::string smoothness_cells(const Summary& x) {
+  return triple(x.rate_rms, 180.0 / M_PI, 1) + " | " + triple(x.hf_share, 100.0, 0);
+}
+
 static const Summary* find(const std::map<SummaryKey, Summary>& s, const std::string& p,
                            const std::string& proto, const std::string& a) {
   auto it = s.find({p, proto, a});
@@ -214,9 +244,11 @@ std::string table1_markdown(const std::map<SummaryKey, Summary>& s) {
   for (const auto& [k, v] : s) failures = failures || std::get<1>(k) != "nominal";
   if (failures)
     o << "| policy | actuator | static MPE | static MaxPE | static WC | static SD | static div. "
-         "| static dep. | static gnd | flutter MPE | flutter MaxPE | flutter WC | flutter SD "
-         "| flutter div. | flutter dep. | flutter gnd |\n"
-         "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
+         "| static dep. | static gnd | static rate E/A/R °/s | static HF E/A/R % | flutter MPE "
+         "| flutter MaxPE | flutter WC | flutter SD | flutter div. | flutter dep. | flutter gnd "
+         "| flutter rate E/A/R °/s | flutter HF E/A/R % |\n"
+         "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"
+         "---:|---:|\n";
   for (const auto& p : policies_of(s)) {
     for (const auto& a : actuators_of(s)) {
       const Summary* st = find(s, p, "static", a);
@@ -225,11 +257,11 @@ std::string table1_markdown(const std::map<SummaryKey, Summary>& s) {
       o << "| " << p << " | " << a;
       for (const Summary* x : {st, fl}) {
         if (!x)
-          o << " | – | – | – | – | – | – | –";
+          o << " | – | – | – | – | – | – | – | – | –";
         else
           o << " | " << fmt(x->mpe_mean) << " | " << fmt(x->maxpe_mean) << " | "
             << fmt(x->maxpe_worst) << " | " << fmt(x->maxpe_sd) << " | " << x->divergences << " | "
-            << x->departures << " | " << x->ground;
+            << x->departures << " | " << x->ground << " | " << smoothness_cells(*x);
       }
       o << " |\n";
     }
@@ -240,13 +272,13 @@ std::string table1_markdown(const std::map<SummaryKey, Summary>& s) {
   if (nominal) {
     o << (failures ? "\n" : "")
       << "| policy | nominal MPE | nominal MaxPE | nominal WC | nominal SD | nominal div. "
-         "| nominal dep. | nominal gnd |\n"
-      << "|---|---:|---:|---:|---:|---:|---:|---:|\n";
+         "| nominal dep. | nominal gnd | nominal rate E/A/R °/s | nominal HF E/A/R % |\n"
+      << "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
     for (const auto& p : policies_of(s))
       if (const Summary* x = find(s, p, "nominal", "none"))
         o << "| " << p << " | " << fmt(x->mpe_mean) << " | " << fmt(x->maxpe_mean) << " | "
           << fmt(x->maxpe_worst) << " | " << fmt(x->maxpe_sd) << " | " << x->divergences << " | "
-          << x->departures << " | " << x->ground << " |\n";
+          << x->departures << " | " << x->ground << " | " << smoothness_cells(*x) << " |\n";
   }
   return o.str();
 }
@@ -254,11 +286,15 @@ std::string table1_markdown(const std::map<SummaryKey, Summary>& s) {
 std::string table1_csv(const std::map<SummaryKey, Summary>& s) {
   std::ostringstream o;
   o << "policy,protocol,actuator,episodes,mpe_mean,maxpe_mean,maxpe_worst,maxpe_sd,divergences,"
-       "departures,ground\n";
-  for (const auto& [k, v] : s)
+       "departures,ground,rate_rms_e,rate_rms_a,rate_rms_r,hf_share_e,hf_share_a,hf_share_r\n";
+  for (const auto& [k, v] : s) {
     o << std::get<0>(k) << ',' << std::get<1>(k) << ',' << std::get<2>(k) << ',' << v.episodes
       << ',' << num(v.mpe_mean) << ',' << num(v.maxpe_mean) << ',' << num(v.maxpe_worst) << ','
-      << num(v.maxpe_sd) << ',' << v.divergences << ',' << v.departures << ',' << v.ground << '\n';
+      << num(v.maxpe_sd) << ',' << v.divergences << ',' << v.departures << ',' << v.ground;
+    for (int j = 0; j < 3; ++j) o << ',' << num(v.rate_rms[j]);
+    for (int j = 0; j < 3; ++j) o << ',' << num(v.hf_share[j]);
+    o << '\n';
+  }
   return o.str();
 }
 

@@ -83,17 +83,9 @@ py::dict episode_dict(const env::EpisodeInfo& e) {
   d["actuator"] = e.actuator;
   d["lam_bar"] = e.lam_bar;
   d["departed"] = e.departed != 0;
-  d["min_airspeed"] = e.min_airspeed;
-  d["max_alpha"] = e.max_alpha;
-  d["max_along"] = e.max_along;
-  d["max_cross"] = e.max_cross;
-  d["max_vertical"] = e.max_vertical;
-  d["peak_tailwind"] = e.peak_tailwind;
-  d["min_throttle"] = e.min_throttle;
-  d["along_slope"] = e.along_slope;
-  d["mean_excess"] = e.mean_excess;
-  d["mean_along"] = e.mean_along;
-  d["delay_s"] = e.delay_s;
+#define HYPERRL_X(name) d[#name] = e.name;
+  HYPERRL_EPISODE_DIAGNOSTICS(HYPERRL_X)
+#undef HYPERRL_X
   return d;
 }
 
@@ -116,17 +108,9 @@ env::EpisodeInfo episode_of(const py::handle& h) {
   e.scenario = d.contains("scenario") ? d["scenario"].cast<std::string>() : "";
   e.lam_bar = num("lam_bar", 0.0);
   e.departed = d.contains("departed") && d["departed"].cast<bool>() ? 1 : 0;
-  e.min_airspeed = num("min_airspeed", NAN);
-  e.max_alpha = num("max_alpha", NAN);
-  e.max_along = num("max_along", NAN);
-  e.max_cross = num("max_cross", NAN);
-  e.max_vertical = num("max_vertical", NAN);
-  e.peak_tailwind = num("peak_tailwind", NAN);
-  e.min_throttle = num("min_throttle", NAN);
-  e.along_slope = num("along_slope", NAN);
-  e.mean_excess = num("mean_excess", NAN);
-  e.mean_along = num("mean_along", NAN);
-  e.delay_s = num("delay_s", NAN);
+#define HYPERRL_X(name) e.name = num(#name, NAN);
+  HYPERRL_EPISODE_DIAGNOSTICS(HYPERRL_X)
+#undef HYPERRL_X
   return e;
 }
 

@@ -90,6 +90,10 @@ std::string encode_episodes(const std::deque<env::EpisodeInfo>& episodes) {
     put_str(s, e.scenario);
     put_str(s, e.actuator);
     put(s, e.lam_bar);
+    put(s, static_cast<int64_t>(e.departed));
+#define HYPERRL_X(name) put(s, e.name);
+    HYPERRL_EPISODE_DIAGNOSTICS(HYPERRL_X)
+#undef HYPERRL_X
   }
   return s;
 }
@@ -110,6 +114,10 @@ std::deque<env::EpisodeInfo> decode_episodes(const std::string& bytes, const std
     e.scenario = r.get_str();
     e.actuator = r.get_str();
     e.lam_bar = r.get<double>();
+    e.departed = static_cast<int>(r.get<int64_t>());
+#define HYPERRL_X(name) e.name = r.get<double>();
+    HYPERRL_EPISODE_DIAGNOSTICS(HYPERRL_X)
+#undef HYPERRL_X
     out.push_back(std::move(e));
   }
   if (r.pos != bytes.size()) throw CheckpointError(what + ": trailing bytes in the episode record");

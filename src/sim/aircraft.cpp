@@ -195,6 +195,10 @@ StallPoint stall_point(const Aircraft& ac) {
   return best;
 }
 
+double elevator_trimming(const Aircraft& ac, double alpha) {
+  return -(ac.p.Cm_0 + ac.p.Cm_alpha * alpha) / ac.p.Cm_dE;
+}
+
 std::string find_aircraft_file(const std::string& path) {
   namespace fs = std::filesystem;
   const fs::path p(path);

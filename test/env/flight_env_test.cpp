@@ -12,6 +12,7 @@
 #include "hyperrl/config/config.h"
 #include "hyperrl/core/error.h"
 #include "hyperrl/core/rng.h"
+#include "hyperrl/env/command_smoothness.h"
 #include "hyperrl/env/env_config.h"
 #include "hyperrl/env/path_error_stats.h"
 #include "hyperrl/sim/aircraft.h"
@@ -95,7 +96,12 @@ TEST_CASE("The observed control margins are control_margin() of the applied comm
   const sim::AircraftParams& p = aircraft().p;
   // the throttle is limited to the propeller fit's valid band [n_valid_min, n_max] (40–150 rev/s)
   REQUIRE(p.n_valid_min == 40.0);
-  const double lo[4] = {-p.dE_max, -p.dA_max, -p.dR_max, p.n_valid_min};
+  // the elevator's nose-up travel ends at its stop: the δE whose static C_m trims 0.8 α_stall
+  const double alpha_stop = 0.8 * sim::stall_point(aircraft()).alpha;
+  REQUIRE(EnvConfig{}.elevator_stop_alpha == 0.8);
+  const double lo[4] = {-(p.Cm_0 + p.Cm_alpha * alpha_stop) / p.Cm_dE, -p.dA_max, -p.dR_max,
+                        p.n_valid_min};
+  REQUIRE(lo[0] > -p.dE_max);
   const double hi[4] = {p.dE_max, p.dA_max, p.dR_max, p.n_max};
   Rng rng(11, 0);
   std::vector<float> act(n * kActDim);
@@ -154,6 +160,104 @@ TEST_CASE("An episode's MPE and MaxPE are the PathErrorStats of its path errors"
     CHECK(e.mpe == s.mean());
     CHECK(e.maxpe == s.max());
     CHECK(e.maxpe > 0.0);
+  }
+}
+
+TEST_CASE("The elevator stop: the command ends there, and a stop inside the paths' trims is refused",
+          "[unit]") {
+  EnvConfig c = quiet_config();
+  const sim::AircraftParams& p = aircraft().p;
+  const double stop = sim::elevator_trimming(aircraft(), 0.8 * sim::stall_point(aircraft()).alpha);
+  CHECK(stop == Approx(-(p.Cm_0 + p.Cm_alpha * 0.8 * 0.2304) / p.Cm_dE).epsilon(1e-3));
+  CHECK(stop == Approx(-0.148).margin(0.002));  // −8.5°: docs/model.md §2
+  for (const double f : {0.0, 0.8}) {
+    c.elevator_stop_alpha = f;
+    FlightVecEnv env(c, aircraft(), options(1, 1));
+    Buffers b(1);
+    env.reset(b.out());
+    std::vector<float> act(kActDim, 0.0f);
+    act[0] = -1.0f;  // full nose-up
+    env.step(act.data(), b.out());
+    CHECK(env.snapshot(0).cmd[0] == (f > 0 ? stop : -p.dE_max));
+  }
+  c.elevator_stop_alpha = 0.05;  // trims α = 0.0115 rad: short of a turn's trim elevator
+  CHECK_THROWS_WITH(FlightVecEnv(c, aircraft(), options(1, 1)),
+                    Catch::Contains("env.elevator_stop_alpha 0.05") &&
+                        Catch::Contains("not beyond the paths' trim elevator"));
+}
+
+TEST_CASE("Command smoothness of a sampled sinusoid: closed-form rate RMS and high-pass share",
+          "[unit]") {
+  // u_k = A sin(2π f k T + φ): u_k − u_{k−1} = 2A sin(π f T) cos(·), whose RMS over whole periods
+  // is √2 A sin(π f T); the bilinear Butterworth high-pass passes |H|² = 1 / (1 + (tan(π f_c T) /
+  // tan(π f T))⁴) of a sinusoid's power (the analogue Ω⁴ / (Ω⁴ + Ω_c⁴) at Ω = (2/T) tan(ωT/2))
+  const double T = 0.04, A = 0.07, phi = 0.3;
+  const HighPass hp(T, kSmoothnessCutoffHz);
+  for (const double f : {0.5, 1.0, 2.0, 5.0, 11.0}) {
+    CommandSmoothness c;
+    const int n = 25000;  // whole periods of every f above (1000 s)
+    for (int k = 0; k < n; ++k) c.add(A * std::sin(2 * M_PI * f * k * T + phi), hp);
+    const double share =
+        1.0 / (1.0 + std::pow(std::tan(M_PI * kSmoothnessCutoffHz * T) / std::tan(M_PI * f * T), 4));
+    INFO("f = " << f << " Hz, closed-form share " << share);
+    CHECK(c.rate_rms(T) == Approx(std::sqrt(2.0) * A * std::sin(M_PI * f * T) / T).epsilon(1e-3));
+    CHECK(c.hf_share() == Approx(share).epsilon(0.01).margin(2e-4));
+  }
+  CHECK(std::pow(std::tan(M_PI * 2.0 * T) / std::tan(M_PI * 2.0 * T), 4) == 1.0);  // |H|² = ½ at f_c
+  CommandSmoothness still;
+  for (int k = 0; k < 100; ++k) still.add(-0.05, hp);
+  CHECK(still.hf_share() == 0.0);
+  CHECK(still.rate_rms(T) == 0.0);
+  CHECK(std::isnan(CommandSmoothness{}.hf_share()));
+}
+
+TEST_CASE("An episode's smoothness columns are those of its applied surface commands", "[unit]") {
+  EnvConfig c = quiet_config();
+  c.episode_s = 4.0;
+  const int n = 2;
+  FlightVecEnv env(c, aircraft(), options(n, 1));
+  env.set_capture_final(true);
+  Buffers b(n);
+  env.reset(b.out());
+  std::map<int64_t, std::vector<sim::Command>> cmds;  // by episode index
+  std::vector<EpisodeInfo> done;
+  Rng rng(11, 0);
+  std::vector<float> act(n * kActDim);
+  for (int step = 0; done.size() < static_cast<std::size_t>(n); ++step) {
+    std::vector<int64_t> index(n);
+    for (int r = 0; r < n; ++r) index[r] = env.episode_index(r);
+    // the elevator alternates (all of it rough), the aileron is smooth, the rudder random
+    for (int r = 0; r < n; ++r) {
+      act[r * kActDim + 0] = (step % 2 ? 0.1f : -0.1f);
+      act[r * kActDim + 1] = static_cast<float>(0.3 * std::sin(0.05 * step));
+      act[r * kActDim + 2] = static_cast<float>(0.2 * rng.normal());
+      act[r * kActDim + 3] = 0.0f;
+    }
+    env.step(act.data(), b.out());
+    for (int r = 0; r < n; ++r) {
+      const bool ended = b.term[r] || b.trunc[r];
+      cmds[index[r]].push_back((ended ? env.final_snapshot(r) : env.snapshot(r)).cmd);
+    }
+    for (const EpisodeInfo& e : env.take_finished()) done.push_back(e);
+  }
+  for (const EpisodeInfo& e : done) {
+    const std::vector<sim::Command>& u = cmds.at(e.index);
+    REQUIRE(u.size() == static_cast<std::size_t>(e.length));
+    const double got_rate[3] = {e.rate_rms_e, e.rate_rms_a, e.rate_rms_r};
+    const double got_hf[3] = {e.hf_share_e, e.hf_share_a, e.hf_share_r};
+    for (int j = 0; j < 3; ++j) {
+      double ss = 0;
+      CommandSmoothness cs;
+      for (std::size_t k = 0; k < u.size(); ++k) {
+        if (k > 0) ss += (u[k][j] - u[k - 1][j]) * (u[k][j] - u[k - 1][j]);
+        cs.add(u[k][j], HighPass(c.dt, kSmoothnessCutoffHz));
+      }
+      INFO("surface " << j);
+      CHECK(got_rate[j] == Approx(std::sqrt(ss / (u.size() - 1.0)) / c.dt).epsilon(1e-12));
+      CHECK(got_hf[j] == Approx(cs.hf_share()).epsilon(1e-12));
+    }
+    CHECK(e.hf_share_e > 0.9);  // a Nyquist-rate alternation
+    CHECK(e.hf_share_a < 0.05);  // a 0.3 Hz sweep
   }
 }
 
@@ -329,7 +433,8 @@ TEST_CASE("Disturbance streams are identical under two different action sequence
   Rng r(6, 6);
   std::vector<float> zero(n * kActDim, 0.0f), act(n * kActDim);
   for (int k = 0; k < 200; ++k) {
-    for (auto& a : act) a = static_cast<float>(r.uniform(-0.5, 0.5));
+    // inside the elevator stop (a clipped elevator would bias the run into the ground)
+    for (auto& a : act) a = static_cast<float>(r.uniform(-0.25, 0.25));
     e1.step(zero.data(), b1.out());
     e2.step(act.data(), b2.out());
     REQUIRE(b1.lam == b2.lam);

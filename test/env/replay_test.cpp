@@ -86,6 +86,10 @@ void write_meta(const std::string& dir, const FlightVecEnv& env) {
   kv("dE_max", p.dE_max);
   kv("dA_max", p.dA_max);
   kv("dR_max", p.dR_max);
+  kv("elevator_stop_alpha", c.elevator_stop_alpha);  // with the pitching moment's coefficients
+  kv("Cm_0", p.Cm_0);
+  kv("Cm_alpha", p.Cm_alpha);
+  kv("Cm_dE", p.Cm_dE);
   kv("n_min", p.n_min);
   kv("n_max", p.n_max);
   const ObsScaleConfig& o = c.obs_scale;

@@ -38,18 +38,32 @@ TEST_CASE("eval: Table I numbers from the fixture", "[eval]") {
 }
 
 TEST_CASE("eval: Table I Markdown layout", "[eval]") {
-  const std::string md = table1_markdown(summarise(fixture()));
+  std::vector<EpisodeRecord> recs = fixture();
+  // smoothness of mlp's two static rudder episodes (episodes without the columns read NaN: "–")
+  int seen = 0;
+  for (EpisodeRecord& r : recs)
+    if (r.policy == "mlp" && r.protocol == "static" && r.actuator == "rudder") {
+      const bool first = seen++ == 0;
+      r.rate_rms_e = 0.1, r.rate_rms_a = first ? 0.2 : 0.4, r.rate_rms_r = 0.5;
+      r.hf_share_e = 0.25, r.hf_share_a = first ? 0.5 : 0.1, r.hf_share_r = 0.0;
+    }
+  REQUIRE(seen == 2);
+  const std::map<SummaryKey, Summary> sum = summarise(recs);
+  const Summary& mr = sum.at({"mlp", "static", "rudder"});
+  CHECK(mr.rate_rms[1] == Approx(0.3));
+  CHECK(mr.hf_share[1] == Approx(0.3));
+  const std::string md = table1_markdown(sum);
   std::istringstream in(md);
   std::vector<std::string> lines;
   for (std::string l; std::getline(in, l);) lines.push_back(l);
   REQUIRE(lines.size() == 6);  // header, rule, 2 policies × 2 actuators, in the paper's order
   CHECK(lines[4] ==
-        "| film_hc | right_aileron | 0.50 | 4.00 | 4.00 | 0.00 | 0 | 0 | 0 | 1.25 | 5.50 | 5.50 | "
-        "0.00 | 0 | 0 | 0 |");
+        "| film_hc | right_aileron | 0.50 | 4.00 | 4.00 | 0.00 | 0 | 0 | 0 | –/–/– | –/–/– | 1.25 | "
+        "5.50 | 5.50 | 0.00 | 0 | 0 | 0 | –/–/– | –/–/– |");
   CHECK(
       lines[3] ==
-      "| mlp | rudder | 2.50 | 12.00 | 14.00 | 2.83 | 0 | 0 | 0 | 6.50 | 40.00 | 60.00 | 28.28 | 1 "
-      "| 0 | 0 |");
+      "| mlp | rudder | 2.50 | 12.00 | 14.00 | 2.83 | 0 | 0 | 0 | 5.7/17.2/28.6 | 25/30/0 | 6.50 | "
+      "40.00 | 60.00 | 28.28 | 1 | 0 | 0 | –/–/– | –/–/– |");
 }
 
 TEST_CASE("eval: departures and ground contacts are counted apart from divergences", "[eval]") {
@@ -178,45 +192,43 @@ TEST_CASE("eval: per-episode CSV round trip and malformed input", "[eval]") {
           "policy,protocol,episode,actuator,lam_bar,mpe,maxpe,diverged,cause\nmlp,static\n",
           "old.csv"),
       "old.csv: line 2: expected 9 fields, got 2");
-  // the flight diagnostics survive the round trip
+  // the flight diagnostics survive the round trip (each a distinct value, exact in binary)
   auto d = recs;
   d[2].departed = true;
   d[2].length = 812;
-  d[2].min_airspeed = 9.25;
-  d[2].max_alpha = 0.5;
-  d[2].max_along = 1.5;
-  d[2].max_cross = 2.5;
-  d[2].max_vertical = 3.5;
-  d[2].peak_tailwind = 7.125;
-  d[2].min_throttle = -55.0;
-  d[2].along_slope = 2.0;
-  d[2].mean_excess = 3.0;
-  d[2].mean_along = 6.0;
-  d[2].delay_s = 0.0275;
+  double v = 0.125;
+#define HYPERRL_X(name) d[2].name = (v += 1.25);
+  HYPERRL_EPISODE_DIAGNOSTICS(HYPERRL_X)
+#undef HYPERRL_X
   const auto e = parse_episodes_csv(episodes_csv(d), "y.csv");
   CHECK(e[2].departed);
   CHECK(e[2].length == 812);
-  CHECK(e[2].min_airspeed == 9.25);
-  CHECK(e[2].max_alpha == 0.5);
-  CHECK(e[2].max_along == 1.5);
-  CHECK(e[2].max_cross == 2.5);
-  CHECK(e[2].max_vertical == 3.5);
-  CHECK(e[2].peak_tailwind == 7.125);
-  CHECK(e[2].min_throttle == -55.0);
-  CHECK(e[2].along_slope == 2.0);
-  CHECK(e[2].mean_excess == 3.0);
-  CHECK(e[2].mean_along == 6.0);
-  CHECK(e[2].delay_s == 0.0275);
+#define HYPERRL_X(name) CHECK(e[2].name == d[2].name);
+  HYPERRL_EPISODE_DIAGNOSTICS(HYPERRL_X)
+#undef HYPERRL_X
   CHECK_FALSE(e[1].departed);
-  // a CSV written before delay_s (21 columns) still reads, its delay unknown
-  std::string v2 = episodes_csv(d);
-  std::string v2_text;
-  std::istringstream lines(v2);
-  for (std::string l; std::getline(lines, l);) v2_text += l.substr(0, l.rfind(',')) + "\n";
-  const auto o = parse_episodes_csv(v2_text, "v2.csv");
+  // a CSV written before the smoothness columns (22 columns, up to delay_s) still reads, those
+  // unknown; a header that is not a prefix of today's does not
+  std::string cut;
+  std::istringstream lines(episodes_csv(d));
+  for (std::string l; std::getline(lines, l);) {
+    std::size_t at = 0;
+    for (int k = 0; k < 22; ++k) at = l.find(',', at) + 1;
+    cut += l.substr(0, at - 1) + "\n";
+  }
+  REQUIRE(cut.rfind("policy,protocol,episode,actuator,lam_bar,mpe,maxpe,diverged,cause,departed,"
+                    "length,min_airspeed,max_alpha,max_along,max_cross,max_vertical,peak_tailwind,"
+                    "min_throttle,along_slope,mean_excess,mean_along,delay_s\n",
+                    0) == 0);
+  const auto o = parse_episodes_csv(cut, "v3.csv");
   REQUIRE(o.size() == d.size());
-  CHECK(o[2].mean_along == 6.0);
-  CHECK(std::isnan(o[2].delay_s));
+  CHECK(o[2].delay_s == d[2].delay_s);
+  CHECK(std::isnan(o[2].rate_rms_e));
+  CHECK(std::isnan(o[2].hf_share_r));
+  CHECK_THROWS_WITH(parse_episodes_csv("policy,protocol,episode,actuator,lam_bar,mpe,maxpe,"
+                                       "diverged,cause,departed,length,max_alpha\n",
+                                       "swapped.csv"),
+                    Catch::Contains("unknown episodes CSV header"));
 }
 
 TEST_CASE("eval: worst-case episode and Fig. 2 points", "[eval]") {

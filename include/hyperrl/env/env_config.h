@@ -246,6 +246,10 @@ struct EnvConfig {
   double dt = 0.04;         // control and integration step, s
   double episode_s = 60.0;  // time limit, s (truncation)
   int64_t eval_seed = 20240601;  // seed of the reported evaluation sets (see eval_set)
+  // An elevator stop (docs/model.md §2): the nose-up elevator command ends at the deflection that
+  // trims elevator_stop_alpha · α_stall in straight flight (sim::elevator_trimming), for every
+  // controller; 0: the airframe's full travel (−δE_max)
+  double elevator_stop_alpha = 0.8;
   WindConfig wind;
   DrydenConfig dryden;
   NoiseConfig noise;

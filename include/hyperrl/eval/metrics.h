@@ -25,19 +25,11 @@ struct EpisodeRecord {
   bool diverged = false;  // non-finite state or airspeed out of range before the time limit
   std::string cause;  // termination cause ("time_limit", "nonfinite", "airspeed", "ground", ...)
   // flight diagnostics (env::EpisodeInfo; NaN in a CSV written before they existed)
-  bool departed = false;       // α above the stall angle for the hold time, or V_r < V_stall
-  int64_t length = 0;          // steps flown (0: unknown)
-  double min_airspeed = NAN;   // m/s
-  double max_alpha = NAN;      // rad
-  double max_along = NAN;      // along-track part of the path error (max |·|), m
-  double max_cross = NAN;      // cross-track part, m
-  double max_vertical = NAN;   // vertical part, m
-  double peak_tailwind = NAN;  // max wind along the path, m/s
-  double min_throttle = NAN;   // deepest n_cmd − n_ref, rev/s
-  double along_slope = NAN;    // regression slope of e_along on the along-path speed excess, s
-  double mean_excess = NAN;    // mean along-path ground speed above nominal, m/s
-  double mean_along = NAN;     // mean along-track error, m
-  double delay_s = NAN;        // the episode's control delay, s
+  bool departed = false;  // α above the stall angle for the hold time, or V_r < V_stall
+  int64_t length = 0;     // steps flown (0: unknown)
+#define HYPERRL_X(name) double name = NAN;
+  HYPERRL_EPISODE_DIAGNOSTICS(HYPERRL_X)
+#undef HYPERRL_X
 
   bool ground() const { return cause == "ground"; }
 };
@@ -57,6 +49,9 @@ struct Summary {
   int64_t divergences = 0;
   int64_t departures = 0;  // episodes flagged as departed
   int64_t ground = 0;      // episodes that ended on the ground
+  // command smoothness of δE, δA, δR: means over the episodes that have it (NaN: none)
+  double rate_rms[3] = {NAN, NAN, NAN};  // mean rate_rms_*, rad/s
+  double hf_share[3] = {NAN, NAN, NAN};  // mean hf_share_*, -
 };
 
 /// Key of a summary: (policy, protocol, actuator).
@@ -75,9 +70,9 @@ struct DeflectionPoint {
 std::vector<DeflectionPoint> maxpe_by_deflection(const std::vector<EpisodeRecord>& records);
 
 /// Per-episode CSV (header: policy,protocol,episode,actuator,lam_bar,mpe,maxpe,diverged,cause,
-/// then the flight diagnostics: departed,length,min_airspeed,max_alpha,max_along,max_cross,
-/// max_vertical,peak_tailwind,min_throttle,along_slope,mean_excess,mean_along,delay_s). The reader
-/// also takes the 9-column form and the 21-column one written before delay_s (NaN there).
+/// then departed,length and HYPERRL_EPISODE_DIAGNOSTICS in order). The reader also takes any CSV
+/// whose header is a shorter prefix of that (9 columns or more: one written before the later
+/// diagnostics existed; those read NaN).
 std::string episodes_csv(const std::vector<EpisodeRecord>& records);
 /// Reads what episodes_csv wrote; throws hyperrl::Error naming the line on malformed input.
 std::vector<EpisodeRecord> parse_episodes_csv(const std::string& text, const std::string& name);

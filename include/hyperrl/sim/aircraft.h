@@ -111,6 +111,10 @@ struct StallPoint {
 /// The stall point of the blended lift curve (docs/model.md §1), found by a 1e-5 rad scan of
 /// α ∈ [0, 0.8] rad.
 StallPoint stall_point(const Aircraft& ac);
+/// The elevator that trims the static pitching moment at angle of attack α in straight flight,
+/// δE = −(C_m0 + C_mα α) / C_mδE (no pitch rate): an elevator stop there keeps the aircraft from
+/// trimming beyond α (docs/model.md §2).
+double elevator_trimming(const Aircraft& ac, double alpha);
 
 /// Loads an aircraft file through the config layer (strict: every parameter required; unknown,
 /// missing or out-of-range keys raise config::ConfigError with file and line).

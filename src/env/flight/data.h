@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "hyperrl/env/batch_rng.h"
+#include "hyperrl/env/command_smoothness.h"
 #include "hyperrl/env/dryden.h"
 #include "hyperrl/env/episode_set.h"
 #include "hyperrl/env/flight_env.h"
@@ -34,13 +35,15 @@ enum Cause : int32_t {
 
 /// Per-episode flight diagnostics of the finite steps (docs/model.md §8): the airspeed and α
 /// extremes, the departure flag, the path error split along the reference's axes, the along-path
-/// wind, and the sums of the along-track error's regression on the along-path ground-speed excess.
+/// wind, the sums of the along-track error's regression on the along-path ground-speed excess, and
+/// the surface commands' smoothness sums.
 struct EpisodeDiag {
   double min_va = HUGE_VAL, max_alpha = -HUGE_VAL;
   double max_along = 0, max_cross = 0, max_vert = 0;  // max |component| of p − p_ref, m
   double peak_tail = -HUGE_VAL;                       // max t̂ᵀ w (wind along the path), m/s
   double min_dn = HUGE_VAL;                           // min n_cmd − n_ref, rev/s
   double sx = 0, sy = 0, sxx = 0, sxy = 0;  // x: t̂ᵀṗ − V_nom (m/s), y: e_along (m)
+  CommandSmoothness smooth[3];               // of δE, δA, δR
   int64_t n = 0;                            // steps summed
   int64_t alpha_run = 0;                    // consecutive steps with α above stall
   int32_t departed = 0;                     // 1: α above stall long enough, or V_r < V_stall

@@ -2,6 +2,7 @@
 // noise and Δ_C bounds, §4 virtual vehicle, §6 observation scales, §7 reward weights).
 #include "model.h"
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <stdexcept>
@@ -45,11 +46,25 @@ FlightModel::FlightModel(const EnvConfig& c, const sim::Aircraft& a, std::size_t
   k.loose_value = r.loose_value;
   k.input_weight = (r.mode == "dense" || r.sparse_input_terms) ? 1.0 : 0.0;
   k.dt = cfg.dt;
+  highpass = HighPass(cfg.dt, kSmoothnessCutoffHz);
   k.V = cfg.path.airspeed_mps;
   if (k.V <= stall.V_stall)
     throw std::invalid_argument("env.path.airspeed_mps " + std::to_string(k.V) +
                                 " m/s is not above the aircraft's stall speed " +
                                 std::to_string(stall.V_stall) + " m/s");
+  if (cfg.elevator_stop_alpha > 0.0) {
+    // the stop must leave every reference trim inside the travel (the control margin needs it)
+    const double stop = sim::elevator_trimming(ac, cfg.elevator_stop_alpha * stall.alpha);
+    double nose_up_ref = HUGE_VAL;
+    for (int i = 0; i < prims->size(); ++i)
+      nose_up_ref = std::min(nose_up_ref, (*prims)[i].trim.cmd[0]);
+    if (!(stop < nose_up_ref))
+      throw std::invalid_argument("env.elevator_stop_alpha " +
+                                  std::to_string(cfg.elevator_stop_alpha) + " puts the stop at " +
+                                  std::to_string(stop) + " rad, not beyond the paths' trim elevator " +
+                                  std::to_string(nose_up_ref) + " rad");
+    k.lo[0] = std::max(k.lo[0], stop);
+  }
   const ExperimentalConfig& x = cfg.experimental;
   if (x.reward.stall_margin_alpha_rad >= stall.alpha)
     throw std::invalid_argument("env.experimental.reward.stall_margin_alpha_rad " +

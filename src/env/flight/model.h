@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <memory>
 
+#include "hyperrl/env/command_smoothness.h"
 #include "hyperrl/env/dryden.h"
 #include "hyperrl/env/env_config.h"
 #include "hyperrl/env/observation.h"
@@ -49,6 +50,8 @@ struct Consts {
   double dc_max[6];  // walk bound per coefficient (0 with Δ_C off)
 };
 
+
+
 /// The task model: configuration, airframe, trims, turbulence filters, sizes and Consts.
 struct FlightModel {
   EnvConfig cfg;
@@ -64,6 +67,7 @@ struct FlightModel {
   sim::StallPoint stall;        // departure flag: α above stall.alpha, or V_r below stall.V_stall
   int64_t departure_steps = 0;  // steps α must stay above the stall angle to flag a departure
   Consts k{};
+  HighPass highpass{0.04, kSmoothnessCutoffHz};  // of the commands' smoothness (§8), at cfg.dt
 
   FlightModel(const EnvConfig& cfg, const sim::Aircraft& ac, std::size_t rows,
               std::size_t padded_rows, std::shared_ptr<const PrimitiveTable> prims);

@@ -21,9 +21,9 @@ void get(const std::string& s, std::size_t& at, T* p, std::size_t n) {
   std::memcpy(static_cast<void*>(p), s.data() + at, bytes);
   at += bytes;
 }
-// "HYPERNV4": named row arrays in one buffer, the episode's path errors as PathErrorStats, the
-// episode's flight diagnostics
-constexpr uint64_t kStateMagic = 0x48595045524E5634ULL;
+// "HYPERNV5": named row arrays in one buffer, the episode's path errors as PathErrorStats, the
+// episode's flight diagnostics with the commands' smoothness sums
+constexpr uint64_t kStateMagic = 0x48595045524E5635ULL;
 
 }  // namespace
 
@@ -48,6 +48,11 @@ void load_state(const FlightModel& m, FlightData& d, sim::BatchSim& sim, const s
   std::size_t at = 0;
   uint64_t head[4];
   get(blob, at, head, 4);
+  if ((head[0] >> 8) == (kStateMagic >> 8) && head[0] != kStateMagic)
+    throw CheckpointError("FlightVecEnv::load_state: the state was written in format V" +
+                          std::string(1, static_cast<char>(head[0] & 0xFF)) +
+                          " by another hyperrl version (this one reads V" +
+                          std::string(1, static_cast<char>(kStateMagic & 0xFF)) + ")");
   if (head[0] != kStateMagic || head[1] != m.N || head[2] != m.P || head[3] != d.size_bytes())
     throw CheckpointError("FlightVecEnv::load_state: state is for a different environment (rows " +
                           std::to_string(head[1]) + ", expected " + std::to_string(m.N) + ")");

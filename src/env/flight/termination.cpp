@@ -62,15 +62,16 @@ void add_diag(const FlightModel& m, const FlightData& d, const sim::BatchSim& si
   g.min_dn = std::min(g.min_dn, d.cmd[3][i] - d.ref_cmd[3][i]);
   const double x = tv - m.k.V;
   g.sx += x, g.sy += along, g.sxx += x * x, g.sxy += x * along;
+  for (int j = 0; j < 3; ++j) g.smooth[j].add(d.cmd[j][i], m.highpass);
   ++g.n;
 }
 
-void write_diag(const EpisodeDiag& g, EpisodeInfo& info) {
+void write_diag(const EpisodeDiag& g, double dt, EpisodeInfo& info) {
   info.departed = g.departed;
   if (g.n == 0) {  // no finite step: nothing to report
-    info.min_airspeed = info.max_alpha = info.max_along = info.max_cross = info.max_vertical =
-        info.peak_tailwind = info.min_throttle = info.along_slope = info.mean_excess =
-            info.mean_along = NAN;
+#define HYPERRL_X(name) info.name = NAN;  // delay_s is the caller's
+    HYPERRL_EPISODE_DIAGNOSTICS(HYPERRL_X)
+#undef HYPERRL_X
     return;
   }
   info.min_airspeed = g.min_va;
@@ -85,6 +86,9 @@ void write_diag(const EpisodeDiag& g, EpisodeInfo& info) {
   info.along_slope = vx > 0.0 ? cxy / vx : NAN;
   info.mean_excess = g.sx / n;
   info.mean_along = g.sy / n;
+  info.rate_rms_e = g.smooth[0].rate_rms(dt), info.hf_share_e = g.smooth[0].hf_share();
+  info.rate_rms_a = g.smooth[1].rate_rms(dt), info.hf_share_a = g.smooth[1].hf_share();
+  info.rate_rms_r = g.smooth[2].rate_rms(dt), info.hf_share_r = g.smooth[2].hf_share();
 }
 
 }  // namespace
@@ -167,7 +171,7 @@ void finish(const FlightModel& m, FlightData& d, sim::BatchSim& sim, std::size_t
     info.scenario = to_string(r.spec.scenario);
     info.actuator = actuator_name(r.spec.actuator);
     info.lam_bar = r.spec.lam_bar;
-    write_diag(r.diag, info);
+    write_diag(r.diag, m.k.dt, info);
     info.delay_s = r.delay;
     d.has_pending[i] = 1;
     r.cause = cause;
