@@ -67,7 +67,9 @@ def plain_forward(desc, blob, obs, lam):
             y = y + ((h @ t["l%d_v" % l]) * rr) @ t["l%d_u" % l].T
             off += r
         h = np.tanh(y)
-    return lin(h, "out")
+    mean = lin(h, "out")
+    # a squashed Gaussian acts with tanh of its mean (written since the option exists)
+    return np.tanh(mean) if desc.get("action_squash", "none") == "tanh" else mean
 
 
 def main():

@@ -63,7 +63,9 @@ void add_export_command(CLI::App& app) {
     for (int64_t i = 0; d.lam > 0 && i < 64; ++i)
       lam[i] = torch::tensor(lams[static_cast<size_t>(i) % lams.size()]);
     torch::jit::Module m = nn::load_torchscript(paths.module);
-    const double diff = (m.forward({obs, lam}).toTensor() - p.model->action_mean(obs, lam))
+    torch::Tensor trained = p.model->action_mean(obs, lam);
+    if (p.config.action_squash == "tanh") trained = torch::tanh(trained);
+    const double diff = (m.forward({obs, lam}).toTensor() - trained)
                             .abs()
                             .max()
                             .item<double>();

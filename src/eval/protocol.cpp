@@ -31,13 +31,15 @@ namespace {
 // A trained actor evaluated with the hand-written forward of its weights.
 class SnapshotPolicy final : public Policy {
  public:
-  explicit SnapshotPolicy(const nn::ActorSnapshot& s) : actor_(s) {}
+  explicit SnapshotPolicy(const nn::ActorSnapshot& s) : actor_(s), squash_(s.squash) {}
   void act(const float* obs, const float* lam, int n, float* actions) override {
     actor_.forward(obs, lam, n, actions);
+    nn::squash_actions(squash_, actions, static_cast<int64_t>(n) * env::kActDim);
   }
 
  private:
   nn::FastActor actor_;
+  std::string squash_;
 };
 
 // An exported TorchScript actor: forward(obs, lam) -> mean.
@@ -85,6 +87,7 @@ bool same_actions(Policy& policy, const nn::ActorSnapshot& snap) {
   }
   nn::FastActor fast(snap);
   fast.forward(obs.data(), lam.data(), kRows, b.data());
+  nn::squash_actions(snap.squash, b.data(), static_cast<int64_t>(b.size()));
   for (std::size_t i = 0; i < a.size(); ++i)
     if (!(std::abs(a[i] - b[i]) <= 1e-5f)) return false;
   return true;

@@ -159,7 +159,10 @@ std::string torchscript_source(const nn::ActorSnapshot& a) {
     }
     s << "    h = torch.tanh(y)\n";
   }
-  s << "    return torch.linear(h, self.out_w, self.out_b)\n";
+  if (a.squash == "tanh")  // the squashed Gaussian acts with tanh of its mean
+    s << "    return torch.tanh(torch.linear(h, self.out_w, self.out_b))\n";
+  else
+    s << "    return torch.linear(h, self.out_w, self.out_b)\n";
   if (a.kind == "mlp") return s.str();
   const std::string forward = s.str();
   s.str("");
@@ -208,6 +211,7 @@ torch::jit::Module build_torchscript(const nn::ActorSnapshot& a, const ExportMet
   m.register_attribute("act_dim", c10::IntType::get(), static_cast<int64_t>(a.dims.act));
   m.register_attribute("hidden", c10::ListType::ofInts(), c10::List<int64_t>(hidden));
   m.register_attribute("lora_rank", c10::IntType::get(), static_cast<int64_t>(a.rank));
+  m.register_attribute("action_squash", c10::StringType::get(), a.squash);
   m.register_attribute("obs_names", c10::ListType::ofStrings(), strings(meta.obs_names));
   m.register_attribute("obs_scales", c10::ListType::ofFloats(), floats(meta.obs_scales));
   m.register_attribute("lam_names", c10::ListType::ofStrings(), strings(meta.lam_names));
@@ -229,6 +233,9 @@ bool snapshot_of_torchscript(const torch::jit::Module& m, nn::ActorSnapshot* out
                       static_cast<int>(m.attr("lam_dim").toInt()),
                       static_cast<int>(m.attr("act_dim").toInt())};
     a.rank = static_cast<int>(m.attr("lora_rank").toInt());
+    // written since the squashed Gaussian exists; a module without it acts with its mean
+    a.squash = m.hasattr("action_squash") ? m.attr("action_squash").toStringRef() : "none";
+    if (a.squash != "none" && a.squash != "tanh") return false;
     const auto hidden = m.attr("hidden").toIntList();
     const auto tensor = [&](const std::string& name) {
       return m.attr(name).toTensor().to(torch::kFloat32).contiguous();
@@ -348,6 +355,8 @@ ExportPaths export_snapshot(const nn::ActorSnapshot& a, const ExportMetadata& me
      << ", \"act\": " << a.dims.act << "},\n"
      << "  \"hidden\": " << json_list(hidden, [](int v) { return std::to_string(v); }) << ",\n"
      << "  \"lora_rank\": " << a.rank << ",\n"
+     << "  \"action_squash\": " << json_string(a.squash)
+     << ",  \"action\": " << json_string(a.squash == "tanh" ? "tanh(mean)" : "mean") << ",\n"
      << "  \"activation\": \"tanh\",\n"
      << "  \"equations\": "
      << json_string(a.kind == "mlp"

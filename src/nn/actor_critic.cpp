@@ -140,6 +140,7 @@ class MlpActorCriticImpl : public ActorCriticImpl {
     s.kind = cfg_.kind;
     s.architecture = architecture();
     s.dims = dims_;
+    s.squash = cfg_.action_squash;
     const torch::Tensor ls = log_std.detach().contiguous();
     s.log_std.assign(ls.data_ptr<float>(), ls.data_ptr<float>() + ls.numel());
     return s;
@@ -209,6 +210,7 @@ class HyperActorCriticImpl : public ActorCriticImpl {
     s.architecture = architecture();
     s.dims = dims_;
     s.rank = cfg_.kind == "lora" ? cfg_.lora_rank : 0;
+    s.squash = cfg_.action_squash;
     s.dedup_min_batch = cfg_.dedup_lambda ? cfg_.dedup_min_batch : 0;
     for (auto& l : actor_->layers) s.main.push_back(l->snapshot());
     s.trunk = {trunk_->l0->snapshot(), trunk_->l1->snapshot()};

@@ -20,6 +20,7 @@ void ModelConfig::visit(config::Visitor& v) {
   v.field("hyper_hidden", hyper_hidden, config::at_least(1));
   v.field("log_std_init", log_std_init, config::range(-20.0, 2.0));
   v.field("lora_zero_u", lora_zero_u);
+  v.field("action_squash", action_squash, config::one_of({"none", "tanh"}));
   v.field("hyper_head_gain", hyper_head_gain, config::positive());
   v.field("dedup_lambda", dedup_lambda);
   v.field("dedup_min_batch", dedup_min_batch, config::at_least(1));
@@ -43,6 +44,8 @@ void validate(const ModelConfig& cfg, const Dims& dims) {
   } else if (cfg.hyper_critic) {
     bad("hyper_critic needs kind film or lora");
   }
+  if (cfg.action_squash != "none" && cfg.action_squash != "tanh")
+    bad("action_squash must be none or tanh, got '" + cfg.action_squash + "'");
   if (cfg.kind == "lora" && cfg.lora_rank < 1)
     bad("lora_rank must be >= 1, got " + std::to_string(cfg.lora_rank));
 }

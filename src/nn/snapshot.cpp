@@ -35,6 +35,11 @@ std::vector<double> ActorSnapshot::conditioning(const float* lam) const {
   return dense(head, z);
 }
 
+void squash_actions(const std::string& squash, float* a, int64_t count) {
+  if (squash != "tanh") return;
+  for (int64_t i = 0; i < count; ++i) a[i] = std::tanh(a[i]);
+}
+
 void ActorSnapshot::forward_reference(const float* obs, const float* lam, double* out) const {
   std::vector<double> h(obs, obs + dims.obs);
   if (kind == "mlp" && dims.lam > 0) h.insert(h.end(), lam, lam + dims.lam);

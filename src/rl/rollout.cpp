@@ -1,6 +1,7 @@
 // Rollout storage and collection; the order of every float operation and random draw is SB3's.
 #include "hyperrl/rl/rollout.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cstring>
 #include <limits>
@@ -125,6 +126,10 @@ CollectTimes collect_rollout(env::VecEnv& env, nn::ActorCriticImpl& model, Actor
   buf.boot_lam.clear();
   float* act = buf.actions.data_ptr<float>();
   float* rew = buf.rewards.data_ptr<float>();
+  // a squashed Gaussian stores its sample u (PPO's ratio of squashed densities is the ratio of the
+  // Gaussian's at u: the Jacobian of tanh cancels) and the environment receives tanh(u)
+  const std::string& squash = model.config().action_squash;
+  std::vector<float> env_act(squash == "none" ? 0 : static_cast<std::size_t>(N * ad));
   for (int64_t t = 0; t < T; ++t) {
     // Policy: one batched forward, then a Gaussian sample per row from the row's own stream.
     auto t0 = Clock::now();
@@ -146,7 +151,13 @@ CollectTimes collect_rollout(env::VecEnv& env, nn::ActorCriticImpl& model, Actor
     out.truncated = buf.truncated.data() + t * N;
     out.final_obs = buf.final_obs.data();
     out.final_lam = ld > 0 ? buf.final_lam.data() : nullptr;
-    env.step(a_t, out);
+    if (env_act.empty()) {
+      env.step(a_t, out);
+    } else {
+      std::copy(a_t, a_t + N * ad, env_act.begin());
+      nn::squash_actions(squash, env_act.data(), N * ad);
+      env.step(env_act.data(), out);
+    }
     for (int64_t i = 0; i < N; ++i) {
       const int64_t k = t * N + i;
       buf.dones[k] = (buf.terminated[k] || buf.truncated[k]) ? 1 : 0;

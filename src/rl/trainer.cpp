@@ -183,6 +183,8 @@ struct Trainer::Impl {
     double ret = 0, mpe = 0, maxpe = 0, score = 0;
     const auto policy = [&](const float* o, const float* l, int n, float* a) {
       actor->means(o, l, n, a, true);
+      nn::squash_actions(model->config().action_squash, a,
+                         static_cast<int64_t>(n) * model->dims().act);
     };
     const auto sum = [&](int64_t, const std::vector<env::EpisodeInfo>& ended) {
       for (const env::EpisodeInfo& e : ended) {

@@ -17,6 +17,7 @@
 #include "hyperrl/env/observation.h"
 #include "hyperrl/env/task_spec.h"
 #include "hyperrl/export/metadata.h"
+#include "hyperrl/eval/protocol.h"
 #include "hyperrl/export/torchscript.h"
 #include "hyperrl/nn/actor_critic.h"
 
@@ -195,14 +196,35 @@ TEST_CASE("Python torch.jit.load and a numpy forward of the plain weights agree"
   const fs::path dir = temp_dir();
   const std::string script = std::string(HYPERRL_SOURCE_DIR) + "/tools/check_torchscript.py";
   REQUIRE(fs::exists("/usr/bin/python3"));
-  for (const auto& cfg : {make_cfg("mlp"), make_cfg("film", 16, true), make_cfg("lora", 48)}) {
-    const std::string arch = nn::architecture_name(cfg);
+  nn::ModelConfig squashed = make_cfg("film", 16, true);
+  squashed.action_squash = "tanh";
+  for (const auto& cfg : {make_cfg("mlp"), make_cfg("film", 16, true), make_cfg("lora", 48),
+                          squashed}) {
+    const std::string arch = nn::architecture_name(cfg) + "_" + cfg.action_squash;
     INFO(arch);
     auto model = trained_like(cfg);
+    if (cfg.action_squash == "tanh") {  // a mean beyond ±1: tanh and the env's clip differ there
+      torch::NoGradGuard ng;
+      for (auto& p : model->named_parameters())
+        if (p.key().find("out") != std::string::npos || p.key().find("head") != std::string::npos)
+          p.value().mul_(8.0);
+    }
     const auto paths = exporter::export_policy(*model, exporter::default_metadata(model->dims()),
                                                (dir / ("py_" + arch + ".pt")).string());
     const auto [obs, lam] = batch(37);
-    const torch::Tensor want = model->action_mean(obs, lam);
+    const torch::Tensor mean = model->action_mean(obs, lam);
+    const torch::Tensor want = cfg.action_squash == "tanh" ? torch::tanh(mean) : mean;
+    if (cfg.action_squash == "tanh") REQUIRE(mean.abs().max().item<double>() > 1.5);
+    // the C++ evaluation flies the export with the same actions (through its weights' forward)
+    {
+      auto policy = eval::load_policy(paths.module);
+      const int n = static_cast<int>(obs.size(0));
+      std::vector<float> got(static_cast<std::size_t>(n) * model->dims().act);
+      policy->act(obs.contiguous().data_ptr<float>(), lam.contiguous().data_ptr<float>(), n,
+                  got.data());
+      const torch::Tensor g = torch::from_blob(got.data(), {n, model->dims().act});
+      CHECK((g - want).abs().max().item<double>() < 2e-5);
+    }
     const fs::path io = dir / ("py_" + arch + "_io.json");
     {
       std::ofstream o(io);

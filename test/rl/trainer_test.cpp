@@ -10,6 +10,7 @@
 #include <unistd.h>
 
 #include <catch2/catch.hpp>
+#include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -19,6 +20,9 @@
 #include "hyperrl/core/error.h"
 #include "hyperrl/core/fs.h"
 #include "hyperrl/nn/actor_critic.h"
+#include "hyperrl/core/rng.h"
+#include "hyperrl/core/thread_pool.h"
+#include "hyperrl/rl/rollout.h"
 #include "hyperrl/rl/train_state.h"
 
 namespace rl = hyperrl::rl;
@@ -374,4 +378,75 @@ TEST_CASE("progress.csv rows that do not reach the disk are an error, not a sile
   l.iteration = 2;
   CHECK_THROWS_AS(rd.append_progress(l), hyperrl::Error);
   std::filesystem::remove_all(dir);
+}
+
+namespace {
+// Records the actions it receives; observations are a fixed pattern, episodes never end.
+class RecordingEnv final : public hyperrl::env::VecEnv {
+ public:
+  int num_envs() const override { return 3; }
+  int obs_dim() const override { return 2; }
+  int lam_dim() const override { return 0; }
+  int act_dim() const override { return 2; }
+  void reset(const hyperrl::env::StepOutputs& out) override { fill(out); }
+  void step(const float* a, const hyperrl::env::StepOutputs& out) override {
+    received.insert(received.end(), a, a + num_envs() * act_dim());
+    fill(out);
+  }
+  std::vector<hyperrl::env::EpisodeInfo> take_finished() override { return {}; }
+  void set_episodes(const hyperrl::env::EpisodeSet& s) override { set_ = s; }
+  const hyperrl::env::EpisodeSet& episodes() const override { return set_; }
+  bool all_done() const override { return false; }
+  int64_t nonfinite_resets() const override { return 0; }
+  std::string save_state() const override { return {}; }
+  void load_state(const std::string&) override {}
+  std::vector<float> received;
+
+ private:
+  void fill(const hyperrl::env::StepOutputs& out) {
+    for (int i = 0; i < num_envs(); ++i) {
+      out.obs[2 * i] = 0.5f * static_cast<float>(i) - 0.5f, out.obs[2 * i + 1] = 0.25f;
+      out.reward[i] = 0.0f;
+      out.terminated[i] = out.truncated[i] = 0;
+    }
+  }
+  hyperrl::env::EpisodeSet set_;
+};
+}  // namespace
+
+TEST_CASE("A squashed Gaussian stores its sample u and the environment receives tanh(u)",
+          "[rl]") {
+  for (const std::string squash : {"none", "tanh"}) {
+    INFO(squash);
+    torch::manual_seed(3);
+    hyperrl::nn::ModelConfig mc;
+    mc.hidden = {8};
+    mc.log_std_init = 0.5;  // σ ≈ 1.6: many samples beyond ±1
+    mc.action_squash = squash;
+    auto model = hyperrl::nn::make_actor_critic(mc, {2, 0, 2});
+    RecordingEnv env;
+    hyperrl::ThreadPool pool(1);
+    rl::ActorForward actor(model, pool);
+    rl::RolloutBuffer buf(16, env);
+    {
+      hyperrl::env::StepOutputs out;
+      out.obs = buf.obs_at(0);
+      std::vector<float> r(3);
+      std::vector<uint8_t> t(3), u(3);
+      out.reward = r.data(), out.terminated = t.data(), out.truncated = u.data();
+      env.reset(out);
+    }
+    std::vector<hyperrl::Rng> rng;
+    for (int i = 0; i < 3; ++i) rng.emplace_back(7, i);
+    std::vector<rl::EndedEpisode> ended;
+    rl::collect_rollout(env, *model, actor, true, rng, buf, ended);
+    const float* u = buf.actions.data_ptr<float>();
+    REQUIRE(env.received.size() == static_cast<std::size_t>(buf.actions.numel()));
+    int beyond = 0;
+    for (std::size_t k = 0; k < env.received.size(); ++k) {
+      beyond += std::abs(u[k]) > 1.0f;
+      CHECK(env.received[k] == (squash == "tanh" ? std::tanh(u[k]) : u[k]));
+    }
+    CHECK(beyond > 10);
+  }
 }

@@ -25,6 +25,9 @@ struct ModelConfig {
   double log_std_init =
       -1.0;                 // initial log std of the Gaussian policy (SB3: 0; docs/assumptions.md)
   bool lora_zero_u = true;  // LoRA U = 0 at init (the policy starts as the base network)
+  // what the environment receives of the Gaussian's sample u (mean μ when deterministic): none, u
+  // itself (the environment clips it to [-1, 1]); tanh, tanh(u) (a squashed Gaussian)
+  std::string action_squash = "none";
   double hyper_head_gain =
       1.4142135623730951;    // orthogonal gain of the hypernetwork heads (SB3: √2)
   bool dedup_lambda = true;  // run the hypernetwork once per distinct λ row of a batch

@@ -47,14 +47,20 @@ struct ActorSnapshot {
   std::vector<Matrix> lora_u;  // per hidden layer: U_l [out_l, n_r]; empty unless lora
   std::vector<Matrix> lora_v;  // per hidden layer: V_l [in_l, n_r]
   std::vector<float> log_std;  // [act] state-independent log standard deviation
+  std::string squash = "none";  // model.action_squash: "tanh" acts with tanh(mean), "none" mean
   int dedup_min_batch = 0;     // batches of at least this many rows run the hypernetwork once per
                             // distinct λ row (0: never); exported so TorchScript computes the same
 
   /// Hypernetwork conditioning c(λ) (the head output, before the 0.1 or 1/n_r scaling) for one λ,
   /// evaluated in double. Empty for mlp.
   std::vector<double> conditioning(const float* lam) const;
-  /// Reference forward for one sample in double (slow, for tests and analysis). out: [act].
+  /// Reference forward for one sample in double (slow, for tests and analysis): the Gaussian's
+  /// mean, out: [act] (the action is squash_actions of it).
   void forward_reference(const float* obs, const float* lam, double* out) const;
 };
+
+/// The actions the environment receives from Gaussian samples or means `a` [count], in place:
+/// tanh(a) for squash "tanh", a unchanged for "none" (docs/model.md §9).
+void squash_actions(const std::string& squash, float* a, int64_t count);
 
 }  // namespace hyperrl::nn
