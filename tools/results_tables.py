@@ -208,8 +208,32 @@ def fig2_csv(rows):
     return out.getvalue()
 
 
+SURFACES = ("e", "a", "r")
+
+
+def table_smoothness(rows, policies):
+    """Command roughness per protocol (docs/model.md §8): the episode means of the RMS command rate
+    (°/s) and of the share of the command's variance above 2 Hz (%), elevator / aileron / rudder."""
+    out = ["| policy | static rate E/A/R °/s | static above 2 Hz E/A/R % | flutter rate E/A/R °/s | "
+           "flutter above 2 Hz E/A/R % | nominal rate E/A/R °/s | nominal above 2 Hz E/A/R % |",
+           "|---|" + "---:|" * 6]
+    for p in policies:
+        cells = [p]
+        for proto in ("static", "flutter", "nominal"):
+            rs = [r for r in rows if r["policy"] == p and r["protocol"] == proto]
+
+            def mean(key, k):
+                v = [float(r[key]) for r in rs if math.isfinite(float(r[key]))]
+                return k * sum(v) / len(v) if v else float("nan")
+            cells.append(" / ".join(f"{mean('rate_rms_' + j, 180 / math.pi):.1f}" for j in SURFACES))
+            cells.append(" / ".join(f"{mean('hf_share_' + j, 100):.0f}" for j in SURFACES))
+        out.append("| " + " | ".join(cells) + " |")
+    return "\n".join(out)
+
+
 def generated(rows):
     return {
+        "smoothness": table_smoothness(rows, CONTROLLERS),
         "summary": table_summary(rows, CONTROLLERS),
         "table1": table1(rows, CONTROLLERS),
         "table2": table2(rows),
