@@ -21,11 +21,20 @@ RolloutTensors RolloutTensors::index(const torch::Tensor& idx) const {
   r.old_values = old_values.index_select(0, idx);
   r.advantages = advantages.index_select(0, idx);
   r.returns = returns.index_select(0, idx);
+  if (next_obs.defined()) {
+    r.next_obs = next_obs.index_select(0, idx);
+    if (next_lam.defined()) r.next_lam = next_lam.index_select(0, idx);
+    r.next_valid = next_valid.index_select(0, idx);
+  }
   return r;
 }
 
 torch::Tensor bound_loss(const torch::Tensor& mean) {
   return (torch::relu(mean - 1.0).pow(2) + torch::relu(-1.0 - mean).pow(2)).sum(1);
+}
+
+torch::Tensor caps_distance(const torch::Tensor& mean, const torch::Tensor& target) {
+  return torch::sqrt((mean - target).pow(2).sum(1) + 1e-12);
 }
 
 LossTerms ppo_loss(const nn::Evaluation& ev, const RolloutTensors& mb, const LossOptions& opt) {
@@ -200,6 +209,51 @@ std::pair<double, double> mean_std(const torch::Tensor& x) {
 
 torch::Tensor scalar(double x) { return torch::scalar_tensor(x, torch::kFloat64); }
 
+// CAPS' fixed neighbours of minibatch `mb` (undefined when a term is off): the means at the next
+// step and their weights valid / Σ valid, and the means at the perturbed observations.
+struct CapsTargets {
+  torch::Tensor next_mean, next_weight, pert_mean;
+  bool any() const { return next_mean.defined() || pert_mean.defined(); }
+};
+
+CapsTargets caps_targets(nn::ActorCriticImpl& model, const RolloutTensors& mb, const PpoConfig& c) {
+  torch::NoGradGuard ng;
+  CapsTargets t;
+  if (c.caps_temporal > 0.0) {
+    if (!mb.next_obs.defined())
+      throw Error("ppo.caps_temporal needs the rollout's next observations (none in this data)");
+    t.next_mean = model.action_mean(mb.next_obs, mb.next_lam);
+    const double valid = mb.next_valid.sum().item<double>();
+    t.next_weight = valid > 0.0 ? mb.next_valid / valid : torch::zeros_like(mb.next_valid);
+  }
+  if (c.caps_spatial > 0.0)  // the global generator: seeded by the run, saved in checkpoints
+    t.pert_mean = model.action_mean(mb.obs + c.caps_sigma * torch::randn(mb.obs.sizes()), mb.lam);
+  return t;
+}
+
+// d(caps_loss)/d mean [B, act]: each term's weight times (μ − target) / ‖μ − target‖ (the fused
+// pass's share; autograd differentiates caps_loss itself, and the tests compare the two).
+torch::Tensor caps_gradient(const torch::Tensor& mean, const CapsTargets& t, const PpoConfig& c) {
+  torch::Tensor g = torch::zeros_like(mean);
+  const auto unit = [&](const torch::Tensor& target) {
+    return (mean - target) / caps_distance(mean, target).unsqueeze(1);
+  };
+  if (t.next_mean.defined())
+    g = g + c.caps_temporal * t.next_weight.unsqueeze(1) * unit(t.next_mean);
+  if (t.pert_mean.defined())
+    g = g + (c.caps_spatial / static_cast<double>(mean.size(0))) * unit(t.pert_mean);
+  return g;
+}
+
+// The CAPS term of the loss for action means `mean` [B, act] (differentiable in `mean` only).
+torch::Tensor caps_loss(const torch::Tensor& mean, const CapsTargets& t, const PpoConfig& c) {
+  torch::Tensor l = torch::zeros({}, mean.options());
+  if (t.next_mean.defined())
+    l = l + c.caps_temporal * (t.next_weight * caps_distance(mean, t.next_mean)).sum();
+  if (t.pert_mean.defined()) l = l + c.caps_spatial * caps_distance(mean, t.pert_mean).mean();
+  return l;
+}
+
 // torch.optim.Adam (no weight decay, no amsgrad) and clip_grad_norm_ over parameters whose data
 // and gradients are views into one buffer each: one pass instead of a handful of ops per tensor.
 // The same float arithmetic per entry as torch's Adam: m = β1 m + (1 − β1) g, v = β2 v + (1 − β2)
@@ -335,6 +389,10 @@ PpoLearner::PpoLearner(std::shared_ptr<nn::ActorCriticImpl> model, const PpoConf
   impl_->cfg = cfg;
   impl_->world = std::move(world);
   impl_->share = share;
+  if ((cfg.caps_temporal > 0.0 || cfg.caps_spatial > 0.0) && impl_->world &&
+      impl_->world->size() > 1)
+    throw Error("ppo.caps_temporal / ppo.caps_spatial: CAPS runs in one process only, not with " +
+                std::to_string(impl_->world->size()) + " data-parallel ranks");
   impl_->params = impl_->model->parameters();
   impl_->adam = std::make_unique<torch::optim::Adam>(
       impl_->params, torch::optim::AdamOptions(cfg.lr).eps(cfg.adam_eps));
@@ -359,6 +417,7 @@ bool PpoLearner::minibatch_step(const RolloutTensors& mb, LossTerms* terms) {
   const PpoConfig& c = impl_->cfg;
   if (impl_->fused) {
     nn::FusedActorCritic& f = *impl_->fused;
+    const CapsTargets caps = caps_targets(*impl_->model, mb, c);  // before f's forward
     f.forward(mb.obs, mb.lam);
     const int64_t B = mb.size();
     const bool normalize = c.normalize_advantage && B > 1;
@@ -371,6 +430,10 @@ bool PpoLearner::minibatch_step(const RolloutTensors& mb, LossTerms* terms) {
     terms->value_loss = scalar(s.vl / n);
     terms->entropy_loss = scalar(s.el / n);
     terms->loss = scalar((s.pg + c.ent_coef * s.el + c.vf_coef * s.vl + c.bound_coef * s.bl) / n);
+    if (caps.any()) {  // its gradient in μ, added to the surrogate's (the neighbours are fixed)
+      impl_->g_mean.add_(caps_gradient(f.mean(), caps, c));
+      terms->loss = terms->loss + caps_loss(f.mean(), caps, c).to(torch::kFloat64);
+    }
     terms->approx_kl = scalar(s.kl / n);
     terms->clip_fraction = scalar(s.clipped / n);
     if (c.target_kl > 0.0 && s.kl / n > 1.5 * c.target_kl) return false;
@@ -385,8 +448,10 @@ bool PpoLearner::minibatch_step(const RolloutTensors& mb, LossTerms* terms) {
   opt.vf_coef = c.vf_coef;
   opt.bound_coef = c.bound_coef;
   opt.normalize_advantage = c.normalize_advantage;
+  const CapsTargets caps = caps_targets(*impl_->model, mb, c);
   const nn::Evaluation ev = impl_->model->evaluate(mb.obs, mb.lam, mb.actions);
   *terms = ppo_loss(ev, mb, opt);
+  if (caps.any()) terms->loss = terms->loss + caps_loss(ev.mean, caps, c);
   // Target-KL stop: checked on this minibatch before its step (SB3 ≥ 1.0).
   if (c.target_kl > 0.0 && terms->approx_kl.item<double>() > 1.5 * c.target_kl) return false;
   impl_->adam->zero_grad();

@@ -20,6 +20,9 @@ void PpoConfig::visit(config::Visitor& v) {
   v.field("clip_range_vf", clip_range_vf, config::non_negative());
   v.field("ent_coef", ent_coef, config::non_negative());
   v.field("bound_coef", bound_coef, config::non_negative());
+  v.field("caps_temporal", caps_temporal, config::non_negative());
+  v.field("caps_spatial", caps_spatial, config::non_negative());
+  v.field("caps_sigma", caps_sigma, config::positive());
   v.field("vf_coef", vf_coef, config::non_negative());
   // passed to torch as a float: at most 1e30 (1e39 overflowed into an internal error)
   v.field("max_grad_norm", max_grad_norm, config::open_closed(0.0, 1e30));

@@ -47,6 +47,12 @@ RolloutTensors RolloutBuffer::samples() {
   data.old_values = values;
   data.advantages = advantages;
   data.returns = returns;
+  data.next_obs = obs.narrow(0, 1, T).reshape({S, od});
+  if (ld > 0) data.next_lam = lam.narrow(0, 1, T).reshape({S, ld});
+  // after an episode's last step, row t + 1 holds the next episode's first observation
+  data.next_valid = torch::empty({S});
+  float* v = data.next_valid.data_ptr<float>();
+  for (int64_t k = 0; k < S; ++k) v[k] = dones[k] ? 0.0f : 1.0f;
   return data;
 }
 

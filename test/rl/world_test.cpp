@@ -355,6 +355,55 @@ TEST_CASE("the bounds loss: the fused and autograd updates agree and pull a satu
   CHECK(b_on < 0.7 * b_off);  // the term pulls the means back towards [−1, 1]
 }
 
+TEST_CASE("CAPS: the fused and autograd updates agree and the means move towards their neighbours",
+          "[rl]") {
+  const int64_t T = 6, N = 4, od = 5, ad = 2;
+  const nn::Dims dims{static_cast<int>(od), 0, static_cast<int>(ad)};
+  rl::RolloutTensors data = rollout(T, od, ad);
+  // the step after each sample of row i (k = t N + i): sample k + N; the last step's neighbour is
+  // a fresh observation marked invalid, and so are a few episode ends
+  torch::manual_seed(21);
+  data.next_obs = torch::cat({data.obs.narrow(0, N, (T - 1) * N), torch::randn({N, od})});
+  data.next_valid = torch::ones({T * N});
+  data.next_valid.narrow(0, (T - 1) * N, N).zero_();
+  data.next_valid[5] = 0.0f;
+  data.next_valid[13] = 0.0f;
+  const auto update = [&](bool fused, double temporal, double spatial) {
+    auto m = model(dims);
+    rl::PpoConfig c;
+    c.batch_size = 8;
+    c.n_epochs = 3;
+    c.lr = 1e-2;
+    c.fused_update = fused;
+    c.caps_temporal = temporal;
+    c.caps_spatial = spatial;
+    c.caps_sigma = 0.3;
+    torch::manual_seed(5);  // the spatial term's perturbations
+    rl::PpoLearner(m, c).update(
+        data, 1.0, [rng = Rng(9, 0)](int64_t n) mutable { return rl::random_permutation(n, rng); });
+    return m;
+  };
+  const auto f = update(true, 2.0, 2.0), a = update(false, 2.0, 2.0);
+  const auto pf = f->parameters(), pa = a->parameters();
+  double worst = 0;
+  for (size_t i = 0; i < pf.size(); ++i)
+    worst = std::max(worst, (pf[i] - pa[i]).abs().max().item<double>());
+  CHECK(worst < 1e-5);  // the hand-written gradient plus CAPS' is autograd's
+  torch::NoGradGuard ng;
+  const auto temporal_gap = [&](const std::shared_ptr<nn::ActorCriticImpl>& m) {
+    const torch::Tensor d =
+        rl::caps_distance(m->action_mean(data.obs, {}), m->action_mean(data.next_obs, {}));
+    return (d * data.next_valid).sum().item<double>() / data.next_valid.sum().item<double>();
+  };
+  const double off = temporal_gap(update(true, 0.0, 0.0)), on = temporal_gap(update(true, 10.0, 0.0));
+  CHECK(on < 0.7 * off);
+  // the distance's closed form, and its gradient defined where the two means coincide
+  const torch::Tensor x = torch::tensor({{3.0f, 4.0f}, {1.0f, 1.0f}});
+  const torch::Tensor d = rl::caps_distance(x, torch::tensor({{0.0f, 0.0f}, {1.0f, 1.0f}}));
+  CHECK(d[0].item<double>() == Approx(5.0));
+  CHECK(d[1].item<double>() == Approx(1e-6).margin(1e-9));
+}
+
 TEST_CASE("two learners in two threads of one process give the sequential result", "[rl]") {
   require_thread_safe_blas();
   const int64_t T = 6, od = 5, ad = 2;

@@ -32,6 +32,10 @@ struct RolloutTensors {
   torch::Tensor old_values;    // [S] V_old(o, λ)
   torch::Tensor advantages;    // [S] GAE advantages (not normalised)
   torch::Tensor returns;       // [S] advantages + old_values (the value target)
+  // the step after each sample in its row (CAPS' temporal term): obs/lam of step t + 1, and 1
+  // where that step belongs to the same episode (0 after an episode's last step); undefined when
+  // the data has none
+  torch::Tensor next_obs, next_lam, next_valid;
 
   int64_t size() const { return obs.size(0); }
   /// The rows `idx` [M] (int64) of every tensor.
@@ -64,6 +68,10 @@ LossTerms ppo_loss(const nn::Evaluation& ev, const RolloutTensors& mb, const Los
 /// The bounds loss of each sample's action mean [B, act] -> [B]:
 /// Σ_j max(0, μ_j − 1)² + max(0, −1 − μ_j)² (PpoConfig::bound_coef).
 torch::Tensor bound_loss(const torch::Tensor& mean);
+
+/// CAPS' distance per sample, ‖mean − target‖₂ over the action dims ([B, act] x2 -> [B]), with
+/// 1e-12 inside the root so its gradient is defined at 0.
+torch::Tensor caps_distance(const torch::Tensor& mean, const torch::Tensor& target);
 
 /// torch.nn.utils.clip_grad_norm_ (torch 1.13, L2): total = ‖(‖g_i‖)_i‖, every g_i *= min(1,
 /// max_norm / (total + 1e-6)). Parameters without a gradient are skipped. Returns the total norm.

@@ -33,6 +33,14 @@ struct PpoConfig {
   // Σ_j max(0, μ_j − 1)² + max(0, −1 − μ_j)²; beyond ±1 the environment clips, so the surrogate
   // alone never pulls a saturated mean back (docs/assumptions.md, "PPO"). 0: off
   double bound_coef = 0.0;
+  // CAPS (Mysore et al. 2021), a temporal and a spatial smoothness penalty on the action mean:
+  // + caps_temporal · mean over samples whose next step is in the same episode of ‖μ(s_t) −
+  // μ(s_{t+1})‖ + caps_spatial · mean of ‖μ(s) − μ(s + ε)‖, ε ~ N(0, caps_sigma² I) in normalised
+  // observation units; the neighbour's mean is held fixed (no gradient through it), so the fused
+  // pass adds to its dL/dμ only (docs/model.md §9). 0: off. One process only (not data-parallel).
+  double caps_temporal = 0.0;
+  double caps_spatial = 0.0;
+  double caps_sigma = 0.05;
   double vf_coef = 0.5;             // value-loss coefficient
   double max_grad_norm = 0.5;       // global gradient-norm clip, > 0
   double target_kl = 0.0;           // early stop at approx_kl > 1.5 target_kl; 0 = off (SB3's None)
