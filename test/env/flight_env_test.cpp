@@ -74,6 +74,42 @@ EnvConfig quiet_config() {
   return c;
 }
 
+/// A quiet environment of n rows and episodes of `episode_s`, reset, capturing final snapshots.
+struct QuietRun {
+  FlightVecEnv env;
+  Buffers b;
+  QuietRun(double episode_s, int n)
+      : env([&] {
+          EnvConfig c = quiet_config();
+          c.episode_s = episode_s;
+          return c;
+        }(), aircraft(), options(n, 1)),
+        b(n) {
+    env.set_capture_final(true);
+    env.reset(b.out());
+  }
+};
+
+/// Steps `env` (n rows, fresh from reset) until n episodes have ended: act(step, actions) fills the
+/// step's actions, seen(episode index, snapshot) gets every row after every step (a row that ended
+/// its final snapshot). Returns the ended episodes.
+template <class Act, class Seen>
+std::vector<EpisodeInfo> fly_until_ended(FlightVecEnv& env, Buffers& b, int n, Act act,
+                                         Seen seen) {
+  std::vector<float> a(static_cast<std::size_t>(n) * kActDim, 0.0f);
+  std::vector<EpisodeInfo> done;
+  for (int step = 0; done.size() < static_cast<std::size_t>(n); ++step) {
+    std::vector<int64_t> index(n);
+    for (int r = 0; r < n; ++r) index[r] = env.episode_index(r);
+    act(step, a.data());
+    env.step(a.data(), b.out());
+    for (int r = 0; r < n; ++r)
+      seen(index[r], (b.term[r] || b.trunc[r]) ? env.final_snapshot(r) : env.snapshot(r));
+    for (const EpisodeInfo& e : env.take_finished()) done.push_back(e);
+  }
+  return done;
+}
+
 }  // namespace
 
 TEST_CASE("Control margin is 1 at trim and 0 at saturation", "[unit]") {
@@ -134,26 +170,14 @@ TEST_CASE("PathErrorStats: MPE and MaxPE of a hand-computed path-error series", 
 }
 
 TEST_CASE("An episode's MPE and MaxPE are the PathErrorStats of its path errors", "[unit]") {
-  EnvConfig c = quiet_config();
-  c.episode_s = 1.0;
   const int n = 3;
-  FlightVecEnv env(c, aircraft(), options(n, 1));
-  env.set_capture_final(true);
-  Buffers b(n);
-  env.reset(b.out());
+  QuietRun q(1.0, n);
+  FlightVecEnv& env = q.env;
+  Buffers& b = q.b;
   std::map<int64_t, PathErrorStats> stats;  // by episode index
-  std::vector<float> act(n * kActDim, 0.1f);
-  std::vector<EpisodeInfo> done;
-  while (done.size() < static_cast<std::size_t>(n)) {
-    std::vector<int64_t> index(n);
-    for (int r = 0; r < n; ++r) index[r] = env.episode_index(r);
-    env.step(act.data(), b.out());
-    for (int r = 0; r < n; ++r) {
-      const bool ended = b.term[r] || b.trunc[r];
-      stats[index[r]].add((ended ? env.final_snapshot(r) : env.snapshot(r)).path_error);
-    }
-    for (const EpisodeInfo& e : env.take_finished()) done.push_back(e);
-  }
+  const std::vector<EpisodeInfo> done = fly_until_ended(
+      env, b, n, [&](int, float* a) { std::fill(a, a + n * kActDim, 0.1f); },
+      [&](int64_t episode, const RowSnapshot& s) { stats[episode].add(s.path_error); });
   for (const EpisodeInfo& e : done) {
     const PathErrorStats& s = stats.at(e.index);
     CHECK(e.length == s.count());
@@ -203,7 +227,11 @@ TEST_CASE("Command smoothness of a sampled sinusoid: closed-form rate RMS and hi
     CHECK(c.rate_rms(T) == Approx(std::sqrt(2.0) * A * std::sin(M_PI * f * T) / T).epsilon(1e-3));
     CHECK(c.hf_share() == Approx(share).epsilon(0.01).margin(2e-4));
   }
-  CHECK(std::pow(std::tan(M_PI * 2.0 * T) / std::tan(M_PI * 2.0 * T), 4) == 1.0);  // |H|² = ½ at f_c
+  {  // at the cutoff itself half the power passes (the prewarping's point)
+    CommandSmoothness c;
+    for (int k = 0; k < 25000; ++k) c.add(A * std::sin(2 * M_PI * kSmoothnessCutoffHz * k * T), hp);
+    CHECK(c.hf_share() == Approx(0.5).epsilon(0.01));
+  }
   CommandSmoothness still;
   for (int k = 0; k < 100; ++k) still.add(-0.05, hp);
   CHECK(still.hf_share() == 0.0);
@@ -212,34 +240,24 @@ TEST_CASE("Command smoothness of a sampled sinusoid: closed-form rate RMS and hi
 }
 
 TEST_CASE("An episode's smoothness columns are those of its applied surface commands", "[unit]") {
-  EnvConfig c = quiet_config();
-  c.episode_s = 4.0;
   const int n = 2;
-  FlightVecEnv env(c, aircraft(), options(n, 1));
-  env.set_capture_final(true);
-  Buffers b(n);
-  env.reset(b.out());
+  QuietRun q(4.0, n);
+  FlightVecEnv& env = q.env;
+  Buffers& b = q.b;
+  const EnvConfig& c = env.config();
   std::map<int64_t, std::vector<sim::Command>> cmds;  // by episode index
-  std::vector<EpisodeInfo> done;
   Rng rng(11, 0);
-  std::vector<float> act(n * kActDim);
-  for (int step = 0; done.size() < static_cast<std::size_t>(n); ++step) {
-    std::vector<int64_t> index(n);
-    for (int r = 0; r < n; ++r) index[r] = env.episode_index(r);
-    // the elevator alternates (all of it rough), the aileron is smooth, the rudder random
+  // the elevator alternates (all of it rough), the aileron is smooth, the rudder random
+  const auto act = [&](int step, float* a) {
     for (int r = 0; r < n; ++r) {
-      act[r * kActDim + 0] = (step % 2 ? 0.1f : -0.1f);
-      act[r * kActDim + 1] = static_cast<float>(0.3 * std::sin(0.05 * step));
-      act[r * kActDim + 2] = static_cast<float>(0.2 * rng.normal());
-      act[r * kActDim + 3] = 0.0f;
+      a[r * kActDim + 0] = (step % 2 ? 0.1f : -0.1f);
+      a[r * kActDim + 1] = static_cast<float>(0.3 * std::sin(0.05 * step));
+      a[r * kActDim + 2] = static_cast<float>(0.2 * rng.normal());
+      a[r * kActDim + 3] = 0.0f;
     }
-    env.step(act.data(), b.out());
-    for (int r = 0; r < n; ++r) {
-      const bool ended = b.term[r] || b.trunc[r];
-      cmds[index[r]].push_back((ended ? env.final_snapshot(r) : env.snapshot(r)).cmd);
-    }
-    for (const EpisodeInfo& e : env.take_finished()) done.push_back(e);
-  }
+  };
+  const std::vector<EpisodeInfo> done = fly_until_ended(
+      env, b, n, act, [&](int64_t episode, const RowSnapshot& s) { cmds[episode].push_back(s.cmd); });
   for (const EpisodeInfo& e : done) {
     const std::vector<sim::Command>& u = cmds.at(e.index);
     REQUIRE(u.size() == static_cast<std::size_t>(e.length));

@@ -312,6 +312,34 @@ TEST_CASE("world: a 2-rank PPO update is the single learner's over the whole rol
   }
 }
 
+namespace {
+// `m` after one update on `data` (minibatches of 8, 3 epochs, lr 1e-2, a fixed permutation
+// stream), with what `tweak` sets of the config.
+// max over parameters of max |a − b|
+double max_parameter_difference(nn::ActorCriticImpl& a, nn::ActorCriticImpl& b) {
+  const auto pa = a.parameters(), pb = b.parameters();
+  double worst = 0;
+  for (size_t i = 0; i < pa.size(); ++i)
+    worst = std::max(worst, (pa[i] - pb[i]).abs().max().item<double>());
+  return worst;
+}
+
+template <class Tweak>
+std::shared_ptr<nn::ActorCriticImpl> small_update(std::shared_ptr<nn::ActorCriticImpl> m,
+                                                  const rl::RolloutTensors& data, bool fused,
+                                                  Tweak tweak) {
+  rl::PpoConfig c;
+  c.batch_size = 8;
+  c.n_epochs = 3;
+  c.lr = 1e-2;
+  c.fused_update = fused;
+  tweak(c);
+  rl::PpoLearner(m, c).update(
+      data, 1.0, [rng = Rng(9, 0)](int64_t n) mutable { return rl::random_permutation(n, rng); });
+  return m;
+}
+}  // namespace
+
 TEST_CASE("the bounds loss: the fused and autograd updates agree and pull a saturated mean back",
           "[rl]") {
   const int64_t T = 6, od = 5, ad = 2;
@@ -327,23 +355,10 @@ TEST_CASE("the bounds loss: the fused and autograd updates agree and pull a satu
     return m;
   };
   const auto update = [&](bool fused, double coef) {
-    auto m = saturated();
-    rl::PpoConfig c;
-    c.batch_size = 8;
-    c.n_epochs = 3;
-    c.lr = 1e-2;
-    c.fused_update = fused;
-    c.bound_coef = coef;
-    rl::PpoLearner(m, c).update(
-        data, 1.0, [rng = Rng(9, 0)](int64_t n) mutable { return rl::random_permutation(n, rng); });
-    return m;
+    return small_update(saturated(), data, fused, [&](rl::PpoConfig& c) { c.bound_coef = coef; });
   };
   const auto f = update(true, 1.0), a = update(false, 1.0), off = update(true, 0.0);
-  const auto pf = f->parameters(), pa = a->parameters();
-  double worst = 0;
-  for (size_t i = 0; i < pf.size(); ++i)
-    worst = std::max(worst, (pf[i] - pa[i]).abs().max().item<double>());
-  CHECK(worst < 1e-5);  // the hand-written gradient is autograd's
+  CHECK(max_parameter_difference(*f, *a) < 1e-5);  // the hand-written gradient is autograd's
   torch::NoGradGuard ng;
   const auto mean_of = [&](const std::shared_ptr<nn::ActorCriticImpl>& m) {
     return m->evaluate(data.obs, {}, data.actions).mean;
@@ -370,25 +385,15 @@ TEST_CASE("CAPS: the fused and autograd updates agree and the means move towards
   data.next_valid[13] = 0.0f;
   const auto update = [&](bool fused, double temporal, double spatial) {
     auto m = model(dims);
-    rl::PpoConfig c;
-    c.batch_size = 8;
-    c.n_epochs = 3;
-    c.lr = 1e-2;
-    c.fused_update = fused;
-    c.caps_temporal = temporal;
-    c.caps_spatial = spatial;
-    c.caps_sigma = 0.3;
     torch::manual_seed(5);  // the spatial term's perturbations
-    rl::PpoLearner(m, c).update(
-        data, 1.0, [rng = Rng(9, 0)](int64_t n) mutable { return rl::random_permutation(n, rng); });
-    return m;
+    return small_update(m, data, fused, [&](rl::PpoConfig& c) {
+      c.caps_temporal = temporal;
+      c.caps_spatial = spatial;
+      c.caps_sigma = 0.3;
+    });
   };
   const auto f = update(true, 2.0, 2.0), a = update(false, 2.0, 2.0);
-  const auto pf = f->parameters(), pa = a->parameters();
-  double worst = 0;
-  for (size_t i = 0; i < pf.size(); ++i)
-    worst = std::max(worst, (pf[i] - pa[i]).abs().max().item<double>());
-  CHECK(worst < 1e-5);  // the hand-written gradient plus CAPS' is autograd's
+  CHECK(max_parameter_difference(*f, *a) < 1e-5);  // the hand-written gradient plus CAPS' is autograd's
   torch::NoGradGuard ng;
   const auto temporal_gap = [&](const std::shared_ptr<nn::ActorCriticImpl>& m) {
     const torch::Tensor d =
