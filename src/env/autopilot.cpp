@@ -347,9 +347,9 @@ ApInputs Autopilot::inputs(const float* o) const {
 
 std::tuple<int, int, int, int> Autopilot::ff_key(const float* lam, std::pair<int, int> seg) const {
   if (aware_ && lam != nullptr)
-    for (int a = 0; a < 3; ++a)  // LamIndex order: (fail, value) per surface
-      if (lam[2 * a] > 0.5f)
-        return {a, static_cast<int>(std::lround(lam[2 * a + 1] * 32)), seg.first, seg.second};
+    for (int a = 0; a < kFailableSurfaces; ++a)
+      if (lam[lam_fail(a)] > 0.5f)
+        return {a, static_cast<int>(std::lround(lam[lam_val(a)] * 32)), seg.first, seg.second};
   return {-1, 0, 0, 0};
 }
 

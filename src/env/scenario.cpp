@@ -106,8 +106,8 @@ ScenarioSpec draw_scenario(const ScenarioConfig& cfg, Protocol protocol, int64_t
   return s;
 }
 
-void lambda_at(const ScenarioSpec& s, int64_t step, int32_t* cursor, double lam[6]) {
-  for (int k = 0; k < 6; ++k) lam[k] = 0.0;
+void lambda_at(const ScenarioSpec& s, int64_t step, int32_t* cursor, double lam[kLamDim]) {
+  for (int k = 0; k < kLamDim; ++k) lam[k] = 0.0;
   if (s.actuator < 0 || step < s.onset_step || step >= s.end_step) return;
   double val = s.lam_bar;
   if (s.scenario == Scenario::kFlutter) {
@@ -117,8 +117,8 @@ void lambda_at(const ScenarioSpec& s, int64_t step, int32_t* cursor, double lam[
     if (cursor) *cursor = c;
     val = s.hold_value[c];
   }
-  lam[2 * s.actuator] = 1.0;
-  lam[2 * s.actuator + 1] = val;
+  lam[lam_fail(s.actuator)] = 1.0;
+  lam[lam_val(s.actuator)] = val;
 }
 
 }  // namespace hyperrl::env

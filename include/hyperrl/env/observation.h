@@ -34,6 +34,13 @@ enum ObsIndex : int {
 
 /// Failure-vector layout (docs/model.md §2 Actuators, failures and trim).
 enum LamIndex : int { kLamFailAr = 0, kLamValAr, kLamFailAl, kLamValAl, kLamFailR, kLamValR };
+/// The surfaces that can fail, in λ's order (0 right aileron, 1 left aileron, 2 rudder), and the
+/// entries of surface f: its failure flag and its stuck value.
+constexpr int kFailableSurfaces = 3;
+constexpr int lam_fail(int f) { return kLamFailAr + 2 * f; }
+constexpr int lam_val(int f) { return kLamValAr + 2 * f; }
+static_assert(lam_val(kFailableSurfaces - 1) == kLamValR && kLamValR + 1 == kLamDim,
+              "λ holds (flag, value) per failable surface");
 
 /// The scale each entry is divided by before clipping (commands use the aircraft's limits).
 std::array<double, kObsDim> obs_scales(const ObsScaleConfig& s, const sim::Aircraft& ac);

@@ -10,6 +10,7 @@
 #include "hyperrl/core/rng.h"
 #include "hyperrl/env/env_config.h"
 #include "hyperrl/env/episode_set.h"
+#include "hyperrl/env/observation.h"
 #include "hyperrl/sim/dynamics.h"
 
 namespace hyperrl::env {
@@ -54,6 +55,6 @@ ScenarioSpec draw_scenario(const ScenarioConfig& cfg, Protocol protocol, int64_t
 
 /// λ at `step` (6 entries). `cursor` is the caller's flutter hold index, advanced monotonically
 /// (start it at 0 for each episode).
-void lambda_at(const ScenarioSpec& s, int64_t step, int32_t* cursor, double lam[6]);
+void lambda_at(const ScenarioSpec& s, int64_t step, int32_t* cursor, double lam[kLamDim]);
 
 }  // namespace hyperrl::env

@@ -46,17 +46,17 @@ void actuate(const FlightModel& m, FlightData& d, sim::BatchSim& sim, const floa
 }
 
 void set_failure(const FlightModel& m, FlightData& d, sim::BatchSim& sim, std::size_t i,
-                 const double lam[6]) {
-  for (int j = 0; j < 6; ++j) d.lam[j][i] = lam[j];
+                 const double lam[kLamDim]) {
+  for (int j = 0; j < kLamDim; ++j) d.lam[j][i] = lam[j];
   for (int a = 0; a < sim::kNumActuators; ++a) {
     sim.stuck_mask[a][i] = 0.0;
     sim.stuck_value[a][i] = 0.0;
   }
-  for (int f = 0; f < 3; ++f) {
-    if (lam[2 * f] != 0.0) {
+  for (int f = 0; f < kFailableSurfaces; ++f) {
+    if (lam[lam_fail(f)] != 0.0) {
       const sim::ActuatorIndex a = actuator_index(f);
       sim.stuck_mask[a][i] = 1.0;
-      sim.stuck_value[a][i] = lam[2 * f + 1] * m.ac.actuator_max(a);
+      sim.stuck_value[a][i] = lam[lam_val(f)] * m.ac.actuator_max(a);
     }
   }
 }

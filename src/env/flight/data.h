@@ -73,7 +73,7 @@ struct FlightData {
   double* cmd[4];     // last applied clipped command [rad, rad, rad, rev/s]
   double* margin[4];  // control margin of cmd, [0, 1]
   double* r_input;    // barrier + rate part of the step's reward, -
-  double* lam[6];     // λ of the next step (set at events by termination.cpp and reset.cpp), -
+  double* lam[kLamDim];  // λ of the next step (set at events by termination.cpp and reset.cpp), -
   // ---- disturbances (disturbances.cpp; the episode's constants drawn by reset.cpp) ------------
   double* wind_steady[3];  // steady wind, NED, m/s
   DrydenLanes dryden;      // Dryden filter states and body-axis gusts, m/s

@@ -28,7 +28,7 @@ void park_row(const FlightModel& m, FlightData& d, sim::BatchSim& sim, std::size
   for (int j = 0; j < 3; ++j) sim.wind[j][i] = d.wind_steady[j][i] = 0.0;
   for (int j = 0; j < 6; ++j) sim.delta_C[j][i] = d.dc_target[j][i] = d.dc_step[j][i] = 0.0;
   sim.delay[i] = 0.0;
-  const double lam[6] = {0, 0, 0, 0, 0, 0};
+  const double lam[kLamDim] = {};
   set_failure(m, d, sim, i, lam);
   dryden_zero(d.dryden, i, i + 1);
   for (int j = 0; j < 4; ++j) {
@@ -122,7 +122,7 @@ void reset_row(const FlightModel& m, FlightData& d, sim::BatchSim& sim, std::siz
     d.cmd[j][i] = t.cmd[j];
     d.margin[j][i] = 1.0;
   }
-  double lam[6];
+  double lam[kLamDim];
   lambda_at(r.spec, 0, &r.cursor, lam);
   set_failure(m, d, sim, i, lam);
   sim.update_row_outputs(i, i + 1);

@@ -22,7 +22,7 @@ void actuate(const FlightModel& m, FlightData& d, sim::BatchSim& sim, const floa
              std::size_t b, std::size_t e);
 /// Sets row i's failure inputs (stuck actuators) and d.lam from λ.
 void set_failure(const FlightModel& m, FlightData& d, sim::BatchSim& sim, std::size_t i,
-                 const double lam[6]);
+                 const double lam[kLamDim]);
 
 // ---- disturbances.cpp (docs/model.md §3 Atmosphere, Δ_C, delay and measurement noise) ---------
 /// Wind of the coming step in NED: steady + R_Ib gust (gusts are body-axis).

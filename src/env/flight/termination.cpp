@@ -141,7 +141,7 @@ void finish(const FlightModel& m, FlightData& d, sim::BatchSim& sim, std::size_t
     if (out.terminated) out.terminated[i] = cause != kRunning && cause != kTimeLimit;
     if (out.truncated) out.truncated[i] = cause == kTimeLimit;
     // λ of the next step (the failure inputs change only at events)
-    double lam[6];
+    double lam[kLamDim];
     lambda_at(r.spec, r.step, &r.cursor, lam);
     bool same = true;
     for (int j = 0; j < 6; ++j) same = same && lam[j] == d.lam[j][i];
