@@ -65,10 +65,7 @@ void add_export_command(CLI::App& app) {
     torch::jit::Module m = nn::load_torchscript(paths.module);
     torch::Tensor trained = p.model->action_mean(obs, lam);
     if (p.config.action_squash == "tanh") trained = torch::tanh(trained);
-    const double diff = (m.forward({obs, lam}).toTensor() - trained)
-                            .abs()
-                            .max()
-                            .item<double>();
+    const double diff = (m.forward({obs, lam}).toTensor() - trained).abs().max().item<double>();
     std::cout << "exported " << p.model->architecture() << " from " << weights << "\n"
               << "  TorchScript  " << paths.module
               << "  (reloaded: max |action - trained| = " << diff << ")\n"

@@ -108,7 +108,8 @@ static std::string num(double v) {
 
 namespace {
 // the columns every episodes CSV has, then departed,length and the diagnostics
-constexpr const char* kCsvBase = "policy,protocol,episode,actuator,lam_bar,mpe,maxpe,diverged,cause";
+constexpr const char* kCsvBase =
+    "policy,protocol,episode,actuator,lam_bar,mpe,maxpe,diverged,cause";
 constexpr std::size_t kCsvBaseFields = 9;
 
 std::vector<std::string> split_csv(const std::string& line) {
@@ -192,7 +193,7 @@ std::vector<EpisodeRecord> parse_episodes_csv(const std::string& text, const std
         r.length = std::stoll(f[10]);
       }
       std::size_t j = kCsvBaseFields + 2;
-#define HYPERRL_X(name) \
+#define HYPERRL_X(name)                     \
   if (j < fields) r.name = std::stod(f[j]); \
   ++j;
       HYPERRL_EPISODE_DIAGNOSTICS(HYPERRL_X)

@@ -79,11 +79,13 @@ struct QuietRun {
   FlightVecEnv env;
   Buffers b;
   QuietRun(double episode_s, int n)
-      : env([&] {
-          EnvConfig c = quiet_config();
-          c.episode_s = episode_s;
-          return c;
-        }(), aircraft(), options(n, 1)),
+      : env(
+            [&] {
+              EnvConfig c = quiet_config();
+              c.episode_s = episode_s;
+              return c;
+            }(),
+            aircraft(), options(n, 1)),
         b(n) {
     env.set_capture_final(true);
     env.reset(b.out());
@@ -94,8 +96,7 @@ struct QuietRun {
 /// step's actions, seen(episode index, snapshot) gets every row after every step (a row that ended
 /// its final snapshot). Returns the ended episodes.
 template <class Act, class Seen>
-std::vector<EpisodeInfo> fly_until_ended(FlightVecEnv& env, Buffers& b, int n, Act act,
-                                         Seen seen) {
+std::vector<EpisodeInfo> fly_until_ended(FlightVecEnv& env, Buffers& b, int n, Act act, Seen seen) {
   std::vector<float> a(static_cast<std::size_t>(n) * kActDim, 0.0f);
   std::vector<EpisodeInfo> done;
   for (int step = 0; done.size() < static_cast<std::size_t>(n); ++step) {
@@ -187,8 +188,9 @@ TEST_CASE("An episode's MPE and MaxPE are the PathErrorStats of its path errors"
   }
 }
 
-TEST_CASE("The elevator stop: the command ends there, and a stop inside the paths' trims is refused",
-          "[unit]") {
+TEST_CASE(
+    "The elevator stop: the command ends there, and a stop inside the paths' trims is refused",
+    "[unit]") {
   EnvConfig c = quiet_config();
   const sim::AircraftParams& p = aircraft().p;
   const double stop = sim::elevator_trimming(aircraft(), 0.8 * sim::stall_point(aircraft()).alpha);
@@ -222,7 +224,8 @@ TEST_CASE("Command smoothness of a sampled sinusoid: closed-form rate RMS and hi
     const int n = 25000;  // whole periods of every f above (1000 s)
     for (int k = 0; k < n; ++k) c.add(A * std::sin(2 * M_PI * f * k * T + phi), hp);
     const double share =
-        1.0 / (1.0 + std::pow(std::tan(M_PI * kSmoothnessCutoffHz * T) / std::tan(M_PI * f * T), 4));
+        1.0 /
+        (1.0 + std::pow(std::tan(M_PI * kSmoothnessCutoffHz * T) / std::tan(M_PI * f * T), 4));
     INFO("f = " << f << " Hz, closed-form share " << share);
     CHECK(c.rate_rms(T) == Approx(std::sqrt(2.0) * A * std::sin(M_PI * f * T) / T).epsilon(1e-3));
     CHECK(c.hf_share() == Approx(share).epsilon(0.01).margin(2e-4));
@@ -257,7 +260,8 @@ TEST_CASE("An episode's smoothness columns are those of its applied surface comm
     }
   };
   const std::vector<EpisodeInfo> done = fly_until_ended(
-      env, b, n, act, [&](int64_t episode, const RowSnapshot& s) { cmds[episode].push_back(s.cmd); });
+      env, b, n, act,
+      [&](int64_t episode, const RowSnapshot& s) { cmds[episode].push_back(s.cmd); });
   for (const EpisodeInfo& e : done) {
     const std::vector<sim::Command>& u = cmds.at(e.index);
     REQUIRE(u.size() == static_cast<std::size_t>(e.length));
@@ -274,7 +278,7 @@ TEST_CASE("An episode's smoothness columns are those of its applied surface comm
       CHECK(got_rate[j] == Approx(std::sqrt(ss / (u.size() - 1.0)) / c.dt).epsilon(1e-12));
       CHECK(got_hf[j] == Approx(cs.hf_share()).epsilon(1e-12));
     }
-    CHECK(e.hf_share_e > 0.9);  // a Nyquist-rate alternation
+    CHECK(e.hf_share_e > 0.9);   // a Nyquist-rate alternation
     CHECK(e.hf_share_a < 0.05);  // a 0.3 Hz sweep
   }
 }

@@ -57,9 +57,10 @@ TEST_CASE("eval: Table I Markdown layout", "[eval]") {
   std::vector<std::string> lines;
   for (std::string l; std::getline(in, l);) lines.push_back(l);
   REQUIRE(lines.size() == 6);  // header, rule, 2 policies × 2 actuators, in the paper's order
-  CHECK(lines[4] ==
-        "| film_hc | right_aileron | 0.50 | 4.00 | 4.00 | 0.00 | 0 | 0 | 0 | –/–/– | –/–/– | 1.25 | "
-        "5.50 | 5.50 | 0.00 | 0 | 0 | 0 | –/–/– | –/–/– |");
+  CHECK(
+      lines[4] ==
+      "| film_hc | right_aileron | 0.50 | 4.00 | 4.00 | 0.00 | 0 | 0 | 0 | –/–/– | –/–/– | 1.25 | "
+      "5.50 | 5.50 | 0.00 | 0 | 0 | 0 | –/–/– | –/–/– |");
   CHECK(
       lines[3] ==
       "| mlp | rudder | 2.50 | 12.00 | 14.00 | 2.83 | 0 | 0 | 0 | 5.7/17.2/28.6 | 25/30/0 | 6.50 | "

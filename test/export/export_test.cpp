@@ -16,8 +16,8 @@
 #include "hyperrl/core/error.h"
 #include "hyperrl/env/observation.h"
 #include "hyperrl/env/task_spec.h"
-#include "hyperrl/export/metadata.h"
 #include "hyperrl/eval/protocol.h"
+#include "hyperrl/export/metadata.h"
 #include "hyperrl/export/torchscript.h"
 #include "hyperrl/nn/actor_critic.h"
 
@@ -198,8 +198,8 @@ TEST_CASE("Python torch.jit.load and a numpy forward of the plain weights agree"
   REQUIRE(fs::exists("/usr/bin/python3"));
   nn::ModelConfig squashed = make_cfg("film", 16, true);
   squashed.action_squash = "tanh";
-  for (const auto& cfg : {make_cfg("mlp"), make_cfg("film", 16, true), make_cfg("lora", 48),
-                          squashed}) {
+  for (const auto& cfg :
+       {make_cfg("mlp"), make_cfg("film", 16, true), make_cfg("lora", 48), squashed}) {
     const std::string arch = nn::architecture_name(cfg) + "_" + cfg.action_squash;
     INFO(arch);
     auto model = trained_like(cfg);

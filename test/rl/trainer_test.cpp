@@ -19,9 +19,9 @@
 #include "env_registry.h"
 #include "hyperrl/core/error.h"
 #include "hyperrl/core/fs.h"
-#include "hyperrl/nn/actor_critic.h"
 #include "hyperrl/core/rng.h"
 #include "hyperrl/core/thread_pool.h"
+#include "hyperrl/nn/actor_critic.h"
 #include "hyperrl/rl/rollout.h"
 #include "hyperrl/rl/train_state.h"
 
@@ -414,8 +414,7 @@ class RecordingEnv final : public hyperrl::env::VecEnv {
 };
 }  // namespace
 
-TEST_CASE("A squashed Gaussian stores its sample u and the environment receives tanh(u)",
-          "[rl]") {
+TEST_CASE("A squashed Gaussian stores its sample u and the environment receives tanh(u)", "[rl]") {
   for (const std::string squash : {"none", "tanh"}) {
     INFO(squash);
     torch::manual_seed(3);

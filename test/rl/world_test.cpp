@@ -393,14 +393,16 @@ TEST_CASE("CAPS: the fused and autograd updates agree and the means move towards
     });
   };
   const auto f = update(true, 2.0, 2.0), a = update(false, 2.0, 2.0);
-  CHECK(max_parameter_difference(*f, *a) < 1e-5);  // the hand-written gradient plus CAPS' is autograd's
+  CHECK(max_parameter_difference(*f, *a) <
+        1e-5);  // the hand-written gradient plus CAPS' is autograd's
   torch::NoGradGuard ng;
   const auto temporal_gap = [&](const std::shared_ptr<nn::ActorCriticImpl>& m) {
     const torch::Tensor d =
         rl::caps_distance(m->action_mean(data.obs, {}), m->action_mean(data.next_obs, {}));
     return (d * data.next_valid).sum().item<double>() / data.next_valid.sum().item<double>();
   };
-  const double off = temporal_gap(update(true, 0.0, 0.0)), on = temporal_gap(update(true, 10.0, 0.0));
+  const double off = temporal_gap(update(true, 0.0, 0.0)),
+               on = temporal_gap(update(true, 10.0, 0.0));
   CHECK(on < 0.7 * off);
   // the distance's closed form, and its gradient defined where the two means coincide
   const torch::Tensor x = torch::tensor({{3.0f, 4.0f}, {1.0f, 1.0f}});

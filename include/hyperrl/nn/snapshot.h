@@ -37,18 +37,18 @@ constexpr int kMaxDistinctLambda = 128;
 ///         c = [scale_0, shift_0, scale_1, shift_1, ...], each hidden[l] wide
 ///   lora: h_{l+1} = tanh(W_l h_l + b_l + U_l (((V_l^T h_l) ⊙ r_l))), r = c / n_r = [r_0, r_1, ...]
 struct ActorSnapshot {
-  std::string kind;            // mlp | film | lora
-  std::string architecture;    // architecture_name() of the config, e.g. "lora16_hc"
-  Dims dims;                   // obs/lam/act sizes
-  int rank = 0;                // n_r (lora), 0 otherwise
-  std::vector<Dense> main;     // hidden layers then the action head; main.size() = hidden + 1
-  std::vector<Dense> trunk;    // hypernetwork trunk (2 tanh layers); empty for mlp
-  Dense head;                  // hypernetwork head of the actor; empty for mlp
-  std::vector<Matrix> lora_u;  // per hidden layer: U_l [out_l, n_r]; empty unless lora
-  std::vector<Matrix> lora_v;  // per hidden layer: V_l [in_l, n_r]
-  std::vector<float> log_std;  // [act] state-independent log standard deviation
+  std::string kind;             // mlp | film | lora
+  std::string architecture;     // architecture_name() of the config, e.g. "lora16_hc"
+  Dims dims;                    // obs/lam/act sizes
+  int rank = 0;                 // n_r (lora), 0 otherwise
+  std::vector<Dense> main;      // hidden layers then the action head; main.size() = hidden + 1
+  std::vector<Dense> trunk;     // hypernetwork trunk (2 tanh layers); empty for mlp
+  Dense head;                   // hypernetwork head of the actor; empty for mlp
+  std::vector<Matrix> lora_u;   // per hidden layer: U_l [out_l, n_r]; empty unless lora
+  std::vector<Matrix> lora_v;   // per hidden layer: V_l [in_l, n_r]
+  std::vector<float> log_std;   // [act] state-independent log standard deviation
   std::string squash = "none";  // model.action_squash: "tanh" acts with tanh(mean), "none" mean
-  int dedup_min_batch = 0;     // batches of at least this many rows run the hypernetwork once per
+  int dedup_min_batch = 0;      // batches of at least this many rows run the hypernetwork once per
                             // distinct λ row (0: never); exported so TorchScript computes the same
 
   /// Hypernetwork conditioning c(λ) (the head output, before the 0.1 or 1/n_r scaling) for one λ,

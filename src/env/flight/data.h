@@ -43,7 +43,7 @@ struct EpisodeDiag {
   double peak_tail = -HUGE_VAL;                       // max t̂ᵀ w (wind along the path), m/s
   double min_dn = HUGE_VAL;                           // min n_cmd − n_ref, rev/s
   double sx = 0, sy = 0, sxx = 0, sxy = 0;  // x: t̂ᵀṗ − V_nom (m/s), y: e_along (m)
-  CommandSmoothness smooth[3];               // of δE, δA, δR
+  CommandSmoothness smooth[3];              // of δE, δA, δR
   int64_t n = 0;                            // steps summed
   int64_t alpha_run = 0;                    // consecutive steps with α above stall
   int32_t departed = 0;                     // 1: α above stall long enough, or V_r < V_stall
@@ -69,10 +69,10 @@ struct RowMeta {
 
 struct FlightData {
   // ---- actuation (actuation.cpp) ---------------------------------------------------------------
-  double* act[4];     // action of this step as given (unclipped), -
-  double* cmd[4];     // last applied clipped command [rad, rad, rad, rev/s]
-  double* margin[4];  // control margin of cmd, [0, 1]
-  double* r_input;    // barrier + rate part of the step's reward, -
+  double* act[4];        // action of this step as given (unclipped), -
+  double* cmd[4];        // last applied clipped command [rad, rad, rad, rev/s]
+  double* margin[4];     // control margin of cmd, [0, 1]
+  double* r_input;       // barrier + rate part of the step's reward, -
   double* lam[kLamDim];  // λ of the next step (set at events by termination.cpp and reset.cpp), -
   // ---- disturbances (disturbances.cpp; the episode's constants drawn by reset.cpp) ------------
   double* wind_steady[3];  // steady wind, NED, m/s

@@ -59,10 +59,10 @@ FlightModel::FlightModel(const EnvConfig& c, const sim::Aircraft& a, std::size_t
     for (int i = 0; i < prims->size(); ++i)
       nose_up_ref = std::min(nose_up_ref, (*prims)[i].trim.cmd[0]);
     if (!(stop < nose_up_ref))
-      throw std::invalid_argument("env.elevator_stop_alpha " +
-                                  std::to_string(cfg.elevator_stop_alpha) + " puts the stop at " +
-                                  std::to_string(stop) + " rad, not beyond the paths' trim elevator " +
-                                  std::to_string(nose_up_ref) + " rad");
+      throw std::invalid_argument(
+          "env.elevator_stop_alpha " + std::to_string(cfg.elevator_stop_alpha) +
+          " puts the stop at " + std::to_string(stop) +
+          " rad, not beyond the paths' trim elevator " + std::to_string(nose_up_ref) + " rad");
     k.lo[0] = std::max(k.lo[0], stop);
   }
   const ExperimentalConfig& x = cfg.experimental;

@@ -50,8 +50,6 @@ struct Consts {
   double dc_max[6];  // walk bound per coefficient (0 with Δ_C off)
 };
 
-
-
 /// The task model: configuration, airframe, trims, turbulence filters, sizes and Consts.
 struct FlightModel {
   EnvConfig cfg;

@@ -68,7 +68,7 @@ void add_diag(const FlightModel& m, const FlightData& d, const sim::BatchSim& si
 
 void write_diag(const EpisodeDiag& g, double dt, EpisodeInfo& info) {
   info.departed = g.departed;
-  if (g.n == 0) {  // no finite step: nothing to report
+  if (g.n == 0) {                         // no finite step: nothing to report
 #define HYPERRL_X(name) info.name = NAN;  // delay_s is the caller's
     HYPERRL_EPISODE_DIAGNOSTICS(HYPERRL_X)
 #undef HYPERRL_X
