@@ -37,7 +37,7 @@ RolloutBuffer::RolloutBuffer(int64_t steps, const env::VecEnv& env)
   final_lam.assign(N * std::max<int64_t>(ld, 1), 0.f);
 }
 
-RolloutTensors RolloutBuffer::samples() {
+RolloutTensors RolloutBuffer::samples(bool next_steps) {
   const int64_t S = T * N;
   RolloutTensors data;
   data.obs = obs.narrow(0, 0, T).reshape({S, od});
@@ -47,6 +47,7 @@ RolloutTensors RolloutBuffer::samples() {
   data.old_values = values;
   data.advantages = advantages;
   data.returns = returns;
+  if (!next_steps) return data;
   data.next_obs = obs.narrow(0, 1, T).reshape({S, od});
   if (ld > 0) data.next_lam = lam.narrow(0, 1, T).reshape({S, ld});
   // after an episode's last step, row t + 1 holds the next episode's first observation

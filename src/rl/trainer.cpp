@@ -276,7 +276,7 @@ IterationLog Trainer::iterate() {
   compute_gae(b.T, b.N, b.rewards.data_ptr<float>(), b.values.data_ptr<float>(), b.dones.data(),
               b.last_values.data_ptr<float>(), ppo.gamma, ppo.gae_lambda,
               b.advantages.data_ptr<float>(), b.returns.data_ptr<float>());
-  const RolloutTensors data = b.samples();
+  const RolloutTensors data = b.samples(ppo.caps_temporal > 0.0);
   // a world's explained variance and non-finite count: one all-reduce of sums
   log.nonfinite_resets = m.envs.train->nonfinite_resets();
   if (m.world->single()) {

@@ -38,8 +38,10 @@ struct RolloutBuffer {
 
   float* obs_at(int64_t t) { return obs.data_ptr<float>() + t * N * od; }
   float* lam_at(int64_t t) { return ld > 0 ? lam.data_ptr<float>() + t * N * ld : nullptr; }
-  /// The T·N samples of the rollout, flattened for the update.
-  RolloutTensors samples();
+  /// The T·N samples of the rollout, flattened for the update; with `next_steps`, also each
+  /// sample's next observation and episode mask (CAPS' temporal term; otherwise left undefined, so
+  /// the minibatches copy nothing more).
+  RolloutTensors samples(bool next_steps = false);
   /// The last observation starts the next rollout.
   void carry_last();
 };

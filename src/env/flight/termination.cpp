@@ -144,7 +144,7 @@ void finish(const FlightModel& m, FlightData& d, sim::BatchSim& sim, std::size_t
     double lam[kLamDim];
     lambda_at(r.spec, r.step, &r.cursor, lam);
     bool same = true;
-    for (int j = 0; j < 6; ++j) same = same && lam[j] == d.lam[j][i];
+    for (int j = 0; j < kLamDim; ++j) same = same && lam[j] == d.lam[j][i];
     if (!same) set_failure(m, d, sim, i, lam);
     if (cause == kRunning) {
       write_row(d, i, out);
