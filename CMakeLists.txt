@@ -32,6 +32,7 @@ find_package(yaml-cpp REQUIRED)
 find_package(spdlog REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(Threads REQUIRED)
+find_package(ZLIB REQUIRED)  # inflates TorchScript's code records to check them (core/archive.h)
 if(HYPERRL_PYTHON)
   # Debian's interpreter (the one with python3-numpy and python3-torch), not a pyenv shim on PATH
   if(NOT DEFINED Python3_EXECUTABLE AND EXISTS /usr/bin/python3)

@@ -6,6 +6,7 @@ set -euo pipefail
 pkgs=(
   build-essential cmake ninja-build ccache
   libtorch-dev libeigen3-dev libyaml-cpp-dev libspdlog-dev libcli11-dev catch2
+  zlib1g-dev                   # inflates TorchScript's code records to check their CRC-32 (core/archive.h)
   libopenblas0-serial          # serial OpenBLAS: ~5x faster GEMM than netlib; never the pthread build with torch threads
   libopenblas0-pthread         # thread-safe build, for the tests that run two ranks in one process (test/CMakeLists.txt)
   python3-torch python3-matplotlib python3-numpy python3-yaml

@@ -1,6 +1,8 @@
 // ZIP layout checks, CRC-32 and SHA-256 for LibTorch's archives (see archive.h).
 #include "hyperrl/core/archive.h"
 
+#include <zlib.h>
+
 #include <algorithm>
 #include <array>
 #include <cstring>
@@ -51,14 +53,45 @@ const std::array<uint32_t, 256>& crc_table() {
 
 uint32_t rotr(uint32_t x, int n) { return (x >> n) | (x << (32 - n)); }
 
+// The CRC register after `bytes`, from register `c` (crc32 starts at and ends xor'ed with ~0).
+uint32_t crc_update(uint32_t c, std::string_view bytes) {
+  const auto& t = crc_table();
+  for (const char ch : bytes) c = t[(c ^ static_cast<unsigned char>(ch)) & 0xFF] ^ (c >> 8);
+  return c;
+}
+
+// What is wrong with a deflated record (RFC 1951 raw deflate), or "" when it inflates to exactly
+// `usize` bytes whose CRC-32 is `crc` and its stream ends where the record does. It inflates
+// through a fixed buffer: nothing grows with `usize`, so a damaged size cannot make it allocate.
+std::string deflated_record_fault(std::string_view deflated, uint64_t usize, uint32_t crc) {
+  z_stream zs{};
+  if (inflateInit2(&zs, -MAX_WBITS) != Z_OK) return "cannot be inflated (zlib did not start)";
+  zs.next_in = reinterpret_cast<Bytef*>(const_cast<char*>(deflated.data()));
+  zs.avail_in = static_cast<uInt>(deflated.size());
+  unsigned char buf[16384];
+  uint32_t c = 0xFFFFFFFFu;
+  uint64_t total = 0;
+  int rc = Z_OK;
+  while (rc == Z_OK && total <= usize) {
+    zs.next_out = buf;
+    zs.avail_out = sizeof buf;
+    rc = inflate(&zs, Z_NO_FLUSH);
+    const size_t got = sizeof buf - zs.avail_out;
+    total += got;
+    c = crc_update(c, std::string_view(reinterpret_cast<const char*>(buf), got));
+  }  // Z_BUF_ERROR (no progress with a fresh buffer): the input ended before the last block
+  const bool ended = rc == Z_STREAM_END && zs.avail_in == 0;
+  inflateEnd(&zs);
+  if (total > usize) return "inflates to more bytes than the directory says";
+  if (!ended) return "is not one complete deflate stream";
+  if (total != usize) return "inflates to fewer bytes than the directory says";
+  if ((c ^ 0xFFFFFFFFu) != crc) return "has a CRC-32 that differs from the directory's";
+  return "";
+}
+
 }  // namespace
 
-uint32_t crc32(std::string_view bytes) {
-  const auto& t = crc_table();
-  uint32_t c = 0xFFFFFFFFu;
-  for (const char ch : bytes) c = t[(c ^ static_cast<unsigned char>(ch)) & 0xFF] ^ (c >> 8);
-  return c ^ 0xFFFFFFFFu;
-}
+uint32_t crc32(std::string_view bytes) { return crc_update(0xFFFFFFFFu, bytes) ^ 0xFFFFFFFFu; }
 
 std::string sha256_hex(std::string_view bytes) {
   static constexpr uint32_t k[64] = {
@@ -213,9 +246,13 @@ ArchiveCheck verify_archive(std::string_view b, const std::string& what) {
     need(data, csize, "record data");
     if (data + csize > cd_offset)
       throw corrupt("record '" + std::string(name) + "' overlaps the directory");
-    // A deflated record's CRC-32 is of its inflated bytes: covered by the seal, not checked here.
+    // A stored record's CRC-32 is of its bytes, a deflated one's of what it inflates to.
     if (method == 0 && crc32(b.substr(data, csize)) != crc)
       throw corrupt("CRC-32 of record '" + std::string(name) + "' differs from the directory's");
+    if (method == 8) {
+      const std::string fault = deflated_record_fault(b.substr(data, csize), usize, crc);
+      if (!fault.empty()) throw corrupt("deflated record '" + std::string(name) + "' " + fault);
+    }
     uint64_t data_end = data + csize;
     if (flags & 0x8) {  // a data descriptor: [signature] crc, sizes (32-bit for these sizes)
       const bool sig = data_end + 4 <= b.size() && le(b, data_end, 4) == kDescriptorSig;

@@ -92,3 +92,44 @@ TEST_CASE("an unsealed archive: a flipped data byte fails its record's CRC-32", 
   std::string b = raw + "trailing";
   CHECK_THROWS_WITH(verify_archive(b, "x"), Catch::Contains("corrupt"));
 }
+
+TEST_CASE("an unsealed TorchScript file: every damaged byte of its deflated code is corrupt",
+          "[unit]") {
+  // Written by Python's torch.jit.save (test/data/core/make_jit_save.py, not hyperrl): five
+  // stored records and four deflated code records, no seal.
+  const std::string raw =
+      read_file(std::string(HYPERRL_SOURCE_DIR) + "/test/data/core/jit_save.pt");
+  const ArchiveCheck c = verify_archive(raw, "jit");
+  CHECK_FALSE(c.sealed);
+  CHECK(c.records == 9);
+  const auto le = [&](size_t at, int n) {
+    uint64_t v = 0;
+    for (int i = n - 1; i >= 0; --i) v = (v << 8) | static_cast<unsigned char>(raw[at + i]);
+    return v;
+  };
+  int deflated = 0, flips = 0, reported = 0;
+  // The central directory's entries (the local headers defer their sizes to data descriptors).
+  for (size_t at = raw.find("PK\1\2"); at + 46 < raw.size() && le(at, 4) == 0x02014b50;
+       at += 46 + le(at + 28, 2) + le(at + 30, 2) + le(at + 32, 2)) {
+    const uint64_t method = le(at + 10, 2), csize = le(at + 20, 4), local = le(at + 42, 4);
+    const size_t data = local + 30 + le(local + 26, 2) + le(local + 28, 2);
+    if (method == 8) {
+      ++deflated;
+      // Every byte but the last, whose high bits may be padding after the final block that
+      // inflate never reads.
+      for (size_t i = data; i + 1 < data + csize; ++i) {
+        std::string b = raw;
+        b[i] = static_cast<char>(static_cast<unsigned char>(b[i]) ^ 0x01);
+        ++flips;
+        try {
+          verify_archive(b, "jit.pt");
+        } catch (const CheckpointError& e) {
+          reported += std::string(e.what()).find("jit.pt: corrupt file (deflated record") == 0;
+        }
+      }
+    }
+  }
+  CHECK(deflated == 4);
+  CHECK(flips > 800);
+  CHECK(reported == flips);
+}

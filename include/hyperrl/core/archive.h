@@ -1,11 +1,11 @@
 // Integrity of the artefacts LibTorch reads (weights, checkpoints, TorchScript): all three are
-// PyTorch archives, i.e. ZIP files of stored records (PKWARE APPNOTE 6.3.x). hyperrl seals each
+// PyTorch archives, i.e. ZIP files of records (PKWARE APPNOTE 6.3.x). hyperrl seals each
 // one it writes with a SHA-256 of the whole file, kept in the ZIP archive comment (the last field
 // of a ZIP file, which PyTorch, Python's zipfile and unzip ignore), and checks every archive before
 // LibTorch parses a byte of it: the layout (end records, central directory, local headers, every
-// offset inside the file), each stored record's CRC-32 against the central directory, and the seal
-// when there is one. A flipped or missing byte is then a clear "corrupt" error, never a LibTorch
-// crash.
+// offset inside the file), each record's CRC-32 against the central directory (a deflated record's
+// once inflated, with zlib), and the seal when there is one. A flipped or missing byte is then a
+// clear "corrupt" error, never a LibTorch crash.
 #pragma once
 
 #include <cstdint>
@@ -32,8 +32,10 @@ struct ArchiveCheck {
 
 /// Checks `bytes` as described above. Throws hyperrl::CheckpointError naming `what` ("<what>:
 /// corrupt ...") on the first fault. Archives of 4 GiB or more (ZIP64 sizes in the central
-/// directory) are refused: hyperrl's artefacts are far smaller. The CRC-32 is checked for stored
-/// records (all tensor data); TorchScript's deflated code records are covered by the seal only.
+/// directory) are refused: hyperrl's artefacts are far smaller. Records are stored (all tensor
+/// data) or deflated (TorchScript's code); a deflated one must be a single deflate stream that
+/// inflates to its directory size and CRC-32, so damaged code is reported before TorchScript
+/// compiles it.
 ArchiveCheck verify_archive(std::string_view bytes, const std::string& what);
 
 }  // namespace hyperrl
