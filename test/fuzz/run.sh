@@ -13,7 +13,10 @@ while read -r t pattern; do
 done < <(grep -v '^#' test/fuzz/seeds.txt)
 if [ -d "test/data/fuzz/$target" ]; then cp test/data/fuzz/"$target"/* "$corpus/"; fi
 # -rss_limit_mb: LibTorch's loaders are heavy; -max_len: the largest seed (a weights file) fits.
-if "$fuzzer" -max_total_time="$seconds" -rss_limit_mb=4096 -max_len=262144 -timeout=20 \
+# -seed: fixed (HYPERRL_FUZZ_SEED, default 1), so a short run mutates the same inputs on every
+# machine and a failure found by CI is found again here; HYPERRL_FUZZ_SEED=0 draws a random one.
+if "$fuzzer" -max_total_time="$seconds" -seed="${HYPERRL_FUZZ_SEED:-1}" -rss_limit_mb=4096 \
+  -max_len=262144 -timeout=20 \
   -print_final_stats=1 -artifact_prefix="$out/crashes/$target-" "$corpus" 2> "$out/$target.log"; then
   grep -E '^stat::number_of_executed_units|^#[0-9]+.*DONE' "$out/$target.log" | tail -2
   echo "fuzz $target: no crash in ${seconds} s"
