@@ -53,6 +53,7 @@ aero_longitudinal:
   Cm_q: -38.21                 # -       [mavsim] C_m_q
   Cm_dE: -0.99                 # 1/rad   [mavsim] C_m_delta_e
   Cm_dA_diff: 0.0              # 1/rad   no split ailerons in mavsim
+  Cm_dR2: 0.0                  # 1/rad^2 [mavsim] has no rudder pitch term
 
 aero_lateral:
   CY_0: 0.0                    # -       [mavsim] C_Y_0

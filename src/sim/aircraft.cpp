@@ -75,6 +75,7 @@ void AircraftParams::visit(config::Visitor& v) {
     s.field("Cm_q", Cm_q);
     s.field("Cm_dE", Cm_dE);
     s.field("Cm_dA_diff", Cm_dA_diff);
+    s.field("Cm_dR2", Cm_dR2);
   });
   v.section("aero_longitudinal", lon);
   auto lat = flat([&](config::Visitor& s) {

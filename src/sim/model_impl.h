@@ -95,7 +95,8 @@ HYPERRL_SIM_INLINE void forces_moments(const Aircraft& ac, const double* X, cons
   double CZ = -CDrag * sa - CLift * ca;
   double CY = P.CY_0 + P.CY_beta * beta + P.CY_p * ph + P.CY_r * rh + P.CY_dA * dA + P.CY_dR * dR;
   double Cl = P.Cl_0 + P.Cl_beta * beta + P.Cl_p * ph + P.Cl_r * rh + P.Cl_dA * dA + P.Cl_dR * dR;
-  double Cm = P.Cm_0 + P.Cm_alpha * alpha + P.Cm_q * qh + P.Cm_dE * dE + P.Cm_dA_diff * dAd;
+  double Cm = P.Cm_0 + P.Cm_alpha * alpha + P.Cm_q * qh + P.Cm_dE * dE + P.Cm_dA_diff * dAd +
+              P.Cm_dR2 * dR * dR;
   double Cn = P.Cn_0 + P.Cn_beta * beta + P.Cn_p * ph + P.Cn_r * rh + P.Cn_dA * dA + P.Cn_dR * dR;
   // additive perturbations Δ_C = [ΔC_X, ΔC_Y, ΔC_Z, ΔC_l, ΔC_m, ΔC_n]
   CX += dC[0];

@@ -339,15 +339,21 @@ TEST_CASE("commands are clipped before the lag; the delayed step has the right l
   CHECK(sh[kDE] < s3[kDE]);
 }
 
-TEST_CASE("sideslip and rudder drag: ΔC_D = C_Dβ2 β² + C_DδR2 δR² along the drag axis only",
-          "[sim]") {
+TEST_CASE(
+    "sideslip and rudder drag: ΔC_D = C_Dβ2 β² + C_DδR2 δR² along the drag axis only; "
+    "rudder pitch: ΔC_m = C_mδR2 δR²",
+    "[sim]") {
   const Aircraft& base = simtest::cz150();
   REQUIRE(base.p.CD_beta2 == 0.0);
   REQUIRE(base.p.CD_dR2 == 0.0);
+  REQUIRE(base.p.Cm_dR2 == 0.0);
   AircraftParams p = base.p;
   p.CD_beta2 = 0.2;
   p.CD_dR2 = 0.1;
   const Aircraft dragged(p);
+  AircraftParams pm = base.p;
+  pm.Cm_dR2 = -0.7;
+  const Aircraft pitched(pm);
   StateVector X{};
   X[kU] = 20.0, X[kV] = 3.0, X[kW] = 1.5;  // sideslip and angle of attack
   X[kP] = 0.1, X[kR] = -0.05;
@@ -365,4 +371,10 @@ TEST_CASE("sideslip and rudder drag: ΔC_D = C_Dβ2 β² + C_DδR2 δR² along t
   CHECK(b.force[1] == a.force[1]);
   CHECK(b.force[2] - a.force[2] == Approx(-qS * dCD * std::sin(alpha)).epsilon(1e-10));
   for (int k = 0; k < 3; ++k) CHECK(b.moment[k] == a.moment[k]);
+  // the pitch term: M_y = q̄ S c ΔC_m, nothing else changes
+  const ForcesMoments m = forces_moments(pitched, X, Vec3{}, CoeffVector{});
+  for (int k = 0; k < 3; ++k) CHECK(m.force[k] == a.force[k]);
+  CHECK(m.moment[0] == a.moment[0]);
+  CHECK(m.moment[1] - a.moment[1] == Approx(qS * p.c * -0.7 * 0.2 * 0.2).epsilon(1e-10));
+  CHECK(m.moment[2] == a.moment[2]);
 }

@@ -48,6 +48,7 @@ struct AircraftParams {
   double CD_dR2 = 0;    // rudder-deflection drag, per rad²: ΔC_D = CD_dR2 δR²
   double Cm_0 = 0, Cm_alpha = 0, Cm_q = 0, Cm_dE = 0;
   double Cm_dA_diff = 0;  // pitch per (dA_r - dA_l), 1/rad (paper: -0.02)
+  double Cm_dR2 = 0;      // rudder-deflection pitch, per rad²: ΔC_m = Cm_dR2 δR²
 
   // aero_lateral (body axes; "Cl" = rolling moment; dA means dA_eff = (dA_l + dA_r)/2)
   double CY_0 = 0, CY_beta = 0, CY_p = 0, CY_r = 0, CY_dA = 0, CY_dR = 0;
