@@ -1,0 +1,147 @@
+#!/usr/bin/python3
+"""The failure-severity map: per level, architecture and episode set, mean and 99th-percentile
+MaxPE and lost episodes per 1000, with 95 % intervals, and each architecture against the MLP.
+
+    tools/severity_map.py --level 0=study/eval/episodes.csv --level 3=map/level3/eval/episodes.csv
+        [--variants mlp,film_hc,lora64] [--seeds 1,2,3,4,5] [--resamples 2000]
+        [--csv OUT.csv] [--figure OUT.png]
+
+Each --level names `hyperrl eval`'s episodes.csv of runs trained and flown at that level
+(configs/env/severity/levelK.yaml); runs are named VARIANT_sSEED. Intervals are percentile
+bootstraps that resample seeds (within each architecture) and episodes (jointly: every run flew
+episode k), as tools/ab_bootstrap.py does; a difference to the MLP resamples both arms with the
+same episodes. Lost: MaxPE above 25 m or not finite. Markdown on stdout.
+"""
+import argparse
+import csv
+import re
+
+import numpy as np
+
+LOST_M = 25.0
+STATS = ("mean", "q99", "lost")
+
+
+def load(path, variants, seeds):
+    """{(variant, protocol): {seed: {episode: maxpe}}}"""
+    out = {}
+    with open(path) as f:
+        for r in csv.DictReader(f):
+            m = re.match(r"(.*)_s(\d+)$", r["policy"])
+            if not m or m.group(1) not in variants or (seeds and int(m.group(2)) not in seeds):
+                continue
+            run = out.setdefault((m.group(1), r["protocol"]), {}).setdefault(int(m.group(2)), {})
+            run[int(r["episode"])] = float(r["maxpe"])
+    return out
+
+
+def matrix(runs):
+    """seeds x episodes array of MaxPE over the episodes every seed flew (lost as +inf)."""
+    eps = sorted(set.intersection(*(set(r) for r in runs.values())))
+    a = np.array([[runs[s][e] for e in eps] for s in sorted(runs)], dtype=float)
+    a[~np.isfinite(a)] = np.inf
+    return a
+
+
+def stats(a):
+    lost = ~(a <= LOST_M)
+    finite = np.where(np.isfinite(a), a, np.nan)
+    return np.array([np.nanmean(finite), np.quantile(a, 0.99), 1000.0 * lost.mean()])
+
+
+def boot(arms, resamples, rng):
+    """Percentile draws of stats for each arm, the same episode resample for all arms."""
+    n_ep = arms[0].shape[1]
+    draws = np.empty((resamples, len(arms), len(STATS)))
+    for b in range(resamples):
+        ep = rng.integers(0, n_ep, n_ep)
+        for k, a in enumerate(arms):
+            sd = rng.integers(0, a.shape[0], a.shape[0])
+            draws[b, k] = stats(a[np.ix_(sd, ep)])
+    return draws
+
+
+def fmt(x, lo, hi, digits):
+    return f"{x:.{digits}f} [{lo:.{digits}f}, {hi:.{digits}f}]"
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--level", action="append", required=True, help="K=episodes.csv")
+    ap.add_argument("--variants", default="mlp,film_hc,lora64")
+    ap.add_argument("--seeds", default="", help="comma list (default: every seed present)")
+    ap.add_argument("--protocols", default="static,flutter,nominal")
+    ap.add_argument("--resamples", type=int, default=2000)
+    ap.add_argument("--csv")
+    ap.add_argument("--figure")
+    args = ap.parse_args()
+    variants = args.variants.split(",")
+    seeds = {int(s) for s in args.seeds.split(",") if s}
+    protocols = args.protocols.split(",")
+    rng = np.random.default_rng(20261222)
+    rows = []
+    for spec in args.level:
+        level, path = spec.split("=", 1)
+        data = load(path, set(variants), seeds)
+        for proto in protocols:
+            if any((v, proto) not in data for v in variants):
+                continue
+            arms = [matrix(data[(v, proto)]) for v in variants]
+            n_ep = min(a.shape[1] for a in arms)
+            arms = [a[:, :n_ep] for a in arms]
+            point = np.array([stats(a) for a in arms])
+            draws = boot(arms, args.resamples, rng)
+            lo, hi = np.quantile(draws, [0.025, 0.975], axis=0)
+            dlo, dhi = np.quantile(draws - draws[:, :1, :], [0.025, 0.975], axis=0)
+            for k, v in enumerate(variants):
+                row = {"level": int(level), "protocol": proto, "variant": v,
+                       "seeds": arms[k].shape[0], "episodes": n_ep}
+                for j, s in enumerate(STATS):
+                    row[s], row[s + "_lo"], row[s + "_hi"] = point[k, j], lo[k, j], hi[k, j]
+                    row["d_" + s] = point[k, j] - point[0, j]
+                    row["d_" + s + "_lo"], row["d_" + s + "_hi"] = dlo[k, j], dhi[k, j]
+                rows.append(row)
+    rows.sort(key=lambda r: (protocols.index(r["protocol"]), r["level"], variants.index(r["variant"])))
+    print("| set | level | policy | seeds × episodes | mean MaxPE, m | Q99 MaxPE, m | lost /1000 |"
+          " − MLP: mean | − MLP: Q99 | − MLP: lost |")
+    print("|---|---:|---|---|---|---|---|---|---|---|")
+    for r in rows:
+        diff = ["", "", ""] if r["variant"] == variants[0] else [
+            fmt(r["d_mean"], r["d_mean_lo"], r["d_mean_hi"], 2),
+            fmt(r["d_q99"], r["d_q99_lo"], r["d_q99_hi"], 1),
+            fmt(r["d_lost"], r["d_lost_lo"], r["d_lost_hi"], 1)]
+        print(f"| {r['protocol']} | {r['level']} | {r['variant']} | {r['seeds']} × {r['episodes']} | "
+              f"{fmt(r['mean'], r['mean_lo'], r['mean_hi'], 2)} | "
+              f"{fmt(r['q99'], r['q99_lo'], r['q99_hi'], 1)} | "
+              f"{fmt(r['lost'], r['lost_lo'], r['lost_hi'], 1)} | " + " | ".join(diff) + " |")
+    if args.csv:
+        with open(args.csv, "w", newline="") as f:
+            w = csv.DictWriter(f, fieldnames=list(rows[0]))
+            w.writeheader()
+            w.writerows(rows)
+    if args.figure:
+        import matplotlib
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+        shown = [p for p in ("static", "flutter") if p in protocols]
+        fig, axes = plt.subplots(2, len(shown), figsize=(5.5 * len(shown), 7), squeeze=False)
+        for c, proto in enumerate(shown):
+            for r_i, (s, label) in enumerate((("mean", "mean MaxPE, m"), ("q99", "Q99 MaxPE, m"))):
+                ax = axes[r_i, c]
+                for v in variants:
+                    pts = [r for r in rows if r["protocol"] == proto and r["variant"] == v]
+                    x = [r["level"] for r in pts]
+                    ax.plot(x, [r[s] for r in pts], marker="o", label=v)
+                    ax.fill_between(x, [r[s + "_lo"] for r in pts], [r[s + "_hi"] for r in pts],
+                                    alpha=0.2)
+                ax.set_xlabel("failure-severity level")
+                ax.set_ylabel(label)
+                ax.set_title(f"{proto} set")
+                ax.grid(alpha=0.3)
+                ax.legend()
+        fig.tight_layout()
+        fig.savefig(args.figure, dpi=120)
+
+
+if __name__ == "__main__":
+    main()
