@@ -75,6 +75,7 @@ env:
       hold_min_s: 0.2
       hold_max_s: 1
       half_width: 0.2
+      observed: deflection
   obs_scale:
     omega_radps: 2
     airspeed_mps: 10

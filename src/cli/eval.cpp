@@ -66,9 +66,10 @@ void add_eval_command(CLI::App& app) {
   sub->add_flag("!--no-traces", o->traces, "skip the worst-case episode traces");
   sub->add_option("--lambda", o->lambda,
                   "what the policies see of the failure: observed (the true λ) | nominal (λ = 0 "
-                  "while the failure acts; `hyperrl report --eval-nominal-lambda` compares)")
+                  "while the failure acts; `hyperrl report --eval-nominal-lambda` compares) | "
+                  "centre (a flutter's λ frozen at its centre λ̄, env.scenario.flutter.observed)")
       ->capture_default_str()
-      ->check(CLI::IsMember({"observed", "nominal"}));
+      ->check(CLI::IsMember({"observed", "nominal", "centre"}));
   sub->add_flag("--module-forward", o->module_forward,
                 "fly an exported .pt through its TorchScript forward (default: the hand-written "
                 "forward of its weights, as its weights file; other modules always use theirs)");
@@ -80,6 +81,7 @@ void add_eval_command(CLI::App& app) {
     for (const auto& p : split(o->protocols)) protocols.push_back(env::parse_protocol(p));
     if (protocols.empty()) throw Error("eval: --protocol lists no protocol");
     if (o->env.seed >= 0) cfg.eval_seed = o->env.seed;  // --seed picks other episode sets
+    if (o->lambda == "centre") cfg.scenario.flutter.observed = "centre";
 
     std::vector<std::unique_ptr<eval::Policy>> policies;
     for (const auto& p : o->policies) {

@@ -118,6 +118,7 @@ void FlutterConfig::visit(config::Visitor& v) {
   v.field("hold_min_s", hold_min_s, positive());
   v.field("hold_max_s", hold_max_s, positive());
   v.field("half_width", half_width, range(0, 1));
+  v.field("observed", observed, one_of({"deflection", "centre"}));
   check_order(v, "duration_max_s", duration_min_s, duration_max_s);
   check_order(v, "hold_max_s", hold_min_s, hold_max_s);
 }

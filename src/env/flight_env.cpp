@@ -120,7 +120,7 @@ void FlightVecEnv::reset(const StepOutputs& out) {
         const std::size_t eN = std::min(e, m.model.N);
         for (std::size_t i = b; i < eN; ++i) {
           flight::reset_row(m.model, m.data, m.sim, i);
-          flight::write_row(m.data, i, out);
+          flight::write_row(m.model, m.data, i, out);
           if (out.reward) out.reward[i] = 0.0f;
           if (out.terminated) out.terminated[i] = 0;
           if (out.truncated) out.truncated[i] = 0;

@@ -442,6 +442,47 @@ TEST_CASE("Results are identical across thread counts", "[property]") {
   }
 }
 
+TEST_CASE("A flutter observed at its centre: λ_val frozen at λ̄, the flight unchanged",
+          "[property]") {
+  EnvConfig c;
+  c.mode = "eval";
+  const int n = 16;
+  FlightEnvOptions o = options(n, 1);
+  o.episodes = c.eval_set(Protocol::kFlutter, n);
+  EnvConfig cc = c;
+  cc.scenario.flutter.observed = "centre";
+  FlightVecEnv shown(c, aircraft(), o), centre(cc, aircraft(), o);
+  Buffers b1(n), b2(n);
+  shown.reset(b1.out());
+  centre.reset(b2.out());
+  const std::vector<float> zero(n * kActDim, 0.0f);
+  std::vector<float> frozen(n, NAN);
+  int active = 0, moved = 0;
+  for (int k = 0; k < 1400; ++k) {  // every onset (<= 1050) and most flutters' ends
+    shown.step(zero.data(), b1.out());
+    centre.step(zero.data(), b2.out());
+    REQUIRE(b1.obs == b2.obs);  // what the aircraft does does not depend on what λ shows
+    for (int i = 0; i < n; ++i)
+      for (int f = 0; f < kFailableSurfaces; ++f) {
+        const float* l1 = &b1.lam[i * kLamDim];
+        const float* l2 = &b2.lam[i * kLamDim];
+        REQUIRE(l1[lam_fail(f)] == l2[lam_fail(f)]);
+        if (l1[lam_fail(f)] == 0.0f) {
+          REQUIRE(l2[lam_val(f)] == 0.0f);
+          continue;
+        }
+        ++active;
+        if (std::isnan(frozen[i])) frozen[i] = l2[lam_val(f)];
+        REQUIRE(l2[lam_val(f)] == frozen[i]);  // one value through the flutter: its centre
+        // the deflection shown jumps within λ̄ ± half-width (clamped to the travel)
+        CHECK(std::abs(l1[lam_val(f)] - frozen[i]) <= c.scenario.flutter.half_width + 1e-6);
+        moved += l1[lam_val(f)] != frozen[i];
+      }
+  }
+  CHECK(active > 16 * 25);  // every row fluttered, at least a second each
+  CHECK(moved > active / 2);
+}
+
 TEST_CASE("Disturbance streams are identical under two different action sequences", "[property]") {
   EnvConfig c;
   c.mode = "eval";  // no 25 m termination, so both runs stay in the same episodes

@@ -23,9 +23,9 @@ struct LevelTrims {
 };
 
 LevelTrims level_trims(int level) {
-  const env::EnvConfig cfg = env::load_env_config(std::string(HYPERRL_SOURCE_DIR) +
-                                                  "/configs/env/severity/level" +
-                                                  std::to_string(level) + ".yaml");
+  const env::EnvConfig cfg =
+      env::load_env_config(std::string(HYPERRL_SOURCE_DIR) + "/configs/env/severity/level" +
+                           std::to_string(level) + ".yaml");
   const sim::Aircraft ac = env::load_aircraft(cfg);
   LevelTrims out;
   out.elevator_stop =

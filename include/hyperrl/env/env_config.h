@@ -113,6 +113,9 @@ struct FlutterConfig {
   double hold_min_s = 0.2;  // each value held ~ U[min, max], s
   double hold_max_s = 1.0;
   double half_width = 0.2;  // values ~ U[λ̄ − w, λ̄ + w], -
+  // what the policy is shown of a flutter: "deflection" (its λ_val as it jumps) or "centre" (λ̄
+  // throughout, λ frozen at the centre; a diagnostic, `hyperrl eval --lambda centre`)
+  std::string observed = "deflection";
 
   void visit(config::Visitor& v);
 };

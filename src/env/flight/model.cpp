@@ -18,6 +18,7 @@ FlightModel::FlightModel(const EnvConfig& c, const sim::Aircraft& a, std::size_t
   steps_per_episode = cfg.episode_steps();
   train = cfg.mode == "train";
   sparse = cfg.reward.mode == "sparse";
+  flutter_centre = cfg.scenario.flutter.observed == "centre";
   path_limit = train ? cfg.termination.path_error_m : HUGE_VAL;
   stall = sim::stall_point(ac);
 

@@ -61,6 +61,7 @@ struct FlightModel {
   int64_t steps_per_episode = 0;
   bool train = true;            // cfg.mode == "train"
   bool sparse = false;          // cfg.reward.mode == "sparse"
+  bool flutter_centre = false;  // cfg.scenario.flutter.observed == "centre"
   double path_limit = 0.0;      // path error that terminates an episode, m (∞ outside training)
   sim::StallPoint stall;        // departure flag: α above stall.alpha, or V_r below stall.V_stall
   int64_t departure_steps = 0;  // steps α must stay above the stall angle to flag a departure

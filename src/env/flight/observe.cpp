@@ -152,7 +152,7 @@ void observe(const FlightModel& m, FlightData& d, const sim::BatchSim& sim, std:
     observe_loop<false>(m, d, sim, b, e);
 }
 
-void write_row(const FlightData& d, std::size_t i, const StepOutputs& out) {
+void write_row(const FlightModel& m, const FlightData& d, std::size_t i, const StepOutputs& out) {
   if (out.obs) {
     float* r = out.obs + i * kObsDim;
     for (int j = 0; j < kObsDim; ++j) r[j] = d.obs[j][i];
@@ -160,6 +160,9 @@ void write_row(const FlightData& d, std::size_t i, const StepOutputs& out) {
   if (out.lam) {
     float* r = out.lam + i * kLamDim;
     for (int j = 0; j < kLamDim; ++j) r[j] = static_cast<float>(d.lam[j][i]);
+    const ScenarioSpec& s = d.meta[i].spec;
+    if (m.flutter_centre && s.scenario == Scenario::kFlutter && d.lam[lam_fail(s.actuator)][i] > 0)
+      r[lam_val(s.actuator)] = static_cast<float>(s.lam_bar);  // while the flutter acts
   }
 }
 

@@ -54,8 +54,9 @@ void reward(const FlightModel& m, FlightData& d, const sim::BatchSim& sim, std::
 /// Noisy measurements (the noise stream's 14 normals per row) and the 34-entry observation.
 void observe(const FlightModel& m, FlightData& d, const sim::BatchSim& sim, std::size_t b,
              std::size_t e);
-/// Copies row i's observation and λ into the caller's buffers.
-void write_row(const FlightData& d, std::size_t i, const StepOutputs& out);
+/// Copies row i's observation and λ into the caller's buffers (a flutter's λ at its centre λ̄ when
+/// env.scenario.flutter.observed is "centre").
+void write_row(const FlightModel& m, const FlightData& d, std::size_t i, const StepOutputs& out);
 
 // ---- termination.cpp (docs/model.md §8 Termination and episode metrics) -----------------------
 /// Rewards, done flags and outputs of rows [b, e); λ of the next step; ended rows report their

@@ -104,7 +104,7 @@ void finish(const FlightModel& m, FlightData& d, sim::BatchSim& sim, std::size_t
       if (out.terminated) out.terminated[i] = 0;
       if (out.truncated) out.truncated[i] = 0;
       if (sim.nonfinite[i]) park_row(m, d, sim, i);
-      write_row(d, i, out);
+      write_row(m, d, i, out);
       continue;
     }
     ++r.step;
@@ -147,7 +147,7 @@ void finish(const FlightModel& m, FlightData& d, sim::BatchSim& sim, std::size_t
     for (int j = 0; j < kLamDim; ++j) same = same && lam[j] == d.lam[j][i];
     if (!same) set_failure(m, d, sim, i, lam);
     if (cause == kRunning) {
-      write_row(d, i, out);
+      write_row(m, d, i, out);
       continue;
     }
     // ended: final observation, episode summary, next episode
@@ -177,7 +177,7 @@ void finish(const FlightModel& m, FlightData& d, sim::BatchSim& sim, std::size_t
     r.cause = cause;
     if (!d.final_snaps.empty()) d.final_snaps[i] = snapshot(m, d, sim, i);
     reset_row(m, d, sim, i);
-    write_row(d, i, out);
+    write_row(m, d, i, out);
   }
   // padding rows: keep them finite
   for (std::size_t i = std::max(b, m.N); i < e; ++i)
