@@ -16,6 +16,7 @@
 #include "hyperrl/export/torchscript.h"
 #include "hyperrl/nn/actor_critic.h"
 #include "hyperrl/nn/torchscript_file.h"
+#include "hyperrl/rl/trainer.h"
 
 namespace hyperrl::cli {
 
@@ -37,7 +38,11 @@ void add_export_command(CLI::App& app) {
   sub->add_option("--aircraft", o->aircraft, "aircraft YAML (default: env.aircraft)");
   on_run(sub, [o] {
     const std::string weights = nn::find_policy_weights(o->target);
-    nn::LoadedPolicy p = nn::load_policy(weights);
+    // a checkpoint (run/checkpoint.pt) holds the policy's weights too
+    nn::LoadedPolicy p = rl::is_checkpoint_file(weights)
+                             ? nn::load_policy_bytes(rl::checkpoint_policy_weights(weights),
+                                                     "checkpoint '" + weights + "'")
+                             : nn::load_policy(weights);
     const fs::path run =
         fs::is_directory(o->target) ? fs::path(o->target) : fs::path(weights).parent_path();
     const std::string out = o->out.empty() ? (run / "policy.pt").string() : o->out;

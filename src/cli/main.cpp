@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <exception>
+#include <filesystem>
 #include <iostream>
 
 #include "commands.h"
@@ -69,6 +70,13 @@ int main(int argc, char** argv) {
     return cli::globals().action();
   } catch (const hyperrl::Error& e) {
     std::cerr << "error: " << e.what() << "\n";
+    return 2;
+  } catch (const std::filesystem::filesystem_error& e) {
+    // a path the user gave that the OS cannot follow (a symlink loop, a permission, a name too
+    // long): the path and the OS's reason, as for any other bad input
+    std::cerr << "error: cannot use '" << e.path1().string() << "'"
+              << (e.path2().empty() ? "" : " (or '" + e.path2().string() + "')") << ": "
+              << e.code().message() << "\n";
     return 2;
   } catch (const std::exception& e) {
     std::cerr << "internal error: " << e.what() << "\n";

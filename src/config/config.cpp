@@ -159,6 +159,28 @@ const std::string& Document::file() const { return impl_->file; }
 
 namespace {
 
+/// The most YAML nodes a document may expand to, an alias counted at every use: a real config has
+/// a few hundred, and a few nested aliases ("billion laughs") otherwise expand to billions, which
+/// every reader of the tree would then walk.
+constexpr int64_t kMaxExpandedNodes = 100000;
+
+/// Counts `n`'s expanded nodes into `count`; throws once there are more than kMaxExpandedNodes.
+void bound_expansion(const YAML::Node& n, const std::string& name, const std::string& where,
+                     int64_t& count) {
+  if (++count > kMaxExpandedNodes)
+    throw ConfigError({{name, where, "",
+                        "expands to more than " + std::to_string(kMaxExpandedNodes) +
+                            " YAML nodes (aliases counted at every use): not a config file"}});
+  if (n.IsMap()) {
+    for (const auto& kv : n) {
+      bound_expansion(kv.first, name, where, count);
+      bound_expansion(kv.second, name, where, count);
+    }
+  } else if (n.IsSequence()) {
+    for (const auto& x : n) bound_expansion(x, name, where, count);
+  }
+}
+
 /// Every mapping key that appears twice (yaml-cpp keeps the first and drops the rest silently).
 void find_duplicate_keys(const YAML::Node& n, const std::string& name, const std::string& path,
                          std::vector<Problem>& out) {
@@ -198,6 +220,8 @@ Document Document::parse(const std::string& text, const std::string& name) {
   if (!impl->root.IsDefined() || impl->root.IsNull()) impl->root = YAML::Node(YAML::NodeType::Map);
   if (!impl->root.IsMap())
     throw ConfigError({{name, "line 1", "", "the top level must be a mapping of sections"}});
+  int64_t nodes = 0;
+  bound_expansion(impl->root, name, "", nodes);
   std::vector<Problem> dups;
   find_duplicate_keys(impl->root, name, "", dups);
   if (!dups.empty()) throw ConfigError(dups);
@@ -237,6 +261,8 @@ void Document::set(const std::string& assignment) {
   } catch (const YAML::ParserException& e) {
     throw ConfigError({{impl_->file, "--set " + assignment, path, "cannot parse value: " + e.msg}});
   }
+  int64_t nodes = 0;
+  bound_expansion(value, impl_->file, "--set " + path, nodes);
   // Walk (creating maps as needed) and assign. yaml-cpp nodes are handles, so assign via parent.
   std::vector<YAML::Node> chain{impl_->root};
   for (std::size_t i = 0; i + 1 < keys.size(); ++i) {

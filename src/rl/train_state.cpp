@@ -297,14 +297,17 @@ void load_checkpoint(const std::string& bytes, const std::string& what, TrainSta
   }
 }
 
-std::string checkpoint_config_yaml(const std::string& path) {
+namespace {
+
+// read(archive) on the checkpoint file `path`; a file that is not one, or is damaged, is a
+// CheckpointError naming it.
+template <class F>
+auto read_checkpoint_entry(const std::string& path, F&& read) {
   const std::string bytes = read_file(path);
   try {
     torch::serialize::InputArchive ar;
     open_checkpoint(ar, bytes, path);
-    c10::IValue v;
-    ar.read("config", v);
-    return v.toStringRef();
+    return read(ar);
   } catch (const c10::Error& e) {
     throw CheckpointError(path + ": unreadable checkpoint (" + e.what_without_backtrace() + ")");
   } catch (const CheckpointError&) {
@@ -312,6 +315,36 @@ std::string checkpoint_config_yaml(const std::string& path) {
   } catch (const std::exception& e) {
     const std::string msg = e.what();
     throw CheckpointError(path + ": unreadable checkpoint (" + msg.substr(0, msg.find('\n')) + ")");
+  }
+}
+
+}  // namespace
+
+std::string checkpoint_config_yaml(const std::string& path) {
+  return read_checkpoint_entry(path, [](torch::serialize::InputArchive& ar) {
+    c10::IValue v;
+    ar.read("config", v);
+    return v.toStringRef();
+  });
+}
+
+std::vector<char> checkpoint_policy_weights(const std::string& path) {
+  return read_checkpoint_entry(path, [&](torch::serialize::InputArchive& ar) {
+    torch::Tensor t;
+    ar.read("weights", t);
+    if (t.scalar_type() != torch::kUInt8)
+      throw CheckpointError(path + ": the checkpoint's weights entry is not bytes");
+    const std::string w = tensor_bytes(t);
+    return std::vector<char>(w.begin(), w.end());
+  });
+}
+
+bool is_checkpoint_file(const std::string& path) {
+  try {
+    (void)checkpoint_config_yaml(path);
+    return true;
+  } catch (const CheckpointError&) {
+    return false;
   }
 }
 

@@ -97,6 +97,40 @@ expect_error "fly a Pendulum TorchScript" "is not a CZ-150 path-following policy
   "$bin" fly "$tmp/runs/pend/policy.pt" --scenario static --episode 1
 expect_error "eval Pendulum weights" "is not a CZ-150 path-following policy" \
   "$bin" eval "$tmp/runs/pend/policy.weights" --protocol static --episodes 2 --rows 2 --out "$tmp/e4"
+# export RUN_OR_CHECKPOINT: the checkpoint's weights, the same policy as the run's
+n=$((n + 1))
+if "$bin" export "$tmp/runs/pend/checkpoint.pt" --out "$tmp/ck.pt" > /dev/null 2>&1 &&
+  "$bin" export "$tmp/runs/pend/policy.weights" --out "$tmp/pw.pt" > /dev/null 2>&1 &&
+  cmp -s "$tmp/ck.weights.bin" "$tmp/pw.weights.bin"; then
+  echo "ok   export a checkpoint"
+else
+  echo "FAIL export a checkpoint"; fail=$((fail + 1))
+fi
+# a symlink loop in place of each kind of artefact: the path and the OS's reason, exit 2
+mkdir -p "$tmp/loops"
+for f in loop.pt loop.weights checkpoint.pt; do ln -s "$f" "$tmp/loops/$f"; done
+for f in loop.pt loop.weights; do
+  expect_error "fly a symlink loop ($f)" "cannot use '$tmp/loops/$f': Too many levels of symbolic links" \
+    "$bin" fly "$tmp/loops/$f" --scenario static --episode 1
+  expect_error "eval a symlink loop ($f)" "Too many levels of symbolic links" \
+    "$bin" eval "$tmp/loops/$f" --protocol static --episodes 2 --rows 2 --out "$tmp/e5"
+done
+expect_error "eval a checkpoint symlink loop" "Too many levels of symbolic links" \
+  "$bin" eval "$tmp/loops/checkpoint.pt" --protocol static --episodes 2 --rows 2 --out "$tmp/e5"
+n=$((n + 1))
+out=$("$bin" eval "$tmp/loops/loop.pt" --episodes 2 --out "$tmp/e5" 2>&1)
+if [ $? -eq 2 ] && ! grep -q "internal error" <<<"$out"; then echo "ok   symlink loop: exit 2"; else
+  echo "FAIL symlink loop: $out"; fail=$((fail + 1)); fi
+# a YAML alias bomb (9^12 nodes expanded) is refused, not walked for ever
+/usr/bin/python3 - "$tmp/bomb.yaml" <<'PY'
+import sys
+with open(sys.argv[1], "w") as f:
+    for k in range(12):
+        f.write(f"a{k}: &a{k} [" + ", ".join(["l" if k == 0 else f"*a{k - 1}"] * 9) + "]\n")
+    f.write("run:\n  name: bomb\n")
+PY
+expect_error "config: an alias bomb" "expands to more than 100000 YAML nodes" \
+  timeout 60 "$bin" config "$tmp/bomb.yaml"
 # a flipped byte in each artefact (LibTorch once read a corrupt archive after freeing it): the seal
 # reports it before LibTorch parses anything
 mkdir -p "$tmp/flip"

@@ -131,3 +131,30 @@ TEST_CASE("config: did_you_mean", "[unit][config]") {
   CHECK(did_you_mean("lora_rnk", {"kind", "lora_rank", "hyper_critic"}) == "lora_rank");
   CHECK(did_you_mean("zzzzzz", {"kind", "lora_rank"}).empty());
 }
+
+TEST_CASE("config: a YAML alias bomb is refused, in a file and in a --set value",
+          "[unit][config]") {
+  // Twelve levels of nine aliases: 9^12 nodes once expanded, which any walk of the tree would
+  // visit. Refused after the first 100 000.
+  const auto level = [](int k) {
+    std::string s = "[";
+    for (int j = 0; j < 9; ++j)
+      s += (j ? ", " : "") + (k == 0 ? std::string("l") : "*a" + std::to_string(k - 1));
+    return s + "]";
+  };
+  std::string file;
+  for (int k = 0; k < 12; ++k)
+    file += "a" + std::to_string(k) + ": &a" + std::to_string(k) + " " + level(k) + "\n";
+  file += "run:\n  name: bomb\n";
+  CHECK_THROWS_WITH(Document::parse(file, "bomb.yaml"),
+                    Catch::Contains("bomb.yaml") && Catch::Contains("expands to more than 100000"));
+  std::string flow = "[";
+  for (int k = 0; k < 12; ++k) flow += (k ? ", &a" : "&a") + std::to_string(k) + " " + level(k);
+  flow += "]";
+  Document d = Document::parse("run:\n  name: x\n", "x.yaml");
+  CHECK_THROWS_WITH(d.set("model.hidden=" + flow), Catch::Contains("--set model.hidden") &&
+                                                       Catch::Contains("expands to more than"));
+  // aliases of ordinary size still read
+  const Document ok = Document::parse("a: &a [1, 2]\nb: *a\n", "ok.yaml");
+  (void)ok;
+}

@@ -48,6 +48,11 @@ void configure_threads(const RunConfig& run);
 /// The config YAML stored in the checkpoint file `path` (the run's `config_yaml`). Throws
 /// hyperrl::CheckpointError on a file that is not a checkpoint.
 std::string checkpoint_config_yaml(const std::string& path);
+/// The policy weights stored in the checkpoint file `path` (nn::load_policy_bytes reads them).
+/// Throws hyperrl::CheckpointError on a file that is not a checkpoint.
+std::vector<char> checkpoint_policy_weights(const std::string& path);
+/// Whether `path` reads as a hyperrl checkpoint (false for weights, TorchScript and other files).
+bool is_checkpoint_file(const std::string& path);
 
 class Trainer {
  public:
