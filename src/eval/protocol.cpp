@@ -12,6 +12,7 @@
 
 #include "hyperrl/core/error.h"
 #include "hyperrl/core/fs.h"
+#include "hyperrl/core/label.h"
 #include "hyperrl/core/rng.h"
 #include "hyperrl/env/autopilot.h"
 #include "hyperrl/env/episode_runner.h"
@@ -115,6 +116,10 @@ std::string policy_label(const std::string& path) {
   if (p.filename().empty()) p = p.parent_path();  // trailing slash
   std::string stem = fs::is_directory(p) ? p.filename().string() : p.stem().string();
   if (stem.size() > 8 && stem.substr(stem.size() - 8) == ".weights") stem.resize(stem.size() - 8);
+  if (const std::string why = label_problem(stem); !why.empty())
+    throw Error("policy '" + path + "': its label '" + stem + "' (the file or folder name) " + why +
+                "; labels go into CSV and Markdown tables unquoted, so rename it without a "
+                "comma, a double quote, '|' or a control character");
   return stem;
 }
 

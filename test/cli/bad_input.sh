@@ -121,6 +121,14 @@ n=$((n + 1))
 out=$("$bin" eval "$tmp/loops/loop.pt" --episodes 2 --out "$tmp/e5" 2>&1)
 if [ $? -eq 2 ] && ! grep -q "internal error" <<<"$out"; then echo "ok   symlink loop: exit 2"; else
   echo "FAIL symlink loop: $out"; fail=$((fail + 1)); fi
+# names are data: a comma, a quote, '|' or a newline would break the CSV and Markdown tables
+for name in 'a,b' 'a"b' 'a|b' '"a\nb"'; do  # the last: YAML's escape for a newline
+  expect_error "config: run.name $name" "may not hold a comma" \
+    "$bin" config "$src/experiments/mlp.yaml" --set "run.name=$name"
+done
+cp "$src/models/mlp.weights" "$tmp/a,b.weights" && cp "$src/models/mlp.weights.bin" "$tmp/a,b.weights.bin"
+expect_error "eval: a policy file whose label holds a comma" "rename it" \
+  "$bin" eval "$tmp/a,b.weights" --protocol static --episodes 2 --rows 2 --no-traces --out "$tmp/e6"
 # a YAML alias bomb (9^12 nodes expanded) is refused, not walked for ever
 /usr/bin/python3 - "$tmp/bomb.yaml" <<'PY'
 import sys

@@ -6,6 +6,7 @@
 #include <string>
 
 #include "hyperrl/config/config.h"
+#include "hyperrl/core/label.h"
 #include "hyperrl/env/episode_set.h"
 #include "hyperrl/nn/model_config.h"
 #include "hyperrl/rl/ppo_config.h"
@@ -27,6 +28,10 @@ struct RunConfig {
         (name == "." || name == ".." || name.find_first_of("/\\") != std::string::npos))
       v.fail("name",
              "must be one folder name inside out_dir (no '/', '.' or '..'), got '" + name + "'");
+    if (v.reading() && !label_problem(name).empty())
+      v.fail("name", label_problem(name) +
+                         ": a run's name is written into CSV and Markdown tables, so it may not "
+                         "hold a comma, a double quote, '|' or a control character");
     v.field("out_dir", out_dir, config::non_empty());
     v.field("seed", seed, config::non_negative());
     v.field("threads", threads, config::range(1, 64));
