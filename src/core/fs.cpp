@@ -130,16 +130,22 @@ FolderLock::~FolderLock() {
   if (fd_ >= 0) ::close(fd_);
 }
 
-std::string read_file(const std::string& path) {
+std::string read_file(const std::string& path, uint64_t max_bytes) {
   std::error_code ec;
   if (!std::filesystem::is_regular_file(path, ec))
     throw CheckpointError("cannot read " + path + ": it does not exist or is not a file");
+  const uint64_t size = std::filesystem::file_size(path, ec);
+  if (ec) throw CheckpointError("cannot read " + path + ": " + ec.message());
+  if (size > max_bytes)
+    throw CheckpointError(path + ": " + std::to_string(size) + " bytes, larger than the " +
+                          std::to_string(max_bytes) + " this kind of file may have: not one?");
   std::ifstream in(path, std::ios::binary);
   if (!in) throw CheckpointError("cannot open " + path);
-  std::ostringstream os;
-  os << in.rdbuf();
-  if (in.bad()) throw CheckpointError("cannot read " + path);
-  return os.str();
+  std::string out(size, '\0');
+  in.read(out.data(), static_cast<std::streamsize>(size));
+  if (in.gcount() != static_cast<std::streamsize>(size) || in.peek() != EOF)
+    throw CheckpointError("cannot read " + path + ": it changed size while being read");
+  return out;
 }
 
 }  // namespace hyperrl

@@ -268,7 +268,7 @@ std::vector<std::pair<std::string, torch::Tensor>> named_state(ActorCriticImpl& 
 
 // A weights file's bytes (pickle_load wants a vector).
 std::vector<char> read_weights_file(const std::string& path) {
-  const std::string bytes = read_file(path);
+  const std::string bytes = read_file(path, kMaxPolicyFileBytes);
   return std::vector<char>(bytes.begin(), bytes.end());
 }
 

@@ -10,7 +10,8 @@
 namespace hyperrl::nn {
 
 torch::jit::Module load_torchscript(const std::string& path) {
-  return load_torchscript_bytes(read_file(path), "TorchScript file '" + path + "'");
+  return load_torchscript_bytes(read_file(path, kMaxPolicyFileBytes),
+                                "TorchScript file '" + path + "'");
 }
 
 torch::jit::Module load_torchscript_bytes(const std::string& bytes, const std::string& what) {

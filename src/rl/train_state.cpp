@@ -303,7 +303,7 @@ namespace {
 // CheckpointError naming it.
 template <class F>
 auto read_checkpoint_entry(const std::string& path, F&& read) {
-  const std::string bytes = read_file(path);
+  const std::string bytes = read_file(path, kMaxCheckpointBytes);
   try {
     torch::serialize::InputArchive ar;
     open_checkpoint(ar, bytes, path);

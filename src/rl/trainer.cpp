@@ -416,7 +416,7 @@ void Trainer::save_checkpoint(const std::string& path) const {
 }
 
 void Trainer::load_checkpoint(const std::string& path) {
-  load_checkpoint_bytes(read_file(path), path);
+  load_checkpoint_bytes(read_file(path, kMaxCheckpointBytes), path);
 }
 
 std::shared_ptr<nn::ActorCriticImpl> Trainer::model() const { return impl_->model; }

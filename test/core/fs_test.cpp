@@ -105,3 +105,18 @@ TEST_CASE("append_file: a row that does not fit is cut back, the file ends where
   CHECK(read_file(path) == before);  // part of the row was written, then cut away
   fs::remove_all(dir);
 }
+
+TEST_CASE("read_file refuses a file above its size bound before reading it", "[unit]") {
+  const auto dir =
+      std::filesystem::temp_directory_path() / ("hyperrl_fs_bound_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  const std::string path = (dir / "huge.weights").string();
+  write_file_atomic(path, "PK");
+  std::filesystem::resize_file(path, uint64_t{1} << 30);  // sparse: 1 GiB that takes no room
+  CHECK_THROWS_WITH(read_file(path, kMaxPolicyFileBytes),
+                    Catch::Contains("1073741824 bytes, larger than the 268435456"));
+  std::filesystem::resize_file(path, 3);
+  CHECK(read_file(path, 3) == std::string("PK\0", 3));
+  CHECK_THROWS_AS(read_file(path, 2), CheckpointError);
+  std::filesystem::remove_all(dir);
+}

@@ -4,6 +4,7 @@
 // empty file (POSIX rename(2)).
 #pragma once
 
+#include <cstdint>
 #include <string>
 #include <string_view>
 
@@ -35,8 +36,16 @@ class FolderLock {
   int fd_ = -1;
 };
 
-/// Reads a whole file. Throws hyperrl::CheckpointError when it is missing or cannot be read.
-std::string read_file(const std::string& path);
+/// The largest policy file (weights or TorchScript) hyperrl reads: 256 MiB, 64 M float parameters,
+/// where the paper's networks have 30 k. A larger file is refused before a byte of it is read.
+constexpr uint64_t kMaxPolicyFileBytes = uint64_t{256} << 20;
+/// The largest checkpoint hyperrl reads: 16 GiB (a checkpoint holds every env row's state, about
+/// 7 kB a row: 2.3 M rows).
+constexpr uint64_t kMaxCheckpointBytes = uint64_t{16} << 30;
+
+/// Reads a whole file into one buffer (no second copy). Throws hyperrl::CheckpointError when it is
+/// missing, cannot be read, or is larger than `max_bytes` (checked before reading).
+std::string read_file(const std::string& path, uint64_t max_bytes = UINT64_MAX);
 
 /// Test seam of write_file_atomic: when set, it is called with the target path after the first
 /// half of the bytes is in the temporary file and before the rest is written (a crash test makes

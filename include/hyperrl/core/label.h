@@ -15,9 +15,8 @@ inline std::string label_problem(std::string_view name) {
   for (const char c : name) {
     const auto u = static_cast<unsigned char>(c);
     if (c == ',' || c == '"' || c == '|' || u < 0x20 || u == 0x7F)
-      return u < 0x20 || u == 0x7F
-                 ? "holds a control character (code " + std::to_string(u) + ")"
-                 : std::string("holds '") + c + "'";
+      return u < 0x20 || u == 0x7F ? "holds a control character (code " + std::to_string(u) + ")"
+                                   : std::string("holds '") + c + "'";
   }
   return "";
 }
