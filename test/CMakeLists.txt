@@ -37,6 +37,11 @@ add_test(NAME cli.defaults COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/defaults
          $<TARGET_FILE:hyperrl> ${PROJECT_SOURCE_DIR})
 set_tests_properties(cli.help cli.bad_input cli.blas cli.full_disk cli.defaults
                      PROPERTIES LABELS "cli;fast")
+# The C export of every shipped policy, compiled -std=c99 -pedantic -Werror, against Python's
+# TorchScript forward of its .pt (docs/deployment.md).
+add_test(NAME export.c_source COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/export/c_export.sh
+         $<TARGET_FILE:hyperrl> ${PROJECT_SOURCE_DIR})
+set_tests_properties(export.c_source PROPERTIES LABELS "export;fast")
 # RESULTS.md's tables re-derived from the committed per-episode data (docs/results/data/), and the
 # C++ evaluation's Table I against that independent re-derivation.
 add_test(NAME docs.results_tables COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tools/results_tables.py check)

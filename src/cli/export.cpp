@@ -9,9 +9,12 @@
 #include <iostream>
 
 #include "commands.h"
+#include "hyperrl/core/archive.h"
 #include "hyperrl/core/error.h"
+#include "hyperrl/core/fs.h"
 #include "hyperrl/env/observation.h"
 #include "hyperrl/env/task_spec.h"
+#include "hyperrl/export/c_source.h"
 #include "hyperrl/export/metadata.h"
 #include "hyperrl/export/torchscript.h"
 #include "hyperrl/nn/actor_critic.h"
@@ -24,7 +27,7 @@ namespace fs = std::filesystem;
 
 void add_export_command(CLI::App& app) {
   struct Opts {
-    std::string target, out, env_file, aircraft;
+    std::string target, out, env_file, aircraft, format = "torchscript", prefix = "hyperrl_policy";
   };
   auto o = std::make_shared<Opts>();
   auto* sub =
@@ -36,6 +39,14 @@ void add_export_command(CLI::App& app) {
                   "YAML with the env: section for observation scales (default: the run's "
                   "config.yaml)");
   sub->add_option("--aircraft", o->aircraft, "aircraft YAML (default: env.aircraft)");
+  sub->add_option("--format", o->format,
+                  "torchscript (a .pt, its weights and JSON) | c (a C99 header and source for a "
+                  "flight computer, into the folder --out, default RUN/c; docs/deployment.md)")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"torchscript", "c"}));
+  sub->add_option("--prefix", o->prefix,
+                  "--format c: the files' name and the functions' prefix (PREFIX_act)")
+      ->capture_default_str();
   on_run(sub, [o] {
     const std::string weights = nn::find_policy_weights(o->target);
     // a checkpoint (run/checkpoint.pt) holds the policy's weights too
@@ -58,6 +69,17 @@ void add_export_command(CLI::App& app) {
       lams = spec.failure_grid();
     }
     meta.source = weights;
+    if (o->format == "c") {
+      const std::string dir = o->out.empty() ? (run / "c").string() : o->out;
+      const std::string sha = sha256_hex(read_file(weights, kMaxCheckpointBytes));
+      const exporter::CSourcePaths c =
+          exporter::export_c(p.model->actor_snapshot(), meta, dir, o->prefix, sha);
+      std::cout << "exported " << p.model->architecture() << " from " << weights << " as C99\n"
+                << "  header  " << c.header << "\n  source  " << c.source << "\n"
+                << "  " << o->prefix << "_act(obs[" << d.obs << "], lam[" << d.lam << "], action["
+                << d.act << "]); test/export/c_export.sh checks it against the TorchScript\n";
+      return 0;
+    }
     const exporter::ExportPaths paths = exporter::export_policy(*p.model, meta, out);
 
     // Reload and compare with the trained module on a batch drawn from the observation box.
