@@ -42,6 +42,10 @@ set_tests_properties(cli.help cli.bad_input cli.blas cli.full_disk cli.defaults
 add_test(NAME export.c_source COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/export/c_export.sh
          $<TARGET_FILE:hyperrl> ${PROJECT_SOURCE_DIR})
 set_tests_properties(export.c_source PROPERTIES LABELS "export;fast")
+# The same C on an emulated Cortex-M4F (QEMU mps2-an386); skipped (77) without the toolchain.
+add_test(NAME export.cortex_m COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/export/cortex_m.sh
+         $<TARGET_FILE:hyperrl> ${PROJECT_SOURCE_DIR})
+set_tests_properties(export.cortex_m PROPERTIES LABELS "export;embedded" SKIP_RETURN_CODE 77)
 # RESULTS.md's tables re-derived from the committed per-episode data (docs/results/data/), and the
 # C++ evaluation's Table I against that independent re-derivation.
 add_test(NAME docs.results_tables COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tools/results_tables.py check)

@@ -15,6 +15,7 @@ pkgs=(
   clang-14 libclang-rt-14-dev  # libFuzzer targets (tools/fuzz.sh, docs/hardening.md)
   libgloo-dev                  # Gloo's headers, which LibTorch's c10d headers include (docs/distributed.md)
   slurm-wlm                    # slurmctld/slurmd/sbatch for the one-node cluster test (tools/slurm_local.sh)
+  gcc-arm-none-eabi libnewlib-arm-none-eabi qemu-system-arm  # the C export on a Cortex-M4F (test export.cortex_m)
 )
 
 missing=()

@@ -19,8 +19,9 @@ namespace {
 
 bool is_identifier(const std::string& s) {
   if (s.empty() || !(std::isalpha(static_cast<unsigned char>(s[0])) || s[0] == '_')) return false;
-  return std::all_of(s.begin(), s.end(),
-                     [](char c) { return std::isalnum(static_cast<unsigned char>(c)) || c == '_'; });
+  return std::all_of(s.begin(), s.end(), [](char c) {
+    return std::isalnum(static_cast<unsigned char>(c)) || c == '_';
+  });
 }
 
 // A float as a C literal that reads back to the same float (9 significant digits).
@@ -46,7 +47,8 @@ std::string c_string(const std::string& s) {
 void array(std::ostringstream& o, const std::string& name, const std::vector<float>& v,
            const std::string& what) {
   o << "static const float " << name << "[" << std::max<size_t>(v.size(), 1) << "] = {";
-  for (size_t i = 0; i < v.size(); ++i) o << (i % 8 == 0 ? "\n  " : " ") << literal(v[i], what) << ",";
+  for (size_t i = 0; i < v.size(); ++i)
+    o << (i % 8 == 0 ? "\n  " : " ") << literal(v[i], what) << ",";
   if (v.empty()) o << "0.0f";
   o << "\n};\n";
 }
@@ -64,7 +66,8 @@ CSourcePaths export_c(const nn::ActorSnapshot& a, const ExportMetadata& meta,
       meta.lam_names.size() != static_cast<size_t>(d.lam) ||
       meta.action_names.size() != static_cast<size_t>(d.act) ||
       meta.action_scales.size() != static_cast<size_t>(d.act))
-    throw Error("export --format c: the metadata's names and scales do not match the policy's dims");
+    throw Error(
+        "export --format c: the metadata's names and scales do not match the policy's dims");
   const bool mlp = a.kind == "mlp", film = a.kind == "film", lora = a.kind == "lora";
   if (!mlp && !film && !lora) throw Error("export --format c: unknown actor kind '" + a.kind + "'");
   const int hidden = static_cast<int>(a.main.size()) - 1;
@@ -93,19 +96,20 @@ CSourcePaths export_c(const nn::ActorSnapshot& a, const ExportMetadata& meta,
   for (int i = 0; i < d.lam; ++i) h << " " << meta.lam_names[i];
   h << "\n * Action (name, scale):";
   for (int i = 0; i < d.act; ++i) h << " " << meta.action_names[i] << " " << meta.action_scales[i];
-  h << "\n */\n#ifndef " << P << "_H\n#define " << P << "_H\n\n#ifdef __cplusplus\nextern \"C\" {\n#endif\n\n"
+  h << "\n */\n#ifndef " << P << "_H\n#define " << P
+    << "_H\n\n#ifdef __cplusplus\nextern \"C\" {\n#endif\n\n"
     << "#define " << P << "_OBS_DIM " << d.obs << "\n#define " << P << "_LAM_DIM " << d.lam
     << "\n#define " << P << "_ACT_DIM " << d.act << "\n#define " << P << "_COND_DIM "
-    << std::max(cond, 1) << "\n#define " << P << "_MODEL_SHA256 \"" << model_sha256 << "\"\n#define "
-    << P << "_ARCHITECTURE \"" << a.architecture << "\"\n\n"
+    << std::max(cond, 1) << "\n#define " << P << "_MODEL_SHA256 \"" << model_sha256
+    << "\"\n#define " << P << "_ARCHITECTURE \"" << a.architecture << "\"\n\n"
     << "extern const float " << p << "_obs_scales[" << d.obs << "];\nextern const float " << p
-    << "_action_scales[" << d.act << "];\nextern const char* const " << p << "_obs_names["
-    << d.obs << "];\nextern const char* const " << p << "_action_names[" << d.act << "];\n\n"
+    << "_action_scales[" << d.act << "];\nextern const char* const " << p << "_obs_names[" << d.obs
+    << "];\nextern const char* const " << p << "_action_names[" << d.act << "];\n\n"
     << "/* The action for one observation and failure vector. Returns 0; -1 when an input is not\n"
     << " * finite and -2 when the output is not, with action[] set to 0 (the reference command)\n"
     << " * in both cases. Reentrant: no globals are written, nothing is allocated. */\n"
-    << "int " << p << "_act(const float obs[" << d.obs << "], const float lam[" << std::max(d.lam, 1)
-    << "], float action[" << d.act << "]);\n\n"
+    << "int " << p << "_act(const float obs[" << d.obs << "], const float lam["
+    << std::max(d.lam, 1) << "], float action[" << d.act << "]);\n\n"
     << "/* The same, keeping the hypernetwork's output for the last lam in *cache (one cache per\n"
     << " * caller; zero it before the first call). Identical results. */\n"
     << "typedef struct {\n  int valid;\n  float lam[" << std::max(d.lam, 1) << "];\n  float cond["
@@ -169,8 +173,10 @@ CSourcePaths export_c(const nn::ActorSnapshot& a, const ExportMetadata& meta,
     << "  float h[" << maxw << "], z[" << maxw << "];\n  int i;\n";
   if (lora) c << "  float t[" << a.rank << "];\n  int k;\n";
   c << "  for (i = 0; i < " << d.obs << "; ++i) h[i] = obs[i];\n";
-  if (mlp && d.lam > 0) c << "  for (i = 0; i < " << d.lam << "; ++i) h[" << d.obs << " + i] = lam[i];\n";
-  else c << "  (void)lam;\n";
+  if (mlp && d.lam > 0)
+    c << "  for (i = 0; i < " << d.lam << "; ++i) h[" << d.obs << " + i] = lam[i];\n";
+  else
+    c << "  (void)lam;\n";
   if (mlp) c << "  (void)cond;\n";
   int offset = 0;
   for (int l = 0; l < hidden; ++l) {
@@ -184,7 +190,8 @@ CSourcePaths export_c(const nn::ActorSnapshot& a, const ExportMetadata& meta,
         << " + i]) * z[i] + 0.1f * cond[" << offset + out << " + i];\n";
       offset += 2 * out;
     } else if (lora) {
-      const std::string u = p + "_lora_u" + std::to_string(l), v = p + "_lora_v" + std::to_string(l);
+      const std::string u = p + "_lora_u" + std::to_string(l),
+                        v = p + "_lora_v" + std::to_string(l);
       c << "  for (k = 0; k < " << a.rank << "; ++k) {\n    float s = 0.0f;\n    for (i = 0; i < "
         << in << "; ++i) s += " << v << "[i * " << a.rank << " + k] * h[i];\n    t[k] = s * (cond["
         << offset << " + k] / " << a.rank << ".0f);\n  }\n  for (i = 0; i < " << out
@@ -197,20 +204,23 @@ CSourcePaths export_c(const nn::ActorSnapshot& a, const ExportMetadata& meta,
   const std::string n = p + "_main" + std::to_string(hidden);
   c << "  /* action head */\n  " << p << "_dense(" << n << "_w, " << n << "_b, " << d.act << ", "
     << a.main[hidden].in() << ", h, action);\n";
-  if (a.squash == "tanh") c << "  for (i = 0; i < " << d.act << "; ++i) action[i] = tanhf(action[i]);\n";
+  if (a.squash == "tanh")
+    c << "  for (i = 0; i < " << d.act << "; ++i) action[i] = tanhf(action[i]);\n";
   c << "}\n\n";
   const std::string lam_n = std::to_string(std::max(d.lam, 1));
   const auto guard = [&](const std::string& body) {
     std::ostringstream g;
     g << "  int i;\n  if (!" << p << "_finite(obs, " << d.obs << ") || !" << p << "_finite(lam, "
-      << d.lam << ")) {\n    for (i = 0; i < " << d.act << "; ++i) action[i] = 0.0f;\n    return -1;\n  }\n"
+      << d.lam << ")) {\n    for (i = 0; i < " << d.act
+      << "; ++i) action[i] = 0.0f;\n    return -1;\n  }\n"
       << body << "  if (!" << p << "_finite(action, " << d.act << ")) {\n    for (i = 0; i < "
       << d.act << "; ++i) action[i] = 0.0f;\n    return -2;\n  }\n  return 0;\n";
     return g.str();
   };
   c << "int " << p << "_act(const float obs[" << d.obs << "], const float lam[" << lam_n
     << "], float action[" << d.act << "]) {\n  float cond[" << P << "_COND_DIM];\n"
-    << guard("  " + p + "_condition(lam, cond);\n  " + p + "_main(obs, lam, cond, action);\n") << "}\n\n";
+    << guard("  " + p + "_condition(lam, cond);\n  " + p + "_main(obs, lam, cond, action);\n")
+    << "}\n\n";
   c << "int " << p << "_act_cached(" << p << "_cache* cache, const float obs[" << d.obs
     << "], const float lam[" << lam_n << "], float action[" << d.act << "]) {\n"
     << guard("  {\n    int same = cache->valid, j;\n    for (j = 0; j < " + std::to_string(d.lam) +
