@@ -29,21 +29,21 @@ with open(sys.argv[1], "w") as out:
         out.write("  {" + ", ".join(f"{float(v):.9e}f" for v in row) + "},\n")
     out.write("};\n")
 PY
-printf '| policy | image flash (text + data), B | image RAM (data + bss), B | policy flash, B | policy static RAM, B | pol_act stack, B |\n|---|---:|---:|---:|---:|---:|\n' > "$tmp/sizes.md"
+printf '| policy | image flash (text + data), B | image RAM (data + bss), B | policy flash, B | policy static RAM, B | pol_act stack, B | instructions per call |\n|---|---:|---:|---:|---:|---:|---:|\n' > "$tmp/sizes.md"
 for v in mlp film film_hc lora8 lora16 lora16_hc lora32 lora48 lora64; do
   n=$((n + 1))
   d=$tmp/$v
   "$bin" export "$src/models/$v.weights" --format c --prefix pol --out "$d" > /dev/null 2>&1 ||
     { echo "FAIL $v: export"; fail=$((fail + 1)); continue; }
   if ! { "${arm[@]}" -std=c99 -Wall -Wextra -Werror -pedantic -fstack-usage -c "$d/pol.c" -o "$d/pol.o" &&
-    "${arm[@]}" -std=c99 -Wall -Wextra -Werror -I"$d" -I"$tmp" -c "$here/main.c" -o "$d/main.o" &&
+    "${arm[@]}" -std=gnu99 -DCORTEX_M -Wall -Wextra -Werror -I"$d" -I"$tmp" -c "$here/main.c" -o "$d/main.o" &&
     "${arm[@]}" -std=gnu99 -Wall -Wextra -Werror -c "$here/startup.c" -o "$d/startup.o" &&
     "${arm[@]}" --specs=rdimon.specs -nostartfiles -T "$here/mps2_an386.ld" "$d/startup.o" \
       "$d/main.o" "$d/pol.o" -lm -o "$d/pol.elf"; } > "$d/cc.log" 2>&1; then
     echo "FAIL $v: cross-compile"; cat "$d/cc.log"; fail=$((fail + 1)); continue
   fi
   cc -std=c99 -O2 -I"$d" -I"$tmp" "$here/main.c" "$d/pol.c" -lm -o "$d/host" && "$d/host" > "$d/host.txt"
-  timeout 120 qemu-system-arm -M mps2-an386 -nographic -monitor none -serial none \
+  timeout 120 qemu-system-arm -M mps2-an386 -icount shift=0 -nographic -monitor none -serial none \
     -semihosting-config enable=on,target=native -kernel "$d/pol.elf" > "$d/m4.txt" 2> "$d/qemu.log"
   rc=$?
   read -r it id ib _ < <(arm-none-eabi-size "$d/pol.elf" | tail -1)
@@ -53,7 +53,9 @@ for v in mlp film film_hc lora8 lora16 lora16_hc lora32 lora48 lora64; do
   su() { awk -v f="$1" '{ n = $1; sub(/.*:/, "", n); sub(/\..*/, "", n); if (n == f && $2 > m) m = $2 } END { print m + 0 }' "$d/pol.su"; }
   sm=$(su pol_main) sc=$(su pol_condition)
   stack=$(( $(su pol_act) + $(su pol_dense) + (sm > sc ? sm : sc) ))
-  echo "| $v | $((it + id)) | $((id + ib)) | $((pt + pd)) | $((pd + pb)) | $stack |" >> "$tmp/sizes.md"
+  ipc=$(sed -n 's/^instructions per call \([0-9]*\).*/\1/p' "$d/m4.txt")
+  echo "| $v | $((it + id)) | $((id + ib)) | $((pt + pd)) | $((pd + pb)) | $stack | ${ipc:-?} |" >> "$tmp/sizes.md"
+  grep -h '^instructions' "$d/m4.txt"
   if [ "$rc" -eq 0 ] && /usr/bin/python3 - "$d/host.txt" "$d/m4.txt" <<'PY'
 import struct, sys
 def rows(p):
