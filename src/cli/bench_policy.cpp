@@ -1,19 +1,26 @@
 // `hyperrl bench policy`: actor-forward latency (µs per call) of the C++ torch module, the exported
-// TorchScript module and the hand-written FastActor, per architecture and batch size, plus the cost
-// of a PPO-style forward+backward with and without running the hypernetwork once per distinct λ.
-// Median of several timed trials (numbers, not tests).
+// TorchScript module, the hand-written FastActor and the C99 export (compiled here with the
+// system's C compiler and loaded with dlopen; one call per row), per architecture and batch size,
+// plus the cost of a PPO-style forward+backward with and without running the hypernetwork once per
+// distinct λ. Median of several timed trials (numbers, not tests).
+#include <dlfcn.h>
 #include <torch/script.h>
 #include <torch/torch.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
+#include <cstdlib>
+#include <filesystem>
 #include <functional>
 #include <sstream>
 
 #include "commands.h"
 #include "hyperrl/core/error.h"
 #include "hyperrl/env/task_spec.h"
+#include "hyperrl/export/c_source.h"
 #include "hyperrl/export/metadata.h"
 #include "hyperrl/export/torchscript.h"
 #include "hyperrl/nn/actor_critic.h"
@@ -66,6 +73,24 @@ nn::ModelConfig parse_arch(const std::string& a) {
   return c;
 }
 
+// The C export of `snap` built as a shared object with `cc` and loaded; null (with a note on
+// stderr) when there is no compiler or the build fails.
+using CAct = int (*)(const float*, const float*, float*);
+CAct load_c_export(const nn::ActorSnapshot& snap, const exporter::ExportMetadata& meta,
+                   const std::string& cc, const std::string& dir, const std::string& prefix) {
+  exporter::export_c(snap, meta, dir, prefix, "bench");
+  const std::string so = dir + "/" + prefix + ".so";
+  const std::string cmd = cc + " -std=c99 -O2 -shared -fPIC -o '" + so + "' '" + dir + "/" +
+                          prefix + ".c' -lm 2> '" + dir + "/" + prefix + ".log'";
+  if (std::system(cmd.c_str()) != 0) {
+    std::fprintf(stderr, "bench policy: '%s' failed; no C column\n", cmd.c_str());
+    return nullptr;
+  }
+  void* h = ::dlopen(so.c_str(), RTLD_NOW | RTLD_LOCAL);
+  if (!h) return nullptr;
+  return reinterpret_cast<CAct>(::dlsym(h, (prefix + "_act").c_str()));
+}
+
 }  // namespace
 
 void add_bench_policy_command(CLI::App& app) {
@@ -75,6 +100,7 @@ void add_bench_policy_command(CLI::App& app) {
     std::vector<int> batches = {1, 64, 1024};
     int train_batch = 2048;
     int trials = 5;
+    std::string cc = "cc";
   };
   auto o = std::make_shared<Opts>();
   auto* sub = bench_command(app)->add_subcommand(
@@ -86,6 +112,8 @@ void add_bench_policy_command(CLI::App& app) {
       ->capture_default_str();
   sub->add_option("--train-batch", o->train_batch,
                   "minibatch of the forward+backward timing (0: skip)")
+      ->capture_default_str();
+  sub->add_option("--cc", o->cc, "C compiler of the C-export column (built -std=c99 -O2)")
       ->capture_default_str();
   sub->add_option("--trials", o->trials, "timed trials; the median is reported")
       ->check(CLI::PositiveNumber)
@@ -104,8 +132,11 @@ void add_bench_policy_command(CLI::App& app) {
       return std::make_pair(obs, lam);
     };
     std::printf("actor forward, µs per call (1 torch thread; median of %d trials)\n", o->trials);
-    std::printf("%-11s %6s %12s %12s %12s %12s\n", "arch", "batch", "torch", "torch-nodup",
-                "torchscript", "FastActor");
+    std::printf("%-11s %6s %12s %12s %12s %12s %12s\n", "arch", "batch", "torch", "torch-nodup",
+                "torchscript", "FastActor", "C export");
+    const std::string cdir =
+        (std::filesystem::temp_directory_path() / ("hyperrl_bench_c_" + std::to_string(::getpid())))
+            .string();
     for (const auto& a : o->archs) {
       const nn::ModelConfig cfg = parse_arch(a);
       nn::ModelConfig nodup_cfg = cfg;
@@ -122,6 +153,8 @@ void add_bench_policy_command(CLI::App& app) {
       const nn::ActorSnapshot snap = model->actor_snapshot();
       torch::jit::Module ts = exporter::build_torchscript(snap, exporter::task_metadata(spec));
       nn::FastActor fast(snap);
+      const CAct c_act = load_c_export(snap, exporter::task_metadata(spec), o->cc, cdir,
+                                       "bench_" + std::to_string(&a - o->archs.data()));
       for (int b : o->batches) {
         const auto [obs, lam] = inputs(b);
         torch::Tensor out = torch::empty({b, dims.act});
@@ -137,8 +170,18 @@ void add_bench_policy_command(CLI::App& app) {
               fast.forward(obs.data_ptr<float>(), lam.data_ptr<float>(), b, out.data_ptr<float>());
             },
             o->trials);
-        std::printf("%-11s %6d %12.2f %12.2f %12.2f %12.2f\n", a.c_str(), b, t_mod, t_nodup, t_ts,
-                    t_fast);
+        const float *po = obs.data_ptr<float>(), *pl = lam.data_ptr<float>();
+        float* pa = out.data_ptr<float>();
+        const double t_c =
+            c_act ? time_us(
+                        [&] {
+                          for (int i = 0; i < b; ++i)
+                            c_act(po + i * dims.obs, pl + i * dims.lam, pa + i * dims.act);
+                        },
+                        o->trials)
+                  : NAN;
+        std::printf("%-11s %6d %12.2f %12.2f %12.2f %12.2f %12.2f\n", a.c_str(), b, t_mod, t_nodup,
+                    t_ts, t_fast, t_c);
       }
       if (o->train_batch > 0 && cfg.kind != "mlp") {
         const auto [obs, lam] = inputs(o->train_batch);
@@ -157,6 +200,8 @@ void add_bench_policy_command(CLI::App& app) {
             a.c_str(), o->train_batch, t_d / 1000, t_n / 1000, t_n / t_d);
       }
     }
+    std::error_code ec;
+    std::filesystem::remove_all(cdir, ec);
     return 0;
   });
 }
