@@ -3,13 +3,14 @@
 # 1000-episode static and flutter sets (or --protocols ...), writes Tables I–IV and the figures.
 #   tools/reproduce_paper.sh [--seeds K] [--episodes E] [--jobs J] [--out DIR] [--set k=v]...
 #                            [--variants mlp,film_hc] [--protocols static,flutter,nominal]
-#                            [--validation V] [--env FILE]
+#                            [--validation V] [--env FILE] [--eval-only]
 # Besides the reported sets it flies a validation set apart from them (V episodes per protocol of
 # seed 1, default 500; 0: none) for the paper's best-run-per-variant selection, the failures with λ
 # shown as nominal, and ‖∂a/∂λ‖ on 200 episodes; `hyperrl report` then decides each claim
 # (docs/statistics.md). Study v2 is `--seeds 5 --jobs 2 --protocols static,flutter,nominal`.
 # Every --set goes to training; the env.* ones also go to the evaluation (through
 # configs/env/default.yaml), so an A/B row is evaluated in the environment it was trained in.
+# --eval-only stops after the reported sets (no validation, λ-hidden, sensitivity or report).
 # --env FILE (e.g. a failure-severity level, configs/env/severity/) does the same for every key of
 # the file's env: section: each goes to training as a --set and the file to every evaluation.
 # --jobs J trains J runs at once, each with one env worker (run.threads=1; results are identical at
@@ -19,7 +20,7 @@ root=$(cd "$(dirname "$0")/.." && pwd)
 bin=${HYPERRL:-$root/build/src/cli/hyperrl}
 seeds=1 episodes=1000 jobs=1 out=reproduction protocols=static,flutter validation=500
 variants=(mlp film film_hc lora8 lora16 lora16_hc lora32 lora48 lora64)
-sets=() env_sets=() env_file=
+sets=() env_sets=() env_file='' eval_only=0
 while [ $# -gt 0 ]; do
   case "$1" in
     --seeds) seeds=$2; shift 2 ;;
@@ -31,7 +32,8 @@ while [ $# -gt 0 ]; do
     --protocols) protocols=$2; shift 2 ;;
     --validation) validation=$2; shift 2 ;;
     --env) env_file=$2; shift 2 ;;
-    -h|--help) sed -n '2,15p' "$0"; exit 0 ;;
+    --eval-only) eval_only=1; shift ;;
+    -h|--help) sed -n '2,18p' "$0"; exit 0 ;;
     *) echo "reproduce_paper: unknown option $1" >&2; exit 2 ;;
   esac
 done
@@ -66,6 +68,7 @@ env_args=()
 [ ${#env_sets[@]} -gt 0 ] && env_args=(--env "$root/configs/env/default.yaml" "${env_sets[@]}")
 [ -n "$env_file" ] && env_args=(--env "$env_file" "${env_sets[@]}")
 "$bin" eval "${runs[@]}" --protocol "$protocols" --episodes "$episodes" --out "$out/eval" "${env_args[@]}"
+[ "$eval_only" -eq 1 ] && { echo "reproduce_paper: reported sets in $out/eval"; exit 0; }
 report_args=()
 if [ "$validation" -gt 0 ]; then
   "$bin" eval "${runs[@]}" --protocol static,flutter --episodes "$validation" --seed 1 --no-traces \

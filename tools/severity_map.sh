@@ -34,7 +34,8 @@ for L in "${lv[@]}"; do
     continue
   fi
   "$root/tools/reproduce_paper.sh" --variants "$variants" --seeds "$seeds" --jobs "$jobs" \
-    --episodes "$episodes" --protocols static,flutter,nominal --env "$file" --out "$out/level$L"
+    --episodes "$episodes" --protocols static,flutter,nominal --env "$file" --eval-only \
+    --out "$out/level$L"
   map_args+=(--level "$L=$out/level$L/eval/episodes.csv")
 done
 /usr/bin/python3 "$root/tools/severity_map.py" "${map_args[@]}" --seeds "$(seq -s, 1 "$seeds")" \
