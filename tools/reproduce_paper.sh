@@ -33,7 +33,7 @@ while [ $# -gt 0 ]; do
     --validation) validation=$2; shift 2 ;;
     --env) env_file=$2; shift 2 ;;
     --eval-only) eval_only=1; shift ;;
-    -h|--help) sed -n '2,18p' "$0"; exit 0 ;;
+    -h|--help) sed -n '2,17p' "$0"; exit 0 ;;
     *) echo "reproduce_paper: unknown option $1" >&2; exit 2 ;;
   esac
 done
