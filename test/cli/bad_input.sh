@@ -129,6 +129,29 @@ done
 cp "$src/models/mlp.weights" "$tmp/a,b.weights" && cp "$src/models/mlp.weights.bin" "$tmp/a,b.weights.bin"
 expect_error "eval: a policy file whose label holds a comma" "rename it" \
   "$bin" eval "$tmp/a,b.weights" --protocol static --episodes 2 --rows 2 --no-traces --out "$tmp/e6"
+# eval's outputs are one set: a newer eval leaves nothing of an older one, a failed one leaves the
+# older one whole, and a second eval into a folder in use is refused
+n=$((n + 1))
+"$bin" eval "$mlp" --protocol static --episodes 2 --rows 2 --lambda-sensitivity --out "$tmp/set" > /dev/null 2>&1
+"$bin" eval "$mlp" --protocol static --episodes 2 --rows 2 --no-traces --out "$tmp/set" > /dev/null 2>&1
+if [ -f "$tmp/set/episodes.csv" ] && [ ! -e "$tmp/set/sensitivity.csv" ] && [ -z "$(ls -A "$tmp/set/traces")" ]; then
+  echo "ok   eval: a newer set replaces the older one whole"
+else
+  echo "FAIL eval: leftovers of the older set: $(ls -R "$tmp/set")"; fail=$((fail + 1))
+fi
+before=$(md5sum "$tmp/set/episodes.csv")
+n=$((n + 1))
+if ! "$bin" eval "$mlp" "$tmp/nope.weights" --protocol static --episodes 2 --out "$tmp/set" > /dev/null 2>&1 &&
+  [ "$(md5sum "$tmp/set/episodes.csv")" = "$before" ] && [ -z "$(ls -d "$tmp"/.set.staging.* 2> /dev/null)" ]; then
+  echo "ok   eval: a failed eval leaves the older set as it was"
+else
+  echo "FAIL eval: a failed eval changed the older set"; fail=$((fail + 1))
+fi
+exec 9> "$tmp/.set.lock/.lock"
+flock -n 9
+expect_error "eval: a second eval into a folder in use" "is in use by another hyperrl eval" \
+  "$bin" eval "$mlp" --protocol static --episodes 2 --rows 2 --no-traces --out "$tmp/set"
+exec 9>&-
 # a YAML alias bomb (9^12 nodes expanded) is refused, not walked for ever
 /usr/bin/python3 - "$tmp/bomb.yaml" <<'PY'
 import sys
