@@ -4,7 +4,7 @@ MaxPE and lost episodes per 1000, with 95 % intervals, and each architecture aga
 
     tools/severity_map.py --level 0=study/eval/episodes.csv --level 3=map/level3/eval/episodes.csv
         [--variants mlp,film_hc,lora64] [--seeds 1,2,3,4,5] [--resamples 2000]
-        [--csv OUT.csv] [--figure OUT.png]
+        [--actuator rudder] [--csv OUT.csv] [--figure OUT.png]
 
 Each --level names `hyperrl eval`'s episodes.csv of runs trained and flown at that level
 (configs/env/severity/levelK.yaml); runs are named VARIANT_sSEED. Intervals are percentile
@@ -22,13 +22,16 @@ LOST_M = 25.0
 STATS = ("mean", "q99", "lost")
 
 
-def load(path, variants, seeds):
-    """{(variant, protocol): {seed: {episode: maxpe}}}"""
+def load(path, variants, seeds, actuator=""):
+    """{(variant, protocol): {seed: {episode: maxpe}}}; nominal episodes have no actuator and are
+    kept whatever `actuator` says."""
     out = {}
     with open(path) as f:
         for r in csv.DictReader(f):
             m = re.match(r"(.*)_s(\d+)$", r["policy"])
             if not m or m.group(1) not in variants or (seeds and int(m.group(2)) not in seeds):
+                continue
+            if actuator and r["protocol"] != "nominal" and r["actuator"] != actuator:
                 continue
             run = out.setdefault((m.group(1), r["protocol"]), {}).setdefault(int(m.group(2)), {})
             run[int(r["episode"])] = float(r["maxpe"])
@@ -72,6 +75,7 @@ def main():
     ap.add_argument("--seeds", default="", help="comma list (default: every seed present)")
     ap.add_argument("--protocols", default="static,flutter,nominal")
     ap.add_argument("--resamples", type=int, default=2000)
+    ap.add_argument("--actuator", default="", help="only the failures of this actuator (rudder, ...)")
     ap.add_argument("--csv")
     ap.add_argument("--figure")
     args = ap.parse_args()
@@ -82,7 +86,7 @@ def main():
     rows = []
     for spec in args.level:
         level, path = spec.split("=", 1)
-        data = load(path, set(variants), seeds)
+        data = load(path, set(variants), seeds, args.actuator)
         for proto in protocols:
             if any((v, proto) not in data for v in variants):
                 continue
