@@ -138,6 +138,7 @@ def main():
                     ax.plot(x, [r[s] for r in pts], marker="o", label=v)
                     ax.fill_between(x, [r[s + "_lo"] for r in pts], [r[s + "_hi"] for r in pts],
                                     alpha=0.2)
+                ax.set_xticks(sorted({r["level"] for r in rows}))
                 ax.set_xlabel("failure-severity level")
                 ax.set_ylabel(label)
                 ax.set_title(f"{proto} set")
