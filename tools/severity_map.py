@@ -6,7 +6,7 @@ MaxPE and lost episodes per 1000, with 95 % intervals, and each architecture aga
         [--variants mlp,film_hc,lora64] [--seeds 1,2,3,4,5] [--resamples 2000]
         [--actuator rudder] [--csv OUT.csv] [--figure OUT.png]
 
-Each --level names `hyperrl eval`'s episodes.csv of runs trained and flown at that level
+Each --level names `hyperrl eval`'s episodes.csv (or a .csv.gz of its first columns) of runs trained and flown at that level
 (configs/env/severity/levelK.yaml); runs are named VARIANT_sSEED. Intervals are percentile
 bootstraps that resample seeds (within each architecture) and episodes (jointly: every run flew
 episode k), as tools/ab_bootstrap.py does; a difference to the MLP resamples both arms with the
@@ -14,6 +14,7 @@ same episodes. Lost: MaxPE above 25 m or not finite. Markdown on stdout.
 """
 import argparse
 import csv
+import gzip
 import re
 
 import numpy as np
@@ -26,7 +27,7 @@ def load(path, variants, seeds, actuator=""):
     """{(variant, protocol): {seed: {episode: maxpe}}}; nominal episodes have no actuator and are
     kept whatever `actuator` says."""
     out = {}
-    with open(path) as f:
+    with (gzip.open(path, "rt") if path.endswith(".gz") else open(path)) as f:
         for r in csv.DictReader(f):
             m = re.match(r"(.*)_s(\d+)$", r["policy"])
             if not m or m.group(1) not in variants or (seeds and int(m.group(2)) not in seeds):
