@@ -83,7 +83,6 @@ def main():
     variants = args.variants.split(",")
     seeds = {int(s) for s in args.seeds.split(",") if s}
     protocols = args.protocols.split(",")
-    rng = np.random.default_rng(20261222)
     rows = []
     for spec in args.level:
         level, path = spec.split("=", 1)
@@ -95,6 +94,8 @@ def main():
             n_ep = min(a.shape[1] for a in arms)
             arms = [a[:, :n_ep] for a in arms]
             point = np.array([stats(a) for a in arms])
+            # one stream per level and set, so a row does not depend on which others are asked for
+            rng = np.random.default_rng([20261222, int(level), ["static", "flutter", "nominal"].index(proto)])
             draws = boot(arms, args.resamples, rng)
             lo, hi = np.quantile(draws, [0.025, 0.975], axis=0)
             dlo, dhi = np.quantile(draws - draws[:, :1, :], [0.025, 0.975], axis=0)
