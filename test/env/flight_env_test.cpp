@@ -472,7 +472,13 @@ TEST_CASE("A flutter observed at its centre: λ_val frozen at λ̄, the flight u
           continue;
         }
         ++active;
-        if (std::isnan(frozen[i])) frozen[i] = l2[lam_val(f)];
+        if (std::isnan(frozen[i])) {
+          frozen[i] = l2[lam_val(f)];
+          // a flutter's centre λ̄ is drawn from Λ_eval
+          const auto& set = c.scenario.lambda_eval;
+          CHECK(std::any_of(set.begin(), set.end(),
+                            [&](double x) { return static_cast<float>(x) == frozen[i]; }));
+        }
         REQUIRE(l2[lam_val(f)] == frozen[i]);  // one value through the flutter: its centre
         // the deflection shown jumps within λ̄ ± half-width (clamped to the travel)
         CHECK(std::abs(l1[lam_val(f)] - frozen[i]) <= c.scenario.flutter.half_width + 1e-6);

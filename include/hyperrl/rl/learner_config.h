@@ -28,8 +28,8 @@ struct RunConfig {
         (name == "." || name == ".." || name.find_first_of("/\\") != std::string::npos))
       v.fail("name",
              "must be one folder name inside out_dir (no '/', '.' or '..'), got '" + name + "'");
-    if (v.reading() && !label_problem(name).empty())
-      v.fail("name", label_problem(name) +
+    if (const std::string why = v.reading() ? label_problem(name) : ""; !why.empty())
+      v.fail("name", why +
                          ": a run's name is written into CSV and Markdown tables, so it may not "
                          "hold a comma, a double quote, '|' or a control character");
     v.field("out_dir", out_dir, config::non_empty());
