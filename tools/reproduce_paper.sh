@@ -67,7 +67,12 @@ for p in "${pids[@]}"; do wait "$p" || failed=1; done  # every run's status, eve
 env_args=()
 [ ${#env_sets[@]} -gt 0 ] && env_args=(--env "$root/configs/env/default.yaml" "${env_sets[@]}")
 [ -n "$env_file" ] && env_args=(--env "$env_file" "${env_sets[@]}")
-"$bin" eval "${runs[@]}" --protocol "$protocols" --episodes "$episodes" --out "$out/eval" "${env_args[@]}"
+# the reported sets are flown again only when a run was trained now (delete $out/eval to redo)
+if [ ${#pids[@]} -gt 0 ] || [ ! -f "$out/eval/episodes.csv" ]; then
+  "$bin" eval "${runs[@]}" --protocol "$protocols" --episodes "$episodes" --out "$out/eval" "${env_args[@]}"
+else
+  echo "reproduce_paper: every run trained and $out/eval there, not flown again"
+fi
 [ "$eval_only" -eq 1 ] && { echo "reproduce_paper: reported sets in $out/eval"; exit 0; }
 report_args=()
 if [ "$validation" -gt 0 ]; then

@@ -7,7 +7,10 @@ MaxPE and lost episodes per 1000, with 95 % intervals, and each architecture aga
         [--actuator rudder] [--csv OUT.csv] [--figure OUT.png]
 
 Each --level names `hyperrl eval`'s episodes.csv (or a .csv.gz of its first columns) of runs trained and flown at that level
-(configs/env/severity/levelK.yaml); runs are named VARIANT_sSEED. Intervals are percentile
+(configs/env/severity/levelK.yaml); runs are named VARIANT_sSEED. A level may be named more than
+once; `K=FILE:NAME` reads FILE's flutter episodes as the set NAME (the out-of-distribution fast
+flutter of tools/severity_map.sh). The set `static_interp` is the static episodes whose λ̄ is not
+in Λ_train (the interpolated deflections ±0.125, ±0.375). Intervals are percentile
 bootstraps that resample seeds (within each architecture) and episodes (jointly: every run flew
 episode k), as tools/ab_bootstrap.py does; a difference to the MLP resamples both arms with the
 same episodes. Lost: MaxPE above 25 m or not finite. Markdown on stdout.
@@ -23,10 +26,17 @@ LOST_M = 25.0
 STATS = ("mean", "q99", "lost")
 
 
-def load(path, variants, seeds, actuator=""):
-    """{(variant, protocol): {seed: {episode: maxpe}}}; nominal episodes have no actuator and are
-    kept whatever `actuator` says."""
-    out = {}
+LAMBDA_TRAIN = (-0.5, -0.25, 0.0, 0.25, 0.5)  # configs/env/default.yaml, env.scenario.lambda_train
+PROTOCOLS = ["static", "flutter", "nominal", "fast_flutter", "static_interp"]
+
+
+def load(path, variants, seeds, actuator="", out=None):
+    """{(variant, protocol): {seed: {episode: maxpe}}}, added to `out`; nominal episodes have no
+    actuator and are kept whatever `actuator` says. `path` may end in :NAME (flutter read as NAME)."""
+    out = {} if out is None else out
+    rename = ""
+    if ":" in path:
+        path, rename = path.rsplit(":", 1)
     with (gzip.open(path, "rt") if path.endswith(".gz") else open(path)) as f:
         for r in csv.DictReader(f):
             m = re.match(r"(.*)_s(\d+)$", r["policy"])
@@ -34,8 +44,13 @@ def load(path, variants, seeds, actuator=""):
                 continue
             if actuator and r["protocol"] != "nominal" and r["actuator"] != actuator:
                 continue
-            run = out.setdefault((m.group(1), r["protocol"]), {}).setdefault(int(m.group(2)), {})
-            run[int(r["episode"])] = float(r["maxpe"])
+            protos = [rename] if rename and r["protocol"] == "flutter" else [r["protocol"]]
+            if not rename and r["protocol"] == "static" and \
+                    min(abs(float(r["lam_bar"]) - x) for x in LAMBDA_TRAIN) > 1e-9:
+                protos.append("static_interp")
+            for proto in protos:
+                run = out.setdefault((m.group(1), proto), {}).setdefault(int(m.group(2)), {})
+                run[int(r["episode"])] = float(r["maxpe"])
     return out
 
 
@@ -84,9 +99,11 @@ def main():
     seeds = {int(s) for s in args.seeds.split(",") if s}
     protocols = args.protocols.split(",")
     rows = []
+    by_level = {}
     for spec in args.level:
         level, path = spec.split("=", 1)
-        data = load(path, set(variants), seeds, args.actuator)
+        by_level[level] = load(path, set(variants), seeds, args.actuator, by_level.get(level))
+    for level, data in by_level.items():
         for proto in protocols:
             if any((v, proto) not in data for v in variants):
                 continue
@@ -95,7 +112,7 @@ def main():
             arms = [a[:, :n_ep] for a in arms]
             point = np.array([stats(a) for a in arms])
             # one stream per level and set, so a row does not depend on which others are asked for
-            rng = np.random.default_rng([20261222, int(level), ["static", "flutter", "nominal"].index(proto)])
+            rng = np.random.default_rng([20261222, int(level), PROTOCOLS.index(proto)])
             draws = boot(arms, args.resamples, rng)
             lo, hi = np.quantile(draws, [0.025, 0.975], axis=0)
             dlo, dhi = np.quantile(draws - draws[:, :1, :], [0.025, 0.975], axis=0)
@@ -129,7 +146,7 @@ def main():
         import matplotlib
         matplotlib.use("Agg")
         import matplotlib.pyplot as plt
-        shown = [p for p in ("static", "flutter") if p in protocols]
+        shown = [p for p in ("static", "flutter", "fast_flutter") if p in protocols]
         fig, axes = plt.subplots(2, len(shown), figsize=(5.5 * len(shown), 7), squeeze=False)
         for c, proto in enumerate(shown):
             for r_i, (s, label) in enumerate((("mean", "mean MaxPE, m"), ("q99", "Q99 MaxPE, m"))):

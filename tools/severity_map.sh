@@ -6,6 +6,10 @@
 # Resumable: tools/reproduce_paper.sh skips runs already trained. Level 0 is the shipped
 # configuration; its runs may be the paper study's (`--level0 DIR`: a tools/reproduce_paper.sh
 # --out folder with these variants' runs and eval/ at level 0), else they are trained here.
+# Out of distribution, beside the reported static and flutter sets: each level's flutter with its
+# hold times halved (`fast_flutter`, 1000 episodes, faster jumps than any run trained or was
+# selected on; each level's runs at their own level) and the static episodes whose λ̄ is not in
+# Λ_train (`static_interp`, a subset of the reported static set).
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 bin=${HYPERRL:-$root/build/src/cli/hyperrl}
@@ -30,15 +34,30 @@ for L in "${lv[@]}"; do
   file=$root/configs/env/severity/level$L.yaml
   [ -f "$file" ] || { echo "severity_map: no level $L ($file)" >&2; exit 2; }
   if [ "$L" = 0 ] && [ -n "$level0" ]; then
-    map_args+=(--level "0=$level0/eval/episodes.csv")
-    continue
+    dir=$level0
+  else
+    "$root/tools/reproduce_paper.sh" --variants "$variants" --seeds "$seeds" --jobs "$jobs" \
+      --episodes "$episodes" --protocols static,flutter,nominal --env "$file" --eval-only \
+      --out "$out/level$L"
+    dir=$out/level$L
   fi
-  "$root/tools/reproduce_paper.sh" --variants "$variants" --seeds "$seeds" --jobs "$jobs" \
-    --episodes "$episodes" --protocols static,flutter,nominal --env "$file" --eval-only \
-    --out "$out/level$L"
-  map_args+=(--level "$L=$out/level$L/eval/episodes.csv")
+  map_args+=(--level "$L=$dir/eval/episodes.csv")
+  # the fast flutter: the level's own hold times, halved
+  ood=$out/level${L}_fast_flutter
+  if [ ! -f "$ood/episodes.csv" ]; then
+    holds=$("$bin" config "$file" | awk '$1 == "hold_min_s:" || $1 == "hold_max_s:" {print $2}')
+    read -r hmin hmax <<<"$(echo $holds)"
+    runs=()
+    for v in ${variants//,/ }; do for s in $(seq 1 "$seeds"); do runs+=("$dir/runs/${v}_s$s"); done; done
+    "$bin" eval "${runs[@]}" --env "$file" --protocol flutter --episodes "$episodes" --no-traces \
+      --set "env.scenario.flutter.hold_min_s=$(awk -v h="$hmin" 'BEGIN {print h / 2}')" \
+      --set "env.scenario.flutter.hold_max_s=$(awk -v h="$hmax" 'BEGIN {print h / 2}')" \
+      --out "$ood" > "$ood.log" 2>&1
+  fi
+  map_args+=(--level "$L=$ood/episodes.csv:fast_flutter")
 done
 /usr/bin/python3 "$root/tools/severity_map.py" "${map_args[@]}" --seeds "$(seq -s, 1 "$seeds")" \
+  --protocols static,flutter,nominal,fast_flutter,static_interp \
   --csv "$out/map.csv" --figure "$out/map.png" > "$out/map.md"
 # held-out: the hardest level's runs on an episode seed no training, selection or report used
 hard=${lv[-1]}

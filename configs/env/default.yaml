@@ -76,6 +76,21 @@ env:
       hold_max_s: 1
       half_width: 0.2
       observed: deflection
+  upset:
+    share: 0
+    eval_share: 0
+    bank_min_deg: 60
+    bank_max_deg: 90
+    pitch_min_deg: 20
+    pitch_max_deg: 40
+    slow_min: 0.6
+    slow_max: 0.8
+    alpha_min: 1.5
+    alpha_max: 3
+    recovered_airspeed: 0.8
+    recovered_bank_deg: 15
+    recovery_s: 10
+    recovery_path_error_m: 100
   obs_scale:
     omega_radps: 2
     airspeed_mps: 10

@@ -246,6 +246,27 @@ int64_t EnvConfig::episode_steps() const {
   return static_cast<int64_t>(std::llround(episode_s / dt));
 }
 
+void UpsetConfig::visit(config::Visitor& v) {
+  v.field("share", share, range(0, 1));
+  v.field("eval_share", eval_share, range(0, 1));
+  v.field("bank_min_deg", bank_min_deg, range(0, 180));
+  v.field("bank_max_deg", bank_max_deg, range(0, 180));
+  check_order(v, "bank_max_deg", bank_min_deg, bank_max_deg);
+  v.field("pitch_min_deg", pitch_min_deg, range(0, 80));
+  v.field("pitch_max_deg", pitch_max_deg, range(0, 80));
+  check_order(v, "pitch_max_deg", pitch_min_deg, pitch_max_deg);
+  v.field("slow_min", slow_min, config::open_closed(0, 1));
+  v.field("slow_max", slow_max, config::open_closed(0, 1));
+  check_order(v, "slow_max", slow_min, slow_max);
+  v.field("alpha_min", alpha_min, range(0, 3));
+  v.field("alpha_max", alpha_max, range(0, 3));
+  check_order(v, "alpha_max", alpha_min, alpha_max);
+  v.field("recovered_airspeed", recovered_airspeed, range(0, 1));
+  v.field("recovered_bank_deg", recovered_bank_deg, config::open_closed(0, 180));
+  v.field("recovery_s", recovery_s, non_negative());
+  v.field("recovery_path_error_m", recovery_path_error_m, positive());
+}
+
 void EnvConfig::visit(config::Visitor& v) {
   v.field("aircraft", aircraft, non_empty());
   v.field("aircraft_set", aircraft_set);
@@ -266,6 +287,7 @@ void EnvConfig::visit(config::Visitor& v) {
   v.section("path", path);
   v.section("virtual_vehicle", virtual_vehicle);
   v.section("scenario", scenario);
+  v.section("upset", upset);
   v.section("obs_scale", obs_scale);
   v.section("reward", reward);
   v.section("termination", termination);

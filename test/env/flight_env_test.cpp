@@ -918,3 +918,152 @@ TEST_CASE("train_min_fraction narrows the training episodes' control delay, not 
     CHECK_THAT(std::string(e.what()), Catch::Contains("env.delay.max_fraction"));
   }
 }
+
+TEST_CASE("Upsets: each kind starts where it says, from a stream that leaves the rest unchanged",
+          "[episodes]") {
+  // every episode of an evaluation set starts in an upset (eval_share 1), the trim state moved
+  // as docs/model.md §5 says; with eval_share 0.5 the episodes drawn without one fly exactly as
+  // with no upsets at all
+  const int n = 300;
+  EnvConfig c = quiet_config();
+  c.mode = "eval";
+  c.upset.eval_share = 1.0;
+  const sim::StallPoint sp = sim::stall_point(aircraft());
+  const double V = c.path.airspeed_mps, deg = M_PI / 180.0;
+  c.episode_s = 0.04;  // one step: the kind is reported when the episode ends
+  FlightEnvOptions o = options(n, 1);
+  o.episodes = c.eval_set(Protocol::kNominal, n);
+  FlightVecEnv env1(c, aircraft(), o);
+  Buffers b1(n);
+  env1.reset(b1.out());
+  std::vector<RowSnapshot> start(n);
+  for (int i = 0; i < n; ++i) start[i] = env1.snapshot(i);
+  std::vector<float> zero(static_cast<std::size_t>(n) * kActDim, 0.0f);
+  env1.step(zero.data(), b1.out());
+  const auto fin = env1.take_finished();
+  REQUIRE(fin.size() == static_cast<std::size_t>(n));
+  int count[4] = {0, 0, 0, 0};
+  for (const EpisodeInfo& e : fin) {
+    const RowSnapshot& s = start[e.row];
+    REQUIRE(s.episode == e.index);
+    const int kind = static_cast<int>(e.upset);
+    REQUIRE(kind >= 1);
+    REQUIRE(kind <= 3);
+    ++count[kind];
+    INFO("episode " << e.index << " kind " << kind);
+    if (kind == 1) {
+      CHECK(std::fabs(s.x[sim::kPhi]) >= 60.0 * deg - 1e-12);
+      CHECK(std::fabs(s.x[sim::kPhi]) <= 90.0 * deg + 1e-12);
+      CHECK(s.airspeed == Approx(V).epsilon(0.02));
+    } else if (kind == 2) {
+      CHECK(s.x[sim::kTheta] - s.theta_ref >= 20.0 * deg - 1e-12);
+      CHECK(s.x[sim::kTheta] - s.theta_ref <= 40.0 * deg + 1e-12);
+      CHECK(s.airspeed >= 0.6 * V * 0.98);
+      CHECK(s.airspeed <= 0.8 * V * 1.02);
+    } else {
+      CHECK(s.alpha >= 1.5 * sp.alpha - 1e-9);
+      CHECK(s.alpha <= 3.0 * sp.alpha + 1e-9);
+      CHECK(s.airspeed >= 0.6 * V * 0.98);
+      CHECK(s.airspeed <= 0.8 * V * 1.02);
+    }
+  }
+  for (int k = 1; k <= 3; ++k) {  // equal shares: 100 expected of each, 5 binomial σ ≈ 41
+    CHECK(count[k] > 59);
+    CHECK(count[k] < 141);
+  }
+
+  // the share: about half the episodes; those without an upset are the no-upset episodes exactly
+  auto fly = [&](double share) {
+    EnvConfig e = quiet_config();
+    e.mode = "eval";
+    e.wind.enabled = e.dryden.enabled = e.noise.enabled = true;  // every stream in use
+    e.episode_s = 4.0;
+    e.upset.eval_share = share;
+    FlightEnvOptions eo = options(64, 1);
+    eo.episodes = e.eval_set(Protocol::kNominal, 64);
+    FlightVecEnv ev(e, aircraft(), eo);
+    Buffers bb(64);
+    ev.reset(bb.out());
+    std::vector<float> a(64 * kActDim, 0.0f);
+    std::map<int64_t, EpisodeInfo> out;
+    while (out.size() < 64) {
+      ev.step(a.data(), bb.out());
+      for (const EpisodeInfo& f : ev.take_finished()) out[f.index] = f;
+    }
+    return out;
+  };
+  const auto none = fly(0.0), half = fly(0.5);
+  int upsets = 0;
+  for (const auto& [k, e] : half) {
+    CHECK(none.at(k).upset == 0);
+    if (e.upset != 0) {
+      ++upsets;
+      continue;
+    }
+    CHECK(e.mpe == none.at(k).mpe);
+    CHECK(e.maxpe == none.at(k).maxpe);
+    CHECK(std::isnan(e.recovery_s));
+  }
+  CHECK(upsets > 16);  // 32 expected
+  CHECK(upsets < 48);
+}
+
+TEST_CASE("Upsets: training stops at the recovery limit until the aircraft has recovered",
+          "[episodes]") {
+  // zero actions (the segment's trim command) from every kind of upset; a training episode may
+  // pass the 25 m stop only in its recovery phase, and recovery_s is the first step at which α is
+  // below stall, V_r ≥ 0.8 V_nom, |φ − φ_ref| ≤ 15° and the path error ≤ 25 m
+  const int n = 48;
+  EnvConfig c = quiet_config();
+  c.upset.share = 1.0;
+  c.episode_s = 20.0;
+  c.upset.recovery_path_error_m = 60.0;
+  FlightEnvOptions o = options(n, 1);
+  o.episodes = EpisodeSet{Protocol::kTrain, 11, 0, n};
+  FlightVecEnv env(c, aircraft(), o);
+  Buffers b(n);
+  env.set_capture_final(true);
+  env.reset(b.out());
+  const sim::StallPoint sp = sim::stall_point(aircraft());
+  std::map<int64_t, double> first_ok;  // episode -> first time the recovery conditions held
+  std::map<int64_t, double> beyond;    // episode -> a time with a path error above 25 m, running
+  std::map<int64_t, RowSnapshot> last;
+  auto ok = [&](const RowSnapshot& s) {
+    const double dphi = std::remainder(s.x[sim::kPhi] - s.phi_ref, 2.0 * M_PI);
+    return s.alpha < sp.alpha && s.airspeed >= 0.8 * c.path.airspeed_mps &&
+           std::fabs(dphi) <= 15.0 * M_PI / 180.0 && s.path_error <= 25.0;
+  };
+  const auto done = fly_until_ended(
+      env, b, n, [](int, float*) {},
+      [&](int64_t ep, const RowSnapshot& s) {
+        if (!s.active || s.episode != ep || s.step == 0) return;  // parked, or on its next one
+        if (!first_ok.count(ep) && ok(s)) first_ok[ep] = s.time_s;
+        if (s.path_error > 25.0 && !first_ok.count(ep)) beyond[ep] = s.time_s;
+        last[ep] = s;
+      });
+  int recovered = 0, stopped_in_recovery = 0;
+  for (const EpisodeInfo& e : done) {
+    if (e.index >= n) continue;
+    INFO("episode " << e.index << " upset " << e.upset << " cause " << e.cause);
+    REQUIRE(e.upset >= 1);
+    if (first_ok.count(e.index)) {
+      ++recovered;
+      CHECK(e.recovery_s == Approx(first_ok[e.index]).margin(1e-9));
+    } else {
+      CHECK(std::isnan(e.recovery_s));
+    }
+    if (e.cause == "path_error") {
+      const RowSnapshot& s = last.at(e.index);
+      const bool in_recovery = !first_ok.count(e.index) && s.time_s < c.upset.recovery_s;
+      if (in_recovery) {
+        ++stopped_in_recovery;
+        CHECK(s.path_error > 60.0);
+      } else {
+        CHECK(s.path_error > 25.0);
+      }
+    }
+  }
+  CHECK(recovered > 0);
+  CHECK(!beyond.empty());          // some episode flew on above 25 m while it recovered
+  CHECK(stopped_in_recovery > 0);  // and some was stopped there, above the recovery limit
+}

@@ -134,6 +134,32 @@ struct ScenarioConfig {
   void visit(config::Visitor& v);
 };
 
+/// Upset-recovery episodes (docs/model.md §5, "Upsets"): a share of the episodes starts in an
+/// unusual state instead of at its first segment's trim, one of three kinds drawn with equal
+/// probability, and a training episode is not stopped at the path-error limit while it recovers.
+struct UpsetConfig {
+  double share = 0.0;       // share of training episodes that start in an upset (0: none)
+  double eval_share = 0.0;  // share of evaluation-set episodes (a recovery test; 0: none)
+  // bank: |φ| ~ U[min, max] on either side, the rest of the trim state kept
+  double bank_min_deg = 60.0, bank_max_deg = 90.0;
+  // nose-high and slow: θ raised by U[min, max] with the velocity (so the path climbs), airspeed
+  // scaled by U[slow_min, slow_max]
+  double pitch_min_deg = 20.0, pitch_max_deg = 40.0;
+  double slow_min = 0.6, slow_max = 0.8;
+  // stalled: α ~ U[min, max] · α_stall with the airspeed scaled as nose-high's, attitude kept (the
+  // path falls); the departures the policies flew into reached 2.8 α_stall at 13 m/s
+  double alpha_min = 1.5, alpha_max = 3.0;
+  // recovered: α below the stall angle, V_r at least recovered_airspeed · V_nom, |φ − φ_ref| within
+  // recovered_bank_deg and the path error within termination.path_error_m; until then (or until
+  // recovery_s passes) training stops an episode only above recovery_path_error_m
+  double recovered_airspeed = 0.8;
+  double recovered_bank_deg = 15.0;
+  double recovery_s = 10.0;
+  double recovery_path_error_m = 100.0;
+
+  void visit(config::Visitor& v);
+};
+
 /// Fixed observation scales: entry / scale, then clipped to [-1, 1]. Commands are scaled by their
 /// saturation limits (δE_sat, δA_sat, δR_sat, n_max); margins, sin and cos are not scaled.
 struct ObsScaleConfig {
@@ -261,6 +287,7 @@ struct EnvConfig {
   PathConfig path;
   VirtualVehicleConfig virtual_vehicle;
   ScenarioConfig scenario;
+  UpsetConfig upset;
   ObsScaleConfig obs_scale;
   RewardConfig reward;
   TerminationConfig termination;

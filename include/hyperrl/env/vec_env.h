@@ -28,24 +28,26 @@ struct StepOutputs {
 /// of EpisodeInfo and eval::EpisodeRecord, the per-episode CSV's columns after `departed,length`
 /// (in this order), the Python episode dict's keys and the checkpoint's episode record. Each is a
 /// double, NaN where the task has no aircraft or the episode had no finite step. X(name).
-#define HYPERRL_EPISODE_DIAGNOSTICS(X)                                                        \
-  X(min_airspeed)  /* min V_r, m/s */                                                         \
-  X(max_alpha)     /* max α, rad */                                                          \
-  X(max_along)     /* max |t̂ᵀ(p − p_ref)|: along-track part of the path error, m */     \
-  X(max_cross)     /* max |horizontal normal component|: cross-track part, m */               \
-  X(max_vertical)  /* max |third-axis component|: vertical part, m */                         \
-  X(peak_tailwind) /* max t̂ᵀ w: wind along the path (steady + gust), m/s */               \
-  X(min_throttle)  /* min n_cmd − n_ref: the deepest throttle cut below trim, rev/s */      \
-  X(along_slope)   /* regression slope of e_along on t̂ᵀṗ − V_nom over the steps, s */ \
-  X(mean_excess)   /* mean t̂ᵀṗ − V_nom: along-path ground speed above nominal, m/s */ \
-  X(mean_along)    /* mean e_along, m */                                                      \
-  X(delay_s)       /* the episode's control delay d, s (docs/model.md §2) */                 \
-  X(rate_rms_e)    /* RMS step-to-step rate of the elevator command, rad/s */                 \
-  X(rate_rms_a)    /* of the aileron command, rad/s */                                        \
-  X(rate_rms_r)    /* of the rudder command, rad/s */                                         \
-  X(hf_share_e)    /* share of the elevator command's variance above 2 Hz, - */               \
-  X(hf_share_a)    /* of the aileron command's, - */                                          \
-  X(hf_share_r)    /* of the rudder command's, - */
+#define HYPERRL_EPISODE_DIAGNOSTICS(X)                                                            \
+  X(min_airspeed)  /* min V_r, m/s */                                                             \
+  X(max_alpha)     /* max α, rad */                                                              \
+  X(max_along)     /* max |t̂ᵀ(p − p_ref)|: along-track part of the path error, m */         \
+  X(max_cross)     /* max |horizontal normal component|: cross-track part, m */                   \
+  X(max_vertical)  /* max |third-axis component|: vertical part, m */                             \
+  X(peak_tailwind) /* max t̂ᵀ w: wind along the path (steady + gust), m/s */                   \
+  X(min_throttle)  /* min n_cmd − n_ref: the deepest throttle cut below trim, rev/s */          \
+  X(along_slope)   /* regression slope of e_along on t̂ᵀṗ − V_nom over the steps, s */     \
+  X(mean_excess)   /* mean t̂ᵀṗ − V_nom: along-path ground speed above nominal, m/s */     \
+  X(mean_along)    /* mean e_along, m */                                                          \
+  X(delay_s)       /* the episode's control delay d, s (docs/model.md §2) */                     \
+  X(rate_rms_e)    /* RMS step-to-step rate of the elevator command, rad/s */                     \
+  X(rate_rms_a)    /* of the aileron command, rad/s */                                            \
+  X(rate_rms_r)    /* of the rudder command, rad/s */                                             \
+  X(hf_share_e)    /* share of the elevator command's variance above 2 Hz, - */                   \
+  X(hf_share_a)    /* of the aileron command's, - */                                              \
+  X(hf_share_r)    /* of the rudder command's, - */                                               \
+  X(upset)         /* the upset it started in: 0 none, 1 bank, 2 nose-high and slow, 3 stalled */ \
+  X(recovery_s)    /* time until it recovered from the upset, s (NaN: none, or not recovered) */
 
 /// Summary of one finished episode.
 struct EpisodeInfo {

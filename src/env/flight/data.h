@@ -52,19 +52,22 @@ struct EpisodeDiag {
 
 /// Per-row scalar bookkeeping of the episode (plain data, checkpointed as bytes).
 struct RowMeta {
-  int64_t step = 0;       // steps taken in the episode
-  int64_t index = 0;      // episode index in the set
-  int64_t started = 0;    // episodes started in this row
-  int64_t nonfinite = 0;  // non-finite terminations in this row
-  int32_t seg = 0;        // current segment of the row's path
-  int32_t cursor = 0;     // flutter hold cursor
-  int32_t active = 1;     // 0: the row's set is exhausted (or a padding row)
-  int32_t cause = 0;      // Cause of the last ended episode
-  PathErrorStats err;     // path errors of the episode's finite steps (MPE, MaxPE)
-  double ret = 0;         // episode return
-  double delay = 0;       // control delay, s
-  EpisodeDiag diag;       // flight diagnostics of the episode
-  ScenarioSpec spec;      // the episode's failure history
+  int64_t step = 0;             // steps taken in the episode
+  int64_t index = 0;            // episode index in the set
+  int64_t started = 0;          // episodes started in this row
+  int64_t nonfinite = 0;        // non-finite terminations in this row
+  int32_t seg = 0;              // current segment of the row's path
+  int32_t cursor = 0;           // flutter hold cursor
+  int32_t active = 1;           // 0: the row's set is exhausted (or a padding row)
+  int32_t cause = 0;            // Cause of the last ended episode
+  PathErrorStats err;           // path errors of the episode's finite steps (MPE, MaxPE)
+  double ret = 0;               // episode return
+  double delay = 0;             // control delay, s
+  int32_t upset = 0;            // the upset the episode started in (0: none; EpisodeInfo::upset)
+  int32_t recovering = 0;       // 1: in the upset's recovery phase (docs/model.md §5, "Upsets")
+  int64_t recovered_step = -1;  // the step at which it recovered (-1: not yet, or no upset)
+  EpisodeDiag diag;             // flight diagnostics of the episode
+  ScenarioSpec spec;            // the episode's failure history
 };
 
 struct FlightData {

@@ -1,7 +1,9 @@
 // Reset stage (docs/model.md §5 Scenarios and episode sets): episode k of the set {protocol, seed}
 // draws everything from Rng(seed, k) in a fixed order (sub-stream seeds, steady wind, delay,
 // initial course, start offsets, path, failure history), starts at the trim of its first segment
-// with small offsets, and writes its first observation. Rows with nothing to run are parked.
+// with small offsets (or, for a share of the episodes, in an upset drawn from a stream of its own),
+// and writes its first observation. Rows with nothing to run are parked.
+#include <algorithm>
 #include <cmath>
 
 #include "../vmath.h"
@@ -44,6 +46,45 @@ void park_row(const FlightModel& m, FlightData& d, sim::BatchSim& sim, std::size
   sim.update_row_outputs(i, i + 1);
   for (int j = 0; j < kObsDim; ++j) d.obs[j][i] = 0.0f;
 }
+
+namespace {
+
+// the upset stream of an episode: its own generator (seed_scn, kUpsetStream), so that an upset
+// share of 0 leaves every other draw of the episode as it was
+constexpr uint64_t kUpsetStream = 0x7570736574ULL;  // "upset"
+
+/// Draws whether episode `set.protocol` starts in an upset and, if so, its kind, and moves the
+/// trim state X (air-relative body velocity) into it (docs/model.md §5, "Upsets").
+int32_t apply_upset(const FlightModel& m, Protocol protocol, uint64_t seed_scn,
+                    sim::StateVector& X) {
+  const UpsetConfig& u = m.cfg.upset;
+  const double share = protocol == Protocol::kTrain ? u.share : u.eval_share;
+  if (share <= 0.0) return 0;
+  Rng g(seed_scn, kUpsetStream);
+  if (g.uniform() >= share) return 0;
+  const double deg = vm::kPi / 180.0;
+  const int32_t kind = 1 + static_cast<int32_t>(g.uniform() * 3.0);
+  if (kind == 1) {  // bank, either side
+    const double side = g.uniform() < 0.5 ? -1.0 : 1.0;
+    X[sim::kPhi] = side * g.uniform(u.bank_min_deg, u.bank_max_deg) * deg;
+  } else if (kind == 2) {  // nose-high and slow: the body (and the velocity with it) pitched up
+    X[sim::kTheta] += g.uniform(u.pitch_min_deg, u.pitch_max_deg) * deg;
+    const double f = g.uniform(u.slow_min, u.slow_max);
+    for (int c = 0; c < 3; ++c) X[sim::kU + c] *= f;
+  } else {  // stalled: α past the stall angle, slow, at the trim sideslip angle
+    const double a = g.uniform(u.alpha_min, u.alpha_max) * m.stall.alpha;
+    const double f = g.uniform(u.slow_min, u.slow_max);
+    const double uu = X[sim::kU], vv = f * X[sim::kV], ww = X[sim::kW];
+    const double V = f * std::sqrt(uu * uu + X[sim::kV] * X[sim::kV] + ww * ww);
+    X[sim::kV] = vv;
+    const double vxz = std::sqrt(std::max(V * V - vv * vv, 0.0));
+    X[sim::kU] = vxz * std::cos(a);
+    X[sim::kW] = vxz * std::sin(a);
+  }
+  return kind;
+}
+
+}  // namespace
 
 void reset_row(const FlightModel& m, FlightData& d, sim::BatchSim& sim, std::size_t i) {
   const EnvConfig& cfg = m.cfg;
@@ -104,6 +145,9 @@ void reset_row(const FlightModel& m, FlightData& d, sim::BatchSim& sim, std::siz
   X[sim::kPe] = pp.p[1] + pc.start_offset_m * off[1];
   X[sim::kPd] = pp.p[2] + pc.start_offset_z_m * off[2];
   X[sim::kPsi] = pp.chi - t.chi_minus_psi + pc.start_heading_offset_rad * off[3];
+  r.upset = apply_upset(m, set.protocol, seed_scn, X);
+  r.recovering = r.upset != 0;
+  r.recovered_step = -1;
   // air-relative velocity at trim plus the local wind in body axes
   const auto Rm = sim::rotation_ned_from_body(X[sim::kPhi], X[sim::kTheta], X[sim::kPsi]);
   double R[9];

@@ -21,9 +21,9 @@ void get(const std::string& s, std::size_t& at, T* p, std::size_t n) {
   std::memcpy(static_cast<void*>(p), s.data() + at, bytes);
   at += bytes;
 }
-// "HYPERNV5": named row arrays in one buffer, the episode's path errors as PathErrorStats, the
-// episode's flight diagnostics with the commands' smoothness sums
-constexpr uint64_t kStateMagic = 0x48595045524E5635ULL;
+// "HYPERNV6": named row arrays in one buffer, the episode's path errors as PathErrorStats, the
+// episode's flight diagnostics with the commands' smoothness sums, its upset and recovery
+constexpr uint64_t kStateMagic = 0x48595045524E5636ULL;
 
 }  // namespace
 

@@ -66,10 +66,20 @@ void add_diag(const FlightModel& m, const FlightData& d, const sim::BatchSim& si
   ++g.n;
 }
 
+/// Row i is out of its upset: below the stall angle, at a working airspeed, banked near the
+/// segment's trim and inside the training path-error limit (docs/model.md §5, "Upsets").
+bool recovered(const FlightModel& m, const FlightData& d, const sim::BatchSim& sim, std::size_t i) {
+  const UpsetConfig& u = m.cfg.upset;
+  const double dphi = std::remainder(sim.x[sim::kPhi][i] - d.ref_phi[i], 2.0 * M_PI);
+  return sim.alpha[i] < m.stall.alpha && sim.airspeed[i] >= u.recovered_airspeed * m.k.V &&
+         std::fabs(dphi) <= u.recovered_bank_deg * M_PI / 180.0 &&
+         d.path_error[i] <= m.cfg.termination.path_error_m;
+}
+
 void write_diag(const EpisodeDiag& g, double dt, EpisodeInfo& info) {
   info.departed = g.departed;
   if (g.n == 0) {                         // no finite step: nothing to report
-#define HYPERRL_X(name) info.name = NAN;  // delay_s is the caller's
+#define HYPERRL_X(name) info.name = NAN;  // delay_s, upset, recovery_s are the caller's
     HYPERRL_EPISODE_DIAGNOSTICS(HYPERRL_X)
 #undef HYPERRL_X
     return;
@@ -114,6 +124,20 @@ void finish(const FlightModel& m, FlightData& d, sim::BatchSim& sim, std::size_t
     const double chk = pe + rew + va + sim.f_body[0][i] + sim.f_body[1][i] + sim.f_body[2][i] +
                        sim.v_ned[0][i] + sim.v_ned[1][i] + sim.v_ned[2][i];
     const bool bad = sim.nonfinite[i] || !std::isfinite(chk);
+    // an upset's recovery phase: training's path-error stop moves out until the aircraft is back
+    // in normal flight near the path, or the phase's time has passed (docs/model.md §5, "Upsets")
+    double limit = m.path_limit;
+    if (r.recovering && !bad) {
+      const UpsetConfig& u = m.cfg.upset;
+      if (recovered(m, d, sim, i)) {
+        r.recovering = 0;
+        r.recovered_step = r.step;
+      } else if (static_cast<double>(r.step) * m.k.dt >= u.recovery_s) {
+        r.recovering = 0;
+      } else {
+        limit = std::max(limit, u.recovery_path_error_m);
+      }
+    }
     int32_t cause = kRunning;
     if (bad)
       cause = kNonfinite;
@@ -125,7 +149,7 @@ void finish(const FlightModel& m, FlightData& d, sim::BatchSim& sim, std::size_t
       cause = kBounds;
     else if (tc.ground && sim.x[sim::kPd][i] >= 0.0)
       cause = kGround;
-    else if (pe > m.path_limit)
+    else if (pe > limit)
       cause = kPathError;
     else if (r.step >= m.steps_per_episode)
       cause = kTimeLimit;
@@ -173,6 +197,8 @@ void finish(const FlightModel& m, FlightData& d, sim::BatchSim& sim, std::size_t
     info.lam_bar = r.spec.lam_bar;
     write_diag(r.diag, m.k.dt, info);
     info.delay_s = r.delay;
+    info.upset = r.upset;
+    info.recovery_s = r.recovered_step >= 0 ? static_cast<double>(r.recovered_step) * m.k.dt : NAN;
     d.has_pending[i] = 1;
     r.cause = cause;
     if (!d.final_snaps.empty()) d.final_snaps[i] = snapshot(m, d, sim, i);
