@@ -84,25 +84,15 @@ def fmt(x, lo, hi, digits):
     return f"{x:.{digits}f} [{lo:.{digits}f}, {hi:.{digits}f}]"
 
 
-def main():
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--level", action="append", required=True, help="K=episodes.csv")
-    ap.add_argument("--variants", default="mlp,film_hc,lora64")
-    ap.add_argument("--seeds", default="", help="comma list (default: every seed present)")
-    ap.add_argument("--protocols", default="static,flutter,nominal")
-    ap.add_argument("--resamples", type=int, default=2000)
-    ap.add_argument("--actuator", default="", help="only the failures of this actuator (rudder, ...)")
-    ap.add_argument("--csv")
-    ap.add_argument("--figure")
-    args = ap.parse_args()
-    variants = args.variants.split(",")
-    seeds = {int(s) for s in args.seeds.split(",") if s}
-    protocols = args.protocols.split(",")
+def compute(specs, variants, seeds=(), protocols=PROTOCOLS[:3], resamples=2000, actuator=""):
+    """The map's rows: one per level, set and variant, with intervals and the difference to the
+    first variant. `specs` are --level values, K=FILE or K=FILE:NAME."""
+    seeds = set(seeds)
     rows = []
     by_level = {}
-    for spec in args.level:
+    for spec in specs:
         level, path = spec.split("=", 1)
-        by_level[level] = load(path, set(variants), seeds, args.actuator, by_level.get(level))
+        by_level[level] = load(path, set(variants), seeds, actuator, by_level.get(level))
     for level, data in by_level.items():
         for proto in protocols:
             if any((v, proto) not in data for v in variants):
@@ -113,7 +103,7 @@ def main():
             point = np.array([stats(a) for a in arms])
             # one stream per level and set, so a row does not depend on which others are asked for
             rng = np.random.default_rng([20261222, int(level), PROTOCOLS.index(proto)])
-            draws = boot(arms, args.resamples, rng)
+            draws = boot(arms, resamples, rng)
             lo, hi = np.quantile(draws, [0.025, 0.975], axis=0)
             dlo, dhi = np.quantile(draws - draws[:, :1, :], [0.025, 0.975], axis=0)
             for k, v in enumerate(variants):
@@ -125,18 +115,41 @@ def main():
                     row["d_" + s + "_lo"], row["d_" + s + "_hi"] = dlo[k, j], dhi[k, j]
                 rows.append(row)
     rows.sort(key=lambda r: (protocols.index(r["protocol"]), r["level"], variants.index(r["variant"])))
-    print("| set | level | policy | seeds × episodes | mean MaxPE, m | Q99 MaxPE, m | lost /1000 |"
-          " − MLP: mean | − MLP: Q99 | − MLP: lost |")
-    print("|---|---:|---|---|---|---|---|---|---|---|")
+    return rows
+
+
+def markdown(rows, variants):
+    out = ["| set | level | policy | seeds × episodes | mean MaxPE, m | Q99 MaxPE, m | lost /1000 |"
+           " − MLP: mean | − MLP: Q99 | − MLP: lost |",
+           "|---|---:|---|---|---|---|---|---|---|---|"]
     for r in rows:
         diff = ["", "", ""] if r["variant"] == variants[0] else [
             fmt(r["d_mean"], r["d_mean_lo"], r["d_mean_hi"], 2),
             fmt(r["d_q99"], r["d_q99_lo"], r["d_q99_hi"], 1),
             fmt(r["d_lost"], r["d_lost_lo"], r["d_lost_hi"], 1)]
-        print(f"| {r['protocol']} | {r['level']} | {r['variant']} | {r['seeds']} × {r['episodes']} | "
-              f"{fmt(r['mean'], r['mean_lo'], r['mean_hi'], 2)} | "
-              f"{fmt(r['q99'], r['q99_lo'], r['q99_hi'], 1)} | "
-              f"{fmt(r['lost'], r['lost_lo'], r['lost_hi'], 1)} | " + " | ".join(diff) + " |")
+        out.append(f"| {r['protocol']} | {r['level']} | {r['variant']} | {r['seeds']} × {r['episodes']} | "
+                   f"{fmt(r['mean'], r['mean_lo'], r['mean_hi'], 2)} | "
+                   f"{fmt(r['q99'], r['q99_lo'], r['q99_hi'], 1)} | "
+                   f"{fmt(r['lost'], r['lost_lo'], r['lost_hi'], 1)} | " + " | ".join(diff) + " |")
+    return "\n".join(out) + "\n"
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--level", action="append", required=True, help="K=episodes.csv[:NAME]")
+    ap.add_argument("--variants", default="mlp,film_hc,lora64")
+    ap.add_argument("--seeds", default="", help="comma list (default: every seed present)")
+    ap.add_argument("--protocols", default="static,flutter,nominal")
+    ap.add_argument("--resamples", type=int, default=2000)
+    ap.add_argument("--actuator", default="", help="only the failures of this actuator (rudder, ...)")
+    ap.add_argument("--csv")
+    ap.add_argument("--figure")
+    args = ap.parse_args()
+    variants = args.variants.split(",")
+    protocols = args.protocols.split(",")
+    rows = compute(args.level, variants, [int(s) for s in args.seeds.split(",") if s], protocols,
+                   args.resamples, args.actuator)
+    print(markdown(rows, variants), end="")
     if args.csv:
         with open(args.csv, "w", newline="") as f:
             w = csv.DictWriter(f, fieldnames=list(rows[0]))
