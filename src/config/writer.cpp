@@ -2,7 +2,9 @@
 // text that reads back to the same value.
 #include <yaml-cpp/yaml.h>
 
+#include <algorithm>
 #include <sstream>
+#include <vector>
 
 #include "hyperrl/config/config.h"
 
@@ -62,6 +64,41 @@ std::string write(const std::function<void(Visitor&)>& visit) {
   Writer w;
   visit(w);
   return w.str();
+}
+
+Difference first_difference(const std::string& a, const std::string& b) {
+  // write()'s block style: one key per line, two spaces per level, lists in flow style
+  std::istringstream ia(a), ib(b);
+  std::vector<std::string> path;
+  std::string la, lb;
+  for (;;) {
+    const bool more_a = static_cast<bool>(std::getline(ia, la));
+    const bool more_b = static_cast<bool>(std::getline(ib, lb));
+    if (!more_a && !more_b) return {};
+    const std::string& line = more_a ? la : lb;
+    const std::size_t indent = line.find_first_not_of(' ');
+    const std::size_t colon = line.find(':');
+    const std::size_t depth = indent == std::string::npos ? 0 : indent / 2;
+    path.resize(std::min(path.size(), depth));
+    const std::string key =
+        colon == std::string::npos ? line.substr(std::min(indent, line.size()))
+                                   : line.substr(indent, colon - indent);
+    if (more_a && more_b && la == lb) {
+      path.push_back(key);
+      continue;
+    }
+    std::string name;
+    for (const auto& p : path) name += p + ".";
+    name += key;
+    auto value = [](bool more, const std::string& l) {
+      if (!more) return std::string("(absent)");
+      const std::size_t c = l.find(':');
+      std::string v = c == std::string::npos ? l : l.substr(c + 1);
+      v.erase(0, v.find_first_not_of(' '));
+      return v.empty() ? std::string("(a section)") : v;
+    };
+    return {name, value(more_a, la), value(more_b, lb)};
+  }
 }
 
 }  // namespace hyperrl::config

@@ -9,7 +9,9 @@
 #include <cerrno>
 #include <chrono>
 #include <cstdlib>
+#include <cstdio>
 #include <cstring>
+#include <thread>
 
 #include "hyperrl/core/error.h"
 
@@ -144,6 +146,64 @@ RowShare row_share(int64_t total, int rank, int size, const std::string& what) {
 
 #ifdef HYPERRL_WITH_GLOO
 
+namespace {
+
+std::string seconds(const WorldSpec& s) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%g s", s.timeout_s);
+  return buf;
+}
+
+std::vector<uint8_t> bytes_of(const std::string& s) { return {s.begin(), s.end()}; }
+
+/// The world assembles within one timeout from the first rank's start: every rank reports at the
+/// store; rank 0 waits for all of them and posts the verdict, which the others wait for. A rank
+/// that never came is named on every rank that did ("rank 1 of 2 did not join within 5 s").
+void roll_call(c10d::Store& store, const WorldSpec& spec) {
+  using clock = std::chrono::steady_clock;
+  const auto deadline = clock::now() + std::chrono::duration_cast<clock::duration>(
+                                           std::chrono::duration<double>(spec.timeout_s));
+  const std::string verdict_key = "hyperrl/world";
+  try {
+    store.set("hyperrl/joined/" + std::to_string(spec.rank), bytes_of("1"));
+    std::string verdict;
+    if (spec.rank == 0) {
+      std::vector<int> missing;
+      for (;;) {
+        missing.clear();
+        for (int r = 1; r < spec.size; ++r)
+          if (!store.check({"hyperrl/joined/" + std::to_string(r)})) missing.push_back(r);
+        if (missing.empty() || clock::now() >= deadline) break;
+        std::this_thread::sleep_for(std::chrono::milliseconds(20));
+      }
+      for (std::size_t k = 0; k < missing.size(); ++k)
+        verdict += (k ? ", " : "") + std::to_string(missing[k]);
+      store.set(verdict_key, bytes_of(verdict.empty() ? "ok" : verdict));
+      // the store lives in this process: give the others time to read the verdict
+      if (!verdict.empty()) std::this_thread::sleep_for(std::chrono::milliseconds(500));
+    } else {
+      const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(deadline -
+                                                                              clock::now());
+      store.wait({verdict_key}, std::max(left, std::chrono::milliseconds(1)));
+      const std::vector<uint8_t> v = store.get(verdict_key);
+      verdict.assign(v.begin(), v.end());
+      if (verdict == "ok") verdict.clear();
+    }
+    if (!verdict.empty())
+      throw Error("distributed: " + spec.describe() + ": rank" +
+                  (verdict.find(',') != std::string::npos ? "s " : " ") + verdict + " of " +
+                  std::to_string(spec.size) + " did not join within " + seconds(spec) +
+                  " (started? the same MASTER_ADDR and MASTER_PORT?)");
+  } catch (const Error&) {
+    throw;
+  } catch (const std::exception& e) {
+    throw Error("distributed: " + spec.describe() + ": rank 0 gave no roll call within " +
+                seconds(spec) + " (did it exit? see its log): " + first_line(e.what()));
+  }
+}
+
+}  // namespace
+
 struct World::Impl {
   c10::intrusive_ptr<c10d::Store> store;
   c10::intrusive_ptr<c10d::ProcessGroupGloo> pg;
@@ -171,16 +231,17 @@ World::World(const WorldSpec& spec) : spec_(spec) {
     so.port = static_cast<uint16_t>(spec.master_port);
     so.isServer = spec.rank == 0;
     so.numWorkers = static_cast<std::size_t>(spec.size);
-    so.waitWorkers = true;
+    so.waitWorkers = false;  // the roll call below names who is missing
     so.timeout = timeout;
     impl_->store = c10::make_intrusive<c10d::TCPStore>(spec.master_addr, so);
   } catch (const std::exception& e) {
     throw Error("distributed: " + spec.describe() + ": the rendezvous at " + spec.master_addr +
-                ":" + std::to_string(spec.master_port) + " failed within " +
-                std::to_string(spec.timeout_s) + " s (" +
+                ":" + std::to_string(spec.master_port) + " failed within " + seconds(spec) +
+                " (" +
                 (spec.rank == 0 ? "is the port in use? set MASTER_PORT" : "is rank 0 running?") +
                 "): " + first_line(e.what()));
   }
+  roll_call(*impl_->store, spec);
   try {
     auto opts = c10d::ProcessGroupGloo::Options::create(timeout);
     const char* ifname = std::getenv("GLOO_SOCKET_IFNAME");
@@ -291,6 +352,18 @@ std::vector<std::string> World::allgather(const std::string& bytes, const char* 
   }
 #endif
   return out;
+}
+
+void World::require_agreement(
+    const std::string& text, const char* what,
+    const std::function<std::string(const std::string&, const std::string&, int)>& diff) {
+  if (single()) return;
+  const std::vector<std::string> all = allgather(text, what);
+  for (int r = 1; r < size(); ++r)
+    if (all[r] != all[0])
+      throw Error("distributed: " + spec_.describe() + ": rank " + std::to_string(r) + "'s " +
+                  what + " differs from rank 0's: " + diff(all[0], all[r], r) +
+                  " (every rank must run the same one; nothing was trained)");
 }
 
 void World::barrier(const char* what) {

@@ -4,7 +4,8 @@
 # summation order; world size 1 is the single process bit for bit; --resume of a 2-rank run is
 # exact; the run directory is one that `hyperrl eval` reads; a rank that dies or hangs ends the run
 # on the other rank with a clear error within the timeout, the last checkpoint intact; bad worlds
-# are refused before anyone waits. The checkpoints are compared by tools/check_world.py with
+# are refused before anyone waits; ranks that disagree on the configuration, or one that never
+# joins, are named. The checkpoints are compared by tools/check_world.py with
 # Python's torch.
 set -u
 source "$(dirname "$0")/common.sh"
@@ -125,5 +126,36 @@ for how in KILL STOP; do
   fi
   port=$((port + 1))
 done
+
+# 6. One world, one configuration: a rank with another setting is refused on every rank, naming the
+# key; a rank that never starts is named within the timeout (docs/distributed.md).
+port=$((port + 1))
+"$bin" train "${fset[@]}" --set run.name=mixed --world-size 2 --rank 0 --master-port "$port" \
+  --dist-timeout 20 --iterations 1 > mixed.0.log 2>&1 &
+r0=$!
+"$bin" train "${fset[@]}" --set run.name=mixed --set ppo.lr=0.001 --set run.threads=2 --world-size 2 \
+  --rank 1 --master-port "$port" --dist-timeout 20 --iterations 1 > mixed.1.log 2>&1
+rc1=$?
+wait $r0
+rc0=$?
+want="rank 1's configuration differs from rank 0's: ppo.lr is 0.0003 on rank 0 and 0.001 on rank 1"
+if [ "$rc0" -eq 2 ] && [ "$rc1" -eq 2 ] && grep -qF "$want" mixed.0.log && grep -qF "$want" mixed.1.log &&
+  [ ! -f runs/mixed/progress.csv ]; then
+  ok "a rank with another ppo.lr: both ranks exit 2 naming the key and both values (run.threads may differ)"
+else
+  bad "ranks that disagree on ppo.lr (exit $rc0 / $rc1)" mixed.0.log
+  tail -3 mixed.1.log
+fi
+port=$((port + 1))
+t0=$SECONDS
+"$bin" train "${fset[@]}" --set run.name=alone --world-size 2 --rank 0 --master-port "$port" \
+  --dist-timeout 5 --iterations 1 > alone.log 2>&1
+rc=$?
+dt=$((SECONDS - t0))
+if [ "$rc" -eq 2 ] && [ "$dt" -le 12 ] && grep -qF "rank 1 of 2 did not join within 5 s" alone.log; then
+  ok "a rank that never starts: rank 0 names it after ${dt} s (--dist-timeout 5)"
+else
+  bad "a missing rank (exit $rc after ${dt} s)" alone.log
+fi
 
 finish

@@ -158,3 +158,42 @@ TEST_CASE("config: a YAML alias bomb is refused, in a file and in a --set value"
   const Document ok = Document::parse("a: &a [1, 2]\nb: *a\n", "ok.yaml");
   (void)ok;
 }
+
+TEST_CASE("first_difference names the first differing key of two resolved configs", "[config]") {
+  struct Inner {
+    double lr = 3e-4;
+    std::vector<double> hidden = {64, 64};
+    void visit(Visitor& v) {
+      v.field("lr", lr);
+      v.field("hidden", hidden);
+    }
+  };
+  struct Outer {
+    int seed = 1;
+    Inner ppo;
+    std::string name = "x";
+    void visit(Visitor& v) {
+      v.field("seed", seed);
+      v.section("ppo", ppo);
+      v.field("name", name);
+    }
+  };
+  Outer a, b;
+  CHECK(first_difference(to_yaml(a), to_yaml(b)).key.empty());
+  b.ppo.lr = 1e-3;
+  b.name = "y";  // a later difference is not the first
+  Difference d = first_difference(to_yaml(a), to_yaml(b));
+  CHECK(d.key == "ppo.lr");
+  CHECK(d.a == "0.0003");
+  CHECK(d.b == "0.001");
+  b = a;
+  b.ppo.hidden = {32};
+  d = first_difference(to_yaml(a), to_yaml(b));
+  CHECK(d.key == "ppo.hidden");
+  CHECK(d.a == "[64, 64]");
+  CHECK(d.b == "[32]");
+  b = a;
+  b.name = "y";
+  CHECK(first_difference(to_yaml(a), to_yaml(b)).key == "name");
+  CHECK(first_difference(to_yaml(a), "seed: 1\n").b == "(absent)");
+}

@@ -144,6 +144,13 @@ T load_file(const std::string& path, const std::vector<std::string>& overrides =
   return load<T>(doc, strict);
 }
 
+/// The first line at which two of write()'s texts differ: its dotted key and the two values
+/// ("(absent)" past a text's end, "(a section)" for a section); an empty key when they are equal.
+struct Difference {
+  std::string key, a, b;
+};
+Difference first_difference(const std::string& a, const std::string& b);
+
 /// The resolved config as YAML.
 template <class T>
 std::string to_yaml(const T& t) {

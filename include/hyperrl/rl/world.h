@@ -76,6 +76,12 @@ class World {
   bool any(bool flag, const char* what);
   /// Every rank's bytes, in rank order.
   std::vector<std::string> allgather(const std::string& bytes, const char* what);
+  /// Every rank's `text` (the resolved configuration, say) against rank 0's: when any differs,
+  /// throws hyperrl::Error on every rank, naming the first rank r that does and `diff(rank 0's,
+  /// rank r's, r)` (one all-gather; a world of one agrees with itself).
+  void require_agreement(
+      const std::string& text, const char* what,
+      const std::function<std::string(const std::string&, const std::string&, int)>& diff);
   /// Waits for every rank.
   void barrier(const char* what);
   /// Wall seconds spent in collectives so far (the transfer and any wait for a slower rank).
