@@ -5,6 +5,7 @@
 
 #include "commands.h"
 #include "experiment.h"
+#include "memory.h"
 
 namespace hyperrl::cli {
 
@@ -59,6 +60,13 @@ void add_config_command(CLI::App& app) {
     }
     const auto cfg = config::load_file<ExperimentConfig>(o->file, o->sets);
     std::cout << config::to_yaml(cfg);
+    // on stderr, so that stdout stays the resolved file
+    std::string source;
+    const double limit = memory_limit(&source);
+    const MemoryEstimate m = training_memory(cfg);
+    std::cerr << "hyperrl config: training needs " << m.describe()
+              << (m.total() > limit ? "; that is more than the limit, " : "; the limit is ")
+              << source << (m.total() > limit ? ": train would refuse it" : "") << "\n";
     return 0;
   });
 }

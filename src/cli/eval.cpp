@@ -17,6 +17,7 @@
 #include "hyperrl/env/observation.h"
 #include "hyperrl/eval/metrics.h"
 #include "hyperrl/eval/protocol.h"
+#include "memory.h"
 
 namespace hyperrl::cli {
 
@@ -81,6 +82,9 @@ void add_eval_command(CLI::App& app) {
     std::vector<env::Protocol> protocols;
     for (const auto& p : split(o->protocols)) protocols.push_back(env::parse_protocol(p));
     if (protocols.empty()) throw Error("eval: --protocol lists no protocol");
+    require_memory(eval_memory(static_cast<int64_t>(o->policies.size()),
+                               static_cast<int64_t>(protocols.size()), o->episodes, o->rows),
+                   "eval");
     if (o->env.seed >= 0) cfg.eval_seed = o->env.seed;  // --seed picks other episode sets
     if (o->lambda == "centre") cfg.scenario.flutter.observed = "centre";
 

@@ -16,6 +16,7 @@
 #include "hyperrl/env/task_spec.h"
 #include "hyperrl/nn/actor_critic.h"
 #include "hyperrl/nn/analysis.h"
+#include "memory.h"
 
 namespace hyperrl::cli {
 
@@ -92,6 +93,9 @@ void add_info_command(CLI::App& app) {
       torch::manual_seed(static_cast<uint64_t>(o->seed));
       const nn::Dims d = o->dims.empty() ? nn::Dims{spec.obs_dim(), spec.lam_dim(), spec.act_dim()}
                                          : nn::Dims{o->dims[0], o->dims[1], o->dims[2]};
+      MemoryEstimate m;  // the module's parameters, before they are allocated
+      m.network = 4.0 * static_cast<double>(nn::count_parameters(cfg, d).real);
+      require_memory(m, "info");
       model = nn::make_actor_critic(cfg, d);
       source = "fresh SB3 initialisation, seed " + std::to_string(o->seed);
     } else {

@@ -22,6 +22,7 @@
 #include "hyperrl/rl/trainer.h"
 #include "hyperrl/rl/world.h"
 #include "hyperrl/sim/aircraft.h"
+#include "memory.h"
 
 namespace hyperrl::cli {
 
@@ -93,6 +94,7 @@ void add_train_command(CLI::App& app) {
     } else {
       cfg = load_experiment(o->file, o->sets);
     }
+    require_memory(training_memory(cfg, spec.size), "training");
     if (spec.size > 1) {
       rl::row_share(cfg.ppo.n_envs, spec.rank, spec.size);  // before anyone waits for anyone
       opts.world = std::make_shared<rl::World>(spec);
@@ -104,8 +106,7 @@ void add_train_command(CLI::App& app) {
           std::string("hyperrl: ") + HYPERRL_VERSION + "\n" + config::to_yaml(same),
           "configuration", [](const std::string& a, const std::string& b, int r) {
             const config::Difference d = config::first_difference(a, b);
-            return d.key + " is " + d.a + " on rank 0 and " + d.b + " on rank " +
-                   std::to_string(r);
+            return d.key + " is " + d.a + " on rank 0 and " + d.b + " on rank " + std::to_string(r);
           });
       spdlog::info("distributed: {}, {} of ppo.n_envs = {} envs", spec.describe(),
                    cfg.ppo.n_envs / spec.size, cfg.ppo.n_envs);

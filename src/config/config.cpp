@@ -534,6 +534,12 @@ class Reader final : public Visitor {
           "expected a list, got '" + (n.IsScalar() ? n.Scalar() : std::string("a mapping")) + "'");
       return;
     }
+    if (rule.max_size && n.size() > *rule.max_size) {  // before anything per entry
+      add(key, where(n, key),
+          "must have at most " + std::to_string(*rule.max_size) + " entries, got " +
+              std::to_string(n.size()));
+      return;
+    }
     std::vector<T> out(n.size());
     bool ok = true;
     for (std::size_t i = 0; i < n.size(); ++i) {

@@ -80,9 +80,8 @@ Difference first_difference(const std::string& a, const std::string& b) {
     const std::size_t colon = line.find(':');
     const std::size_t depth = indent == std::string::npos ? 0 : indent / 2;
     path.resize(std::min(path.size(), depth));
-    const std::string key =
-        colon == std::string::npos ? line.substr(std::min(indent, line.size()))
-                                   : line.substr(indent, colon - indent);
+    const std::string key = colon == std::string::npos ? line.substr(std::min(indent, line.size()))
+                                                       : line.substr(indent, colon - indent);
     if (more_a && more_b && la == lb) {
       path.push_back(key);
       continue;

@@ -11,13 +11,15 @@ namespace hyperrl::nn {
 
 void ModelConfig::visit(config::Visitor& v) {
   v.field("kind", kind, config::one_of({"mlp", "film", "lora"}));
-  v.field("lora_rank", lora_rank, config::at_least(1));
+  v.field("lora_rank", lora_rank, config::range(1, kMaxWidth));
   v.field("hyper_critic", hyper_critic);
   v.field("spectral_norm", spectral_norm);
-  config::Rule widths = config::at_least(1);
+  // bounds that keep a typo from asking for terabytes (docs/hardening.md, "Resource bounds")
+  config::Rule widths = config::range(1, kMaxWidth);
   widths.non_empty = true;
+  widths.max_size = kMaxLayers;
   v.field("hidden", hidden, widths);
-  v.field("hyper_hidden", hyper_hidden, config::at_least(1));
+  v.field("hyper_hidden", hyper_hidden, config::range(1, kMaxWidth));
   v.field("log_std_init", log_std_init, config::range(-20.0, 2.0));
   v.field("lora_zero_u", lora_zero_u);
   v.field("action_squash", action_squash, config::one_of({"none", "tanh"}));

@@ -33,6 +33,9 @@ void PpoConfig::visit(config::Visitor& v) {
   v.field("checkpoint_every", checkpoint_every, config::non_negative());
   v.field("rollout_inference", rollout_inference, config::one_of({"fast", "torch"}));
   v.field("fused_update", fused_update);
+  if (v.reading() && rollout_size() > (int64_t{1} << 31))
+    v.fail("n_steps", "n_envs * n_steps = " + std::to_string(rollout_size()) +
+                          " steps per rollout is more than 2^31; make one of them smaller");
   if (v.reading() && static_cast<int64_t>(batch_size) > rollout_size())
     v.fail("batch_size", "must not exceed n_envs * n_steps = " + std::to_string(rollout_size()) +
                              ", got " + std::to_string(batch_size));

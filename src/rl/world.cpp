@@ -8,8 +8,8 @@
 #include <cctype>
 #include <cerrno>
 #include <chrono>
-#include <cstdlib>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <thread>
 
@@ -182,8 +182,8 @@ void roll_call(c10d::Store& store, const WorldSpec& spec) {
       // the store lives in this process: give the others time to read the verdict
       if (!verdict.empty()) std::this_thread::sleep_for(std::chrono::milliseconds(500));
     } else {
-      const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(deadline -
-                                                                              clock::now());
+      const auto left =
+          std::chrono::duration_cast<std::chrono::milliseconds>(deadline - clock::now());
       store.wait({verdict_key}, std::max(left, std::chrono::milliseconds(1)));
       const std::vector<uint8_t> v = store.get(verdict_key);
       verdict.assign(v.begin(), v.end());
@@ -236,8 +236,7 @@ World::World(const WorldSpec& spec) : spec_(spec) {
     impl_->store = c10::make_intrusive<c10d::TCPStore>(spec.master_addr, so);
   } catch (const std::exception& e) {
     throw Error("distributed: " + spec.describe() + ": the rendezvous at " + spec.master_addr +
-                ":" + std::to_string(spec.master_port) + " failed within " + seconds(spec) +
-                " (" +
+                ":" + std::to_string(spec.master_port) + " failed within " + seconds(spec) + " (" +
                 (spec.rank == 0 ? "is the port in use? set MASTER_PORT" : "is rank 0 running?") +
                 "): " + first_line(e.what()));
   }

@@ -162,6 +162,34 @@ with open(sys.argv[1], "w") as f:
 PY
 expect_error "config: an alias bomb" "expands to more than 100000 YAML nodes" \
   timeout 60 "$bin" config "$tmp/bomb.yaml"
+# resource bounds (docs/hardening.md): sizes are bounded in the config, and what they multiply to is
+# estimated before anything is allocated and refused above the machine's memory or
+# HYPERRL_MEMORY_LIMIT_GB
+xp=$src/experiments/mlp.yaml
+expect_error "model.hidden wider than 65536" "must be in [1, 65536], got 1000000000" \
+  "$bin" info "$xp" --set 'model.hidden=[1000000000]'
+expect_error "model.hidden with 65 layers" "must have at most 64 entries, got 65" \
+  "$bin" config "$xp" --set "model.hidden=[$(seq -s, 1 65)]"
+expect_error "n_envs x n_steps beyond 2^31" "steps per rollout is more than 2^31" \
+  "$bin" config "$xp" --set ppo.n_envs=1048576 --set ppo.n_steps=1048576
+expect_error "train: n_envs 1048576 refused before it allocates" "training would need about" \
+  timeout 60 "$bin" train "$xp" --set ppo.n_envs=1048576 --set run.out_dir="$tmp/mem"
+expect_error "info: a 3 x 65536 network refused before it allocates" "info would need about" \
+  timeout 60 "$bin" info "$xp" --set 'model.hidden=[65536,65536,65536]'
+expect_error "eval: 10^8 episodes refused" "eval would need about" \
+  timeout 60 "$bin" eval "$mlp" --episodes 100000000 --no-traces --out "$tmp/mem_eval"
+expect_error "HYPERRL_MEMORY_LIMIT_GB lowers the limit" "(HYPERRL_MEMORY_LIMIT_GB=0.001)" \
+  env HYPERRL_MEMORY_LIMIT_GB=0.001 "$bin" train "$xp" --set run.out_dir="$tmp/mem"
+expect_error "a malformed HYPERRL_MEMORY_LIMIT_GB" "is not a positive number of gigabytes" \
+  env HYPERRL_MEMORY_LIMIT_GB=lots "$bin" train "$xp" --set run.out_dir="$tmp/mem"
+n=$((n + 1))
+if est=$("$bin" config "$xp" --set ppo.n_envs=1048576 2>&1 > /dev/null) &&
+  grep -q "training needs about .* GB (network .*rollout .* GB.*train would refuse it" <<<"$est" &&
+  [ ! -e "$tmp/mem" ] && [ ! -e "$tmp/mem_eval" ]; then
+  echo "ok   config prints the estimate; nothing refused left a folder"
+else
+  echo "FAIL config's estimate: $est"; fail=$((fail + 1))
+fi
 # a flipped byte in each artefact (LibTorch once read a corrupt archive after freeing it): the seal
 # reports it before LibTorch parses anything
 mkdir -p "$tmp/flip"

@@ -42,9 +42,10 @@ class ConfigError : public Error {
 struct Rule {
   std::optional<double> lo, hi;  // bounds for numbers and for every element of number lists
   bool lo_open = false, hi_open = false;
-  std::vector<std::string> one_of;  // allowed strings
-  std::optional<std::size_t> size;  // exact list length
-  bool non_empty = false;           // strings and lists
+  std::vector<std::string> one_of;      // allowed strings
+  std::optional<std::size_t> size;      // exact list length
+  std::optional<std::size_t> max_size;  // longest list
+  bool non_empty = false;               // strings and lists
 };
 Rule range(double lo, double hi);        // [lo, hi]
 Rule open_closed(double lo, double hi);  // (lo, hi]

@@ -4,6 +4,7 @@
 // and PPO. No torch here.
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -43,6 +44,11 @@ struct Dims {
   int lam = 0;  // failure-vector entries
   int act = 0;  // action entries
 };
+
+/// The largest layer width (hidden, hyper_hidden, lora_rank) and the most hidden layers a config
+/// may ask for; the memory estimate (hyperrl config) bounds what they multiply to.
+constexpr int kMaxWidth = 65536;
+constexpr std::size_t kMaxLayers = 64;
 
 /// Parameter counts of one actor-critic.
 struct ParamCount {
