@@ -108,42 +108,15 @@ void add_eval_command(CLI::App& app) {
                       "' and their episodes would pool into one row; give them distinct names "
                       "(the label is the run directory's or the file's name)");
 
-    // The outputs are one set: written into a staging folder beside --out and swapped in whole at
-    // the end, so a failed or interrupted eval leaves the previous set as it was, and nothing of
-    // an older set (a trace, sensitivity.csv) survives a newer one. One eval per folder at a time.
+    // The outputs are one set (hyperrl::OutputSet): written into a staging folder beside --out and
+    // swapped in whole at the end, so a failed or interrupted eval leaves the previous set as it
+    // was, and nothing of an older set (a trace, sensitivity.csv) survives a newer one. One eval
+    // per folder at a time; checked before minutes of flying, not at the first write.
     namespace fs = std::filesystem;
-    const fs::path final_out = fs::path(o->out).lexically_normal();
-    const fs::path parent = final_out.has_parent_path() ? final_out.parent_path() : fs::path(".");
-    const std::string base = final_out.filename().string();
-    {  // checked before minutes of flying, not at the first write
-      std::error_code ec;
-      if (fs::exists(final_out, ec) && !fs::is_directory(final_out, ec))
-        throw Error("eval: --out " + o->out + " is a file, not a folder");
-      fs::create_directories(parent, ec);
-      if (ec || ::access(parent.c_str(), W_OK) != 0)
-        throw Error("eval: cannot write beside --out " + o->out + " (its folder " +
-                    parent.string() + " is missing or not writable)");
-    }
-    const auto lock = [&] {
-      try {
-        return std::make_unique<FolderLock>((parent / ("." + base + ".lock")).string());
-      } catch (const Error&) {
-        throw Error("eval: --out " + o->out +
-                    " is in use by another hyperrl eval; wait for it to end or choose another "
-                    "--out");
-      }
-    }();
-    const fs::path out = parent / ("." + base + ".staging." + std::to_string(::getpid()));
-    struct Staging {
-      fs::path dir;
-      ~Staging() {
-        std::error_code ec;
-        if (!dir.empty()) fs::remove_all(dir, ec);
-      }
-    } staging{out};
+    OutputSet set(o->out, "eval");
+    const fs::path& out = set.staging();
     {
       std::error_code ec;
-      fs::remove_all(out, ec);
       fs::create_directories(out / "traces", ec);
       if (ec) throw Error("eval: cannot create " + out.string() + ": " + ec.message());
     }
@@ -211,17 +184,9 @@ void add_eval_command(CLI::App& app) {
       sets << env::to_string(proto) << ',' << cfg.eval_seed << ',' << o->episodes << ','
            << o->lambda << "\n";
     write_file_atomic((out / "sets.csv").string(), sets.str());
-    {  // the swap: the old set aside, the new one in, the old one removed
-      std::error_code ec;
-      const fs::path old = parent / ("." + base + ".old." + std::to_string(::getpid()));
-      const bool had = fs::exists(final_out, ec);
-      if (had) fs::rename(final_out, old);
-      fs::rename(out, final_out);
-      staging.dir.clear();
-      if (had) fs::remove_all(old, ec);
-    }
+    set.commit();
     std::cout << eval::table1_markdown(summary);
-    std::cerr << "[eval] wrote " << final_out.string() << "/{episodes.csv,table1.md,table1.csv,"
+    std::cerr << "[eval] wrote " << set.dir().string() << "/{episodes.csv,table1.md,table1.csv,"
               << "maxpe_by_deflection.csv,sets.csv,traces/}\n";
     return 0;
   });

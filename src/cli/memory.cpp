@@ -54,8 +54,8 @@ std::string MemoryEstimate::describe() const {
 
 MemoryEstimate training_memory(const ExperimentConfig& cfg, int world_size) {
   const bool flight = cfg.run.task != "pendulum";
-  const nn::Dims dims = flight ? nn::Dims{env::kObsDim, env::kLamDim, env::kActDim}
-                               : nn::Dims{3, 0, 1};
+  const nn::Dims dims =
+      flight ? nn::Dims{env::kObsDim, env::kLamDim, env::kActDim} : nn::Dims{3, 0, 1};
   MemoryEstimate e;
   // parameters in double so that no product overflows before the limit can refuse it
   double params = static_cast<double>(nn::count_parameters(cfg.model, dims).real);
@@ -72,8 +72,7 @@ MemoryEstimate training_memory(const ExperimentConfig& cfg, int world_size) {
   // modulation of every layer, per sample unless it is computed once per distinct λ
   // (model.dedup_lambda). Checked against peak RSS at batch 16384 (commit b51e455): 1.8x the
   // measured growth for the MLP, 2x for LoRA 64: an upper bound, not a forecast.
-  const double widths =
-      std::accumulate(cfg.model.hidden.begin(), cfg.model.hidden.end(), 0.0);
+  const double widths = std::accumulate(cfg.model.hidden.begin(), cfg.model.hidden.end(), 0.0);
   const double layers = static_cast<double>(cfg.model.hidden.size()) + 1.0;
   double per_sample = 2.0 * 4.0 * widths + 2.0 * (dims.obs + dims.lam + dims.act);
   double modulation = 0.0;

@@ -102,8 +102,9 @@ void add_report_command(CLI::App& app) {
     const eval::Report rep = eval::make_report(runs, records, o->bootstrap,
                                                read(o->evals_nominal_lambda), read(o->validation));
     for (const auto& w : rep.warnings) std::cerr << "report: warning: " << w << "\n";
-    const fs::path out(o->out);
-    fs::create_directories(out);
+    // one set, as eval's: staged beside --out, swapped in whole, one report per folder at a time
+    OutputSet set(o->out, "report");
+    const fs::path& out = set.staging();
     const std::pair<const char*, const std::string*> files[] = {
         {"table1.md", &rep.table1_md},
         {"table1.csv", &rep.table1_csv},
@@ -137,6 +138,7 @@ void add_report_command(CLI::App& app) {
     if (!o->validation.empty())
       for (const auto& [name, text] : selection_files)
         write_file_atomic((out / name).string(), *text);
+    set.commit();
     if (!records.empty())
       std::cout << "## Table I over seeds (mean; WC the worst of all seeds)\n\n"
                 << rep.table1_md << "\n## Seed spread (all actuators)\n\n"

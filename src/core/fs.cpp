@@ -130,6 +130,46 @@ FolderLock::~FolderLock() {
   if (fd_ >= 0) ::close(fd_);
 }
 
+OutputSet::OutputSet(const std::string& dir, const std::string& command) {
+  namespace fs = std::filesystem;
+  final_ = fs::path(dir).lexically_normal();
+  parent_ = final_.has_parent_path() ? final_.parent_path() : fs::path(".");
+  base_ = final_.filename().string();
+  std::error_code ec;
+  if (fs::exists(final_, ec) && !fs::is_directory(final_, ec))
+    throw Error(command + ": --out " + dir + " is a file, not a folder");
+  fs::create_directories(parent_, ec);
+  if (ec || ::access(parent_.c_str(), W_OK) != 0)
+    throw Error(command + ": cannot write beside --out " + dir + " (its folder " +
+                parent_.string() + " is missing or not writable)");
+  try {
+    lock_ = std::make_unique<FolderLock>((parent_ / ("." + base_ + ".lock")).string());
+  } catch (const Error&) {
+    throw Error(command + ": --out " + dir + " is in use by another hyperrl " + command +
+                "; wait for it to end or choose another --out");
+  }
+  staging_ = parent_ / ("." + base_ + ".staging." + std::to_string(::getpid()));
+  fs::remove_all(staging_, ec);
+  fs::create_directories(staging_, ec);
+  if (ec) throw Error(command + ": cannot create " + staging_.string() + ": " + ec.message());
+}
+
+OutputSet::~OutputSet() {
+  std::error_code ec;
+  if (!staging_.empty()) std::filesystem::remove_all(staging_, ec);
+}
+
+void OutputSet::commit() {
+  namespace fs = std::filesystem;
+  std::error_code ec;  // the old set aside, the new one in, the old one removed
+  const fs::path old = parent_ / ("." + base_ + ".old." + std::to_string(::getpid()));
+  const bool had = fs::exists(final_, ec);
+  if (had) fs::rename(final_, old);
+  fs::rename(staging_, final_);
+  staging_.clear();
+  if (had) fs::remove_all(old, ec);
+}
+
 std::string read_file(const std::string& path, uint64_t max_bytes) {
   std::error_code ec;
   if (!std::filesystem::is_regular_file(path, ec))

@@ -46,6 +46,28 @@ if "$bin" report "$mlp" --eval "$tmp/rep" --validation "$tmp/val" --out "$tmp/r3
 else
   echo "FAIL report --validation on another set"; fail=$((fail + 1))
 fi
+# report writes its folder as one set, as eval does: a later report without --validation leaves no
+# selection of the earlier one; a failed report leaves the earlier set whole; one report at a time
+n=$((n + 1))
+if "$bin" report "$mlp" --eval "$tmp/rep" --out "$tmp/r3" > /dev/null 2>&1 &&
+  [ -f "$tmp/r3/claims.md" ] && [ ! -e "$tmp/r3/selection.csv" ]; then
+  echo "ok   report: nothing of an older set survives a newer one"
+else
+  echo "FAIL report: leftovers of the older set: $(ls "$tmp/r3")"; fail=$((fail + 1))
+fi
+before=$(md5sum "$tmp/r3/claims.md")
+n=$((n + 1))
+if ! "$bin" report "$mlp" --eval "$tmp/rep" --validation "$tmp/rep" --out "$tmp/r3" > /dev/null 2>&1 &&
+  [ "$(md5sum "$tmp/r3/claims.md")" = "$before" ] && [ -z "$(ls -d "$tmp"/.r3.staging.* 2> /dev/null)" ]; then
+  echo "ok   report: a failed report leaves the previous set whole and no staging folder"
+else
+  echo "FAIL report: a failed report changed the previous set"; fail=$((fail + 1))
+fi
+exec 8> "$tmp/.r3.lock/.lock"
+flock -n 8
+expect_error "report: a second report into a folder in use" "is in use by another hyperrl report" \
+  "$bin" report "$mlp" --eval "$tmp/rep" --out "$tmp/r3"
+exec 8>&-
 ac=$src/configs/aircraft/cz150_surrogate.yaml
 expect_error "trim --gamma 3" "--gamma" "$bin" trim --aircraft "$ac" --airspeed 21 --gamma 3
 expect_error "trim --kappa 5" "--kappa" "$bin" trim --aircraft "$ac" --airspeed 21 --kappa 5

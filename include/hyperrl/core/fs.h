@@ -5,6 +5,8 @@
 #pragma once
 
 #include <cstdint>
+#include <filesystem>
+#include <memory>
 #include <string>
 #include <string_view>
 
@@ -34,6 +36,28 @@ class FolderLock {
 
  private:
   int fd_ = -1;
+};
+
+/// An output folder written as one set (docs/hardening.md, "Outputs as a set"): the constructor
+/// takes the lock `.NAME.lock` beside `dir` (a second writer of the same folder gets
+/// hyperrl::Error naming `command`) and makes an empty staging folder `.NAME.staging.<pid>`;
+/// everything is written into staging(); commit() swaps it in whole, the previous set removed.
+/// Destroyed without commit() (a failure, an exception), it removes the staging folder and leaves
+/// the previous set as it was, so no output mixes two runs and nothing of an older set survives.
+class OutputSet {
+ public:
+  OutputSet(const std::string& dir, const std::string& command);
+  ~OutputSet();
+  OutputSet(const OutputSet&) = delete;
+  OutputSet& operator=(const OutputSet&) = delete;
+  const std::filesystem::path& staging() const { return staging_; }
+  const std::filesystem::path& dir() const { return final_; }
+  void commit();
+
+ private:
+  std::filesystem::path final_, parent_, staging_;
+  std::string base_;
+  std::unique_ptr<FolderLock> lock_;
 };
 
 /// The largest policy file (weights or TorchScript) hyperrl reads: 256 MiB, 64 M float parameters,
