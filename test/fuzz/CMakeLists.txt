@@ -4,9 +4,10 @@
 # test/data/fuzz/<target>/); a crash input is kept under build-fuzz/fuzz-crashes/ and must become a
 # regression fixture in test/data/fuzz/<target>/.
 set(HYPERRL_FUZZ_SECONDS 30 CACHE STRING "Seconds each fuzz target runs under CTest")
-set(HYPERRL_FUZZ_TARGETS experiment_file overrides aircraft_file archive weights torchscript)
+set(HYPERRL_FUZZ_TARGETS experiment_file overrides yaml_aliases aircraft_file archive weights
+                          torchscript)
 add_custom_target(fuzz_targets)
-add_library(hyperrl_fuzz_bodies OBJECT targets.cpp targets_torch.cpp)  # compiled once for all six
+add_library(hyperrl_fuzz_bodies OBJECT targets.cpp targets_torch.cpp)  # compiled once for all seven
 target_link_libraries(hyperrl_fuzz_bodies PUBLIC hyperrl_tasks hyperrl_rl hyperrl_nn hyperrl_env
                                                  hyperrl_sim hyperrl_config hyperrl_core)
 foreach(t ${HYPERRL_FUZZ_TARGETS})

@@ -23,6 +23,7 @@ const std::map<std::string, void (*)(std::string_view)>& targets() {
   static const std::map<std::string, void (*)(std::string_view)> t = {
       {"experiment_file", &fuzz::experiment_file},
       {"overrides", &fuzz::overrides},
+      {"yaml_aliases", &fuzz::yaml_aliases},
       {"aircraft_file", &fuzz::aircraft_file},
       {"archive", &fuzz::archive},
       {"weights", &fuzz::weights},
@@ -83,6 +84,10 @@ TEST_CASE("fuzz targets accept the valid seeds", "[nn]") {
   CHECK_NOTHROW(fuzz::archive(read_file(src + "/models/mlp.pt")));
   CHECK_NOTHROW(fuzz::weights(read_file(src + "/models/film_hc.weights")));
   CHECK_NOTHROW(fuzz::torchscript(read_file(src + "/models/film_hc.pt")));
+  CHECK_NOTHROW(
+      fuzz::yaml_aliases(read_file(src + "/test/data/fuzz/yaml_aliases/seed_hidden.bin")));
+  CHECK_THROWS_AS(fuzz::yaml_aliases(read_file(src + "/test/data/fuzz/yaml_aliases/seed_bomb.bin")),
+                  Error);  // 9^12 nodes: refused by the expansion bound, not walked
   // and refuse a broken one with a message
   CHECK_THROWS_AS(fuzz::overrides(read_file(src + "/test/data/fuzz/overrides/seed_bad.txt")),
                   Error);
