@@ -170,7 +170,11 @@ void OutputSet::commit() {
   if (had) fs::remove_all(old, ec);
 }
 
-std::string read_file(const std::string& path, uint64_t max_bytes) {
+namespace {
+
+// The whole file into one buffer of type Buf (std::string or std::vector<char>), sized first.
+template <class Buf>
+Buf read_whole(const std::string& path, uint64_t max_bytes) {
   std::error_code ec;
   if (!std::filesystem::is_regular_file(path, ec))
     throw CheckpointError("cannot read " + path + ": it does not exist or is not a file");
@@ -181,11 +185,21 @@ std::string read_file(const std::string& path, uint64_t max_bytes) {
                           std::to_string(max_bytes) + " this kind of file may have: not one?");
   std::ifstream in(path, std::ios::binary);
   if (!in) throw CheckpointError("cannot open " + path);
-  std::string out(size, '\0');
+  Buf out(size, '\0');
   in.read(out.data(), static_cast<std::streamsize>(size));
   if (in.gcount() != static_cast<std::streamsize>(size) || in.peek() != EOF)
     throw CheckpointError("cannot read " + path + ": it changed size while being read");
   return out;
+}
+
+}  // namespace
+
+std::string read_file(const std::string& path, uint64_t max_bytes) {
+  return read_whole<std::string>(path, max_bytes);
+}
+
+std::vector<char> read_file_bytes(const std::string& path, uint64_t max_bytes) {
+  return read_whole<std::vector<char>>(path, max_bytes);
 }
 
 }  // namespace hyperrl

@@ -266,10 +266,9 @@ std::vector<std::pair<std::string, torch::Tensor>> named_state(ActorCriticImpl& 
   return out;
 }
 
-// A weights file's bytes (pickle_load wants a vector).
+// A weights file's bytes (pickle_load wants a vector), read straight into one.
 std::vector<char> read_weights_file(const std::string& path) {
-  const std::string bytes = read_file(path, kMaxPolicyFileBytes);
-  return std::vector<char>(bytes.begin(), bytes.end());
+  return read_file_bytes(path, kMaxPolicyFileBytes);
 }
 
 // The decoded top-level dict of a weights file.

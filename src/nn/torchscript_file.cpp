@@ -1,13 +1,40 @@
 // TorchScript files: checked bytes, then torch::jit::load from memory.
 #include "hyperrl/nn/torchscript_file.h"
 
-#include <sstream>
+#include <istream>
+#include <streambuf>
 
 #include "hyperrl/core/archive.h"
 #include "hyperrl/core/error.h"
 #include "hyperrl/core/fs.h"
 
 namespace hyperrl::nn {
+namespace {
+
+// A read-only, seekable stream over bytes already in memory (an istringstream would copy them).
+class ViewBuf final : public std::streambuf {
+ public:
+  explicit ViewBuf(const std::string& s) {
+    char* p = const_cast<char*>(s.data());  // never written: no put area, no putback
+    setg(p, p, p + s.size());
+  }
+
+ protected:
+  pos_type seekoff(off_type off, std::ios_base::seekdir dir, std::ios_base::openmode) override {
+    const off_type base = dir == std::ios_base::beg   ? 0
+                          : dir == std::ios_base::cur ? gptr() - eback()
+                                                      : egptr() - eback();
+    const off_type to = base + off;
+    if (to < 0 || to > egptr() - eback()) return pos_type(off_type(-1));
+    setg(eback(), eback() + to, egptr());
+    return pos_type(to);
+  }
+  pos_type seekpos(pos_type pos, std::ios_base::openmode which) override {
+    return seekoff(off_type(pos), std::ios_base::beg, which);
+  }
+};
+
+}  // namespace
 
 torch::jit::Module load_torchscript(const std::string& path) {
   return load_torchscript_bytes(read_file(path, kMaxPolicyFileBytes),
@@ -17,7 +44,8 @@ torch::jit::Module load_torchscript(const std::string& path) {
 torch::jit::Module load_torchscript_bytes(const std::string& bytes, const std::string& what) {
   verify_archive(bytes, what);
   try {
-    std::istringstream in(bytes);
+    ViewBuf buf(bytes);
+    std::istream in(&buf);
     return torch::jit::load(in);
   } catch (const c10::Error& e) {
     const std::string msg = e.what_without_backtrace();

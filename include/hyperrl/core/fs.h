@@ -9,6 +9,7 @@
 #include <memory>
 #include <string>
 #include <string_view>
+#include <vector>
 
 namespace hyperrl {
 
@@ -70,6 +71,8 @@ constexpr uint64_t kMaxCheckpointBytes = uint64_t{16} << 30;
 /// Reads a whole file into one buffer (no second copy). Throws hyperrl::CheckpointError when it is
 /// missing, cannot be read, or is larger than `max_bytes` (checked before reading).
 std::string read_file(const std::string& path, uint64_t max_bytes = UINT64_MAX);
+/// The same into a std::vector<char> (what LibTorch's pickle reader takes), without a copy.
+std::vector<char> read_file_bytes(const std::string& path, uint64_t max_bytes = UINT64_MAX);
 
 /// Test seam of write_file_atomic: when set, it is called with the target path after the first
 /// half of the bytes is in the temporary file and before the rest is written (a crash test makes
