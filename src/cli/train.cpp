@@ -98,12 +98,13 @@ void add_train_command(CLI::App& app) {
     if (spec.size > 1) {
       rl::row_share(cfg.ppo.n_envs, spec.rank, spec.size);  // before anyone waits for anyone
       opts.world = std::make_shared<rl::World>(spec);
-      // one world, one configuration: the resolved config (less the per-process thread counts)
-      // and the version, rank 0's against every other's, before anything is built
+      // one world, one configuration: the resolved config (less the per-process thread counts),
+      // --iterations and the version, rank 0's against every other's, before anything is built
       ExperimentConfig same = cfg;
       same.run.threads = same.run.torch_threads = 0;
       opts.world->require_agreement(
-          std::string("hyperrl: ") + HYPERRL_VERSION + "\n" + config::to_yaml(same),
+          std::string("hyperrl: ") + HYPERRL_VERSION + "\niterations: " +
+              std::to_string(o->iterations) + "\n" + config::to_yaml(same),
           "configuration", [](const std::string& a, const std::string& b, int r) {
             const config::Difference d = config::first_difference(a, b);
             return d.key + " is " + d.a + " on rank 0 and " + d.b + " on rank " + std::to_string(r);
