@@ -16,6 +16,31 @@ expect_error() {
   fi
   echo "ok   $name"
 }
+# kept_on_failure NAME DIR FILE CMD...: CMD fails, DIR/FILE is as it was and no staging folder of
+# DIR is left (an output set, docs/hardening.md)
+kept_on_failure() {
+  local name=$1 dir=$2 file=$3
+  shift 3
+  local before
+  before=$(md5sum "$dir/$file")
+  n=$((n + 1))
+  if ! "$@" > /dev/null 2>&1 && [ "$(md5sum "$dir/$file")" = "$before" ] &&
+    [ -z "$(ls -d "$(dirname "$dir")/.$(basename "$dir").staging."* 2> /dev/null)" ]; then
+    echo "ok   $name"
+  else
+    echo "FAIL $name: $dir/$file changed, or a staging folder was left"; fail=$((fail + 1))
+  fi
+}
+# refused_while_locked NAME WANT DIR CMD...: while another process holds DIR's lock, CMD fails
+# naming WANT
+refused_while_locked() {
+  local name=$1 want=$2 dir=$3
+  shift 3
+  exec 7> "$(dirname "$dir")/.$(basename "$dir").lock/.lock"
+  flock -n 7
+  expect_error "$name" "$want" "$@"
+  exec 7>&-
+}
 mlp=$src/models/mlp.weights
 ev=("$bin" eval "$mlp" --protocol static --episodes 2 --rows 2 --no-traces --out "$tmp/e")
 expect_error "eval --seed -7" "--seed" "${ev[@]}" --seed -7
@@ -55,19 +80,10 @@ if "$bin" report "$mlp" --eval "$tmp/rep" --out "$tmp/r3" > /dev/null 2>&1 &&
 else
   echo "FAIL report: leftovers of the older set: $(ls "$tmp/r3")"; fail=$((fail + 1))
 fi
-before=$(md5sum "$tmp/r3/claims.md")
-n=$((n + 1))
-if ! "$bin" report "$mlp" --eval "$tmp/rep" --validation "$tmp/rep" --out "$tmp/r3" > /dev/null 2>&1 &&
-  [ "$(md5sum "$tmp/r3/claims.md")" = "$before" ] && [ -z "$(ls -d "$tmp"/.r3.staging.* 2> /dev/null)" ]; then
-  echo "ok   report: a failed report leaves the previous set whole and no staging folder"
-else
-  echo "FAIL report: a failed report changed the previous set"; fail=$((fail + 1))
-fi
-exec 8> "$tmp/.r3.lock/.lock"
-flock -n 8
-expect_error "report: a second report into a folder in use" "is in use by another hyperrl report" \
-  "$bin" report "$mlp" --eval "$tmp/rep" --out "$tmp/r3"
-exec 8>&-
+kept_on_failure "report: a failed report leaves the previous set whole and no staging folder" \
+  "$tmp/r3" claims.md "$bin" report "$mlp" --eval "$tmp/rep" --validation "$tmp/rep" --out "$tmp/r3"
+refused_while_locked "report: a second report into a folder in use" \
+  "is in use by another hyperrl report" "$tmp/r3" "$bin" report "$mlp" --eval "$tmp/rep" --out "$tmp/r3"
 ac=$src/configs/aircraft/cz150_surrogate.yaml
 expect_error "trim --gamma 3" "--gamma" "$bin" trim --aircraft "$ac" --airspeed 21 --gamma 3
 expect_error "trim --kappa 5" "--kappa" "$bin" trim --aircraft "$ac" --airspeed 21 --kappa 5
@@ -161,19 +177,10 @@ if [ -f "$tmp/set/episodes.csv" ] && [ ! -e "$tmp/set/sensitivity.csv" ] && [ -z
 else
   echo "FAIL eval: leftovers of the older set: $(ls -R "$tmp/set")"; fail=$((fail + 1))
 fi
-before=$(md5sum "$tmp/set/episodes.csv")
-n=$((n + 1))
-if ! "$bin" eval "$mlp" "$tmp/nope.weights" --protocol static --episodes 2 --out "$tmp/set" > /dev/null 2>&1 &&
-  [ "$(md5sum "$tmp/set/episodes.csv")" = "$before" ] && [ -z "$(ls -d "$tmp"/.set.staging.* 2> /dev/null)" ]; then
-  echo "ok   eval: a failed eval leaves the older set as it was"
-else
-  echo "FAIL eval: a failed eval changed the older set"; fail=$((fail + 1))
-fi
-exec 9> "$tmp/.set.lock/.lock"
-flock -n 9
-expect_error "eval: a second eval into a folder in use" "is in use by another hyperrl eval" \
-  "$bin" eval "$mlp" --protocol static --episodes 2 --rows 2 --no-traces --out "$tmp/set"
-exec 9>&-
+kept_on_failure "eval: a failed eval leaves the older set as it was" "$tmp/set" episodes.csv \
+  "$bin" eval "$mlp" "$tmp/nope.weights" --protocol static --episodes 2 --out "$tmp/set"
+refused_while_locked "eval: a second eval into a folder in use" "is in use by another hyperrl eval" \
+  "$tmp/set" "$bin" eval "$mlp" --protocol static --episodes 2 --rows 2 --no-traces --out "$tmp/set"
 # a YAML alias bomb (9^12 nodes expanded) is refused, not walked for ever
 /usr/bin/python3 - "$tmp/bomb.yaml" <<'PY'
 import sys
