@@ -103,8 +103,8 @@ void add_train_command(CLI::App& app) {
       ExperimentConfig same = cfg;
       same.run.threads = same.run.torch_threads = 0;
       opts.world->require_agreement(
-          std::string("hyperrl: ") + HYPERRL_VERSION + "\niterations: " +
-              std::to_string(o->iterations) + "\n" + config::to_yaml(same),
+          std::string("hyperrl: ") + HYPERRL_VERSION +
+              "\niterations: " + std::to_string(o->iterations) + "\n" + config::to_yaml(same),
           "configuration", [](const std::string& a, const std::string& b, int r) {
             const config::Difference d = config::first_difference(a, b);
             return d.key + " is " + d.a + " on rank 0 and " + d.b + " on rank " + std::to_string(r);
