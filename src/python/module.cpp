@@ -15,6 +15,7 @@
 #include <cmath>
 #include <cstdint>
 #include <memory>
+#include <mutex>
 #include <optional>
 #include <string>
 #include <vector>
@@ -176,22 +177,27 @@ class PyFlightVecEnv {
   const env::TaskSpec& spec() const { return spec_; }
   env::FlightVecEnv& env() { return *env_; }
 
+  /// Runs f() with the GIL released and the env's mutex held: calls on one env from several
+  /// Python threads run one at a time, never at once (docs/python.md, "Threads").
+  template <class F>
+  auto exclusive(F&& f) {
+    py::gil_scoped_release nogil;
+    std::lock_guard<std::mutex> hold(mu_);
+    return f();
+  }
+
   void reset(std::optional<int64_t> seed) {
-    if (seed) {
-      if (*seed < 0) throw py::value_error("seed must be >= 0, got " + std::to_string(*seed));
-      set_.seed = static_cast<uint64_t>(*seed);
-    }
-    env_->set_episodes(set_);
-    {
-      py::gil_scoped_release nogil;
+    if (seed && *seed < 0) throw py::value_error("seed must be >= 0, got " + std::to_string(*seed));
+    exclusive([&] {
+      if (seed) set_.seed = static_cast<uint64_t>(*seed);
+      env_->set_episodes(set_);
       env_->reset(out_);
-    }
-    started_ = true;
+      started_ = true;
+    });
   }
 
   /// Steps with `actions` [N, act_dim]; returns the episodes that ended in this step.
   std::vector<env::EpisodeInfo> step(const py::array& actions) {
-    if (!started_) throw Error("step: call reset() first");
     const int n = num_envs(), a = env_->act_dim();
     if (actions.ndim() != 2 || actions.shape(0) != n || actions.shape(1) != a) {
       std::string got = "(";
@@ -204,11 +210,11 @@ class PyFlightVecEnv {
     // float32 C-contiguous: read in place; otherwise one converted copy
     auto in = py::array_t<float, py::array::c_style | py::array::forcecast>::ensure(actions);
     if (!in) throw py::value_error("step: actions must be numbers convertible to float32");
-    {
-      py::gil_scoped_release nogil;
+    return exclusive([&] {
+      if (!started_) throw Error("step: call reset() first");
       env_->step(in.data(), out_);
-    }
-    return env_->take_finished();
+      return env_->take_finished();
+    });
   }
 
   env::StepBuffers& buffers() { return *buf_; }
@@ -221,6 +227,7 @@ class PyFlightVecEnv {
   env::StepOutputs out_;
   env::TaskSpec spec_;
   bool started_ = false;
+  std::mutex mu_;  // one call on the env at a time (the GIL is released while it runs)
 };
 
 py::dict step_info(PyFlightVecEnv& e, const py::handle& self,
@@ -398,23 +405,37 @@ The returned arrays view the env's buffers: copy them to keep them past the next
       .def_property_readonly("episodes", &PyFlightVecEnv::episode_set,
                              "The EpisodeSet the next reset() starts.")
       .def_property_readonly(
-          "all_done", [](PyFlightVecEnv& e) { return e.env().all_done(); },
+          "all_done",
+          [](PyFlightVecEnv& e) { return e.exclusive([&] { return e.env().all_done(); }); },
           "True once every row has run all its episodes (bounded sets).")
       .def_property_readonly(
           "active",
           [](PyFlightVecEnv& e) {
+            const std::vector<uint8_t> on = e.exclusive([&] {
+              std::vector<uint8_t> v(static_cast<std::size_t>(e.num_envs()));
+              for (int r = 0; r < e.num_envs(); ++r) v[r] = e.env().row_active(r);
+              return v;
+            });
             py::array_t<bool> out(e.num_envs());
-            for (int r = 0; r < e.num_envs(); ++r) out.mutable_at(r) = e.env().row_active(r);
+            for (int r = 0; r < e.num_envs(); ++r) out.mutable_at(r) = on[r] != 0;
             return out;
           },
           "Per row: False once the row has run every episode of its set.")
-      .def_property_readonly("nonfinite_resets",
-                             [](PyFlightVecEnv& e) { return e.env().nonfinite_resets(); })
+      .def_property_readonly(
+          "nonfinite_resets",
+          [](PyFlightVecEnv& e) { return e.exclusive([&] { return e.env().nonfinite_resets(); }); })
       .def(
-          "get_state", [](PyFlightVecEnv& e) { return py::bytes(e.env().save_state()); },
+          "get_state",
+          [](PyFlightVecEnv& e) {
+            return py::bytes(e.exclusive([&] { return e.env().save_state(); }));
+          },
           "Everything needed to continue bit-exactly, as bytes (for checkpoints).")
       .def(
-          "set_state", [](PyFlightVecEnv& e, const py::bytes& b) { e.env().load_state(b); },
+          "set_state",
+          [](PyFlightVecEnv& e, const py::bytes& b) {
+            const std::string state = b;
+            e.exclusive([&] { e.env().load_state(state); });
+          },
           py::arg("state"));
 
   py::class_<env::Autopilot>(m, "Autopilot",

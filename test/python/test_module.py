@@ -137,6 +137,40 @@ class Determinism(unittest.TestCase):
             np.testing.assert_array_equal(env.step(a)[0], o)
 
 
+class Threads(unittest.TestCase):
+    def test_two_threads_on_one_env(self):
+        # calls from two Python threads are serialised by the env (docs/python.md, "Threads"):
+        # stepping from both, one also resetting and saving state, never crashes or hangs
+        import threading
+        for rep in range(20):
+            env = hyperrl.FlightVecEnv(16, seed=rep, threads=1 + rep % 2)
+            env.reset()
+            errors, done = [], []
+
+            def worker(k):
+                try:
+                    rng = np.random.default_rng(100 * rep + k)
+                    for i in range(1500):
+                        obs, rew, term, trunc, info = env.step(random_actions(rng, 16))
+                        if k == 1 and i % 250 == 0:
+                            env.reset()
+                            env.set_state(env.get_state())
+                    done.append(k)
+                except Exception as e:  # noqa: BLE001 - any error fails the test below
+                    errors.append(repr(e))
+
+            ts = [threading.Thread(target=worker, args=(k,)) for k in (0, 1)]
+            for t in ts:
+                t.start()
+            for t in ts:
+                t.join(timeout=120)
+            self.assertFalse(any(t.is_alive() for t in ts), f"repetition {rep}: a thread hangs")
+            self.assertEqual(errors, [], f"repetition {rep}")
+            self.assertEqual(sorted(done), [0, 1])
+            obs, _, _, _, _ = env.step(np.zeros((16, 4), np.float32))
+            self.assertTrue(np.isfinite(obs).all())
+
+
 class Errors(unittest.TestCase):
     def test_bad_config_raises_with_file_line_key(self):
         with tempfile.NamedTemporaryFile("w", suffix=".yaml", delete=False) as f:
