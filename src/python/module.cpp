@@ -40,6 +40,12 @@ namespace {
 
 /// --set style overrides from a dict {"env.noise.enabled": False} or a list ["key=value", ...].
 /// Python's True/False become YAML's true/false.
+// "key=value" with the key under env: ("noise.enabled" and "env.noise.enabled" name the same
+// key; an unknown one is then the config's error, never silently ignored)
+std::string under_env(const std::string& assignment) {
+  return assignment.rfind("env.", 0) == 0 ? assignment : "env." + assignment;
+}
+
 std::vector<std::string> overrides_of(const py::object& o) {
   std::vector<std::string> out;
   if (o.is_none()) return out;
@@ -56,11 +62,11 @@ std::vector<std::string> overrides_of(const py::object& o) {
         value += "]";
       } else
         value = py::str(v);
-      out.push_back(key + "=" + value);
+      out.push_back(under_env(key + "=" + value));
     }
     return out;
   }
-  for (auto x : o) out.push_back(py::str(x));
+  for (auto x : o) out.push_back(under_env(py::str(x)));
   return out;
 }
 
@@ -115,9 +121,18 @@ env::EpisodeInfo episode_of(const py::handle& h) {
   return e;
 }
 
+/// env::parse_protocol with ValueError (a bad name is the caller's value, not a runtime fault).
+env::Protocol protocol_of(const std::string& name) {
+  try {
+    return env::parse_protocol(name);
+  } catch (const Error& e) {
+    throw py::value_error(e.what());
+  }
+}
+
 std::vector<eval::EpisodeRecord> records_of(const py::iterable& episodes, const std::string& policy,
                                             const std::string& protocol) {
-  env::parse_protocol(protocol);  // a clear error for a typo
+  protocol_of(protocol);  // a clear error for a typo
   std::vector<eval::EpisodeRecord> out;
   for (auto h : episodes) out.push_back(eval::record_of(episode_of(h), policy, protocol));
   return out;
@@ -149,7 +164,7 @@ class PyFlightVecEnv {
       throw py::value_error("threads must be in [1, 256], got " + std::to_string(threads));
     if (first < 0) throw py::value_error("first must be >= 0, got " + std::to_string(first));
     if (seed && *seed < 0) throw py::value_error("seed must be >= 0, got " + std::to_string(*seed));
-    const env::Protocol p = env::parse_protocol(protocol);
+    const env::Protocol p = protocol_of(protocol);
     if (p == env::Protocol::kTrain) {
       if (episodes) throw py::value_error("episodes: the training stream is unbounded");
       set_ = env::EpisodeSet{p, static_cast<uint64_t>(seed.value_or(1)), first, -1};
@@ -316,7 +331,7 @@ PYBIND11_MODULE(hyperrl, m) {
       [](const std::string& protocol, int64_t episodes, int64_t first, const py::object& config,
          const py::object& overrides) {
         const env::EnvConfig cfg = env_config_of(config, overrides);
-        const env::Protocol p = env::parse_protocol(protocol);
+        const env::Protocol p = protocol_of(protocol);
         if (p == env::Protocol::kTrain)
           throw py::value_error("eval_set: the training stream is not an evaluation set");
         if (episodes < 1 || first < 0)

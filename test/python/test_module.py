@@ -191,6 +191,21 @@ class Errors(unittest.TestCase):
             hyperrl.FlightVecEnv(2, overrides={"env.reward.stall_margin_wieght": 0.1})
         self.assertIn("env.reward.stall_margin_wieght", str(cm.exception))
 
+    def test_override_keys_without_the_prefix(self):
+        # "noise.enabled" is "env.noise.enabled"; an unknown key is an error either way, never ignored
+        env = hyperrl.FlightVecEnv(2, overrides={"dt": 0.02})
+        self.assertEqual(env.episode_steps, 3000)
+        self.assertEqual(hyperrl.FlightVecEnv(2, overrides=["env.dt=0.02"]).episode_steps, 3000)
+        for bad in ({"bogus.key": 1}, ["bogus.key=1"]):
+            with self.assertRaises(hyperrl.ConfigError) as cm:
+                hyperrl.FlightVecEnv(2, overrides=bad)
+            self.assertIn("env.bogus", str(cm.exception))
+
+    def test_bad_protocol_is_a_value_error(self):
+        with self.assertRaises(ValueError) as cm:
+            hyperrl.FlightVecEnv(2, protocol="bogus")
+        self.assertIn("bogus", str(cm.exception))
+
     def test_overrides_take_effect(self):
         env = hyperrl.FlightVecEnv(2, overrides={"env.noise.enabled": False, "env.dt": 0.02})
         self.assertEqual(env.dt, 0.02)
