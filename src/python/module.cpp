@@ -38,14 +38,14 @@ using namespace hyperrl;
 
 namespace {
 
-/// --set style overrides from a dict {"env.noise.enabled": False} or a list ["key=value", ...].
-/// Python's True/False become YAML's true/false.
-// "key=value" with the key under env: ("noise.enabled" and "env.noise.enabled" name the same
-// key; an unknown one is then the config's error, never silently ignored)
+/// "key=value" with the key under env: ("noise.enabled" and "env.noise.enabled" name the same
+/// key; an unknown one is then the config's error, never silently ignored).
 std::string under_env(const std::string& assignment) {
   return assignment.rfind("env.", 0) == 0 ? assignment : "env." + assignment;
 }
 
+/// --set style overrides from a dict {"env.noise.enabled": False} or a list ["key=value", ...].
+/// Python's True/False become YAML's true/false.
 std::vector<std::string> overrides_of(const py::object& o) {
   std::vector<std::string> out;
   if (o.is_none()) return out;

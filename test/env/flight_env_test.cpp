@@ -1026,7 +1026,7 @@ TEST_CASE("Upsets: training stops at the recovery limit until the aircraft has r
   env.reset(b.out());
   const sim::StallPoint sp = sim::stall_point(aircraft());
   std::map<int64_t, double> first_ok;  // episode -> first time the recovery conditions held
-  std::map<int64_t, double> beyond;    // episode -> a time with a path error above 25 m, running
+  int beyond = 0;  // steps flown on with a path error above 25 m before recovering
   std::map<int64_t, RowSnapshot> last;
   auto ok = [&](const RowSnapshot& s) {
     const double dphi = std::remainder(s.x[sim::kPhi] - s.phi_ref, 2.0 * M_PI);
@@ -1038,7 +1038,7 @@ TEST_CASE("Upsets: training stops at the recovery limit until the aircraft has r
       [&](int64_t ep, const RowSnapshot& s) {
         if (!s.active || s.episode != ep || s.step == 0) return;  // parked, or on its next one
         if (!first_ok.count(ep) && ok(s)) first_ok[ep] = s.time_s;
-        if (s.path_error > 25.0 && !first_ok.count(ep)) beyond[ep] = s.time_s;
+        if (s.path_error > 25.0 && !first_ok.count(ep)) ++beyond;
         last[ep] = s;
       });
   int recovered = 0, stopped_in_recovery = 0;
@@ -1064,6 +1064,6 @@ TEST_CASE("Upsets: training stops at the recovery limit until the aircraft has r
     }
   }
   CHECK(recovered > 0);
-  CHECK(!beyond.empty());          // some episode flew on above 25 m while it recovered
+  CHECK(beyond > 0);               // some episode flew on above 25 m while it recovered
   CHECK(stopped_in_recovery > 0);  // and some was stopped there, above the recovery limit
 }

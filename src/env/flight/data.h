@@ -64,7 +64,7 @@ struct RowMeta {
   double ret = 0;               // episode return
   double delay = 0;             // control delay, s
   int32_t upset = 0;            // the upset the episode started in (0: none; EpisodeInfo::upset)
-  int32_t recovering = 0;       // 1: in the upset's recovery phase (docs/model.md §5, "Upsets")
+  int32_t pad_upset = 0;        // -
   int64_t recovered_step = -1;  // the step at which it recovered (-1: not yet, or no upset)
   EpisodeDiag diag;             // flight diagnostics of the episode
   ScenarioSpec spec;            // the episode's failure history

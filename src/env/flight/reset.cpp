@@ -53,7 +53,7 @@ namespace {
 // share of 0 leaves every other draw of the episode as it was
 constexpr uint64_t kUpsetStream = 0x7570736574ULL;  // "upset"
 
-/// Draws whether episode `set.protocol` starts in an upset and, if so, its kind, and moves the
+/// Draws whether an episode of `protocol` starts in an upset and, if so, its kind, and moves the
 /// trim state X (air-relative body velocity) into it (docs/model.md §5, "Upsets").
 int32_t apply_upset(const FlightModel& m, Protocol protocol, uint64_t seed_scn,
                     sim::StateVector& X) {
@@ -146,7 +146,6 @@ void reset_row(const FlightModel& m, FlightData& d, sim::BatchSim& sim, std::siz
   X[sim::kPd] = pp.p[2] + pc.start_offset_z_m * off[2];
   X[sim::kPsi] = pp.chi - t.chi_minus_psi + pc.start_heading_offset_rad * off[3];
   r.upset = apply_upset(m, set.protocol, seed_scn, X);
-  r.recovering = r.upset != 0;
   r.recovered_step = -1;
   // air-relative velocity at trim plus the local wind in body axes
   const auto Rm = sim::rotation_ned_from_body(X[sim::kPhi], X[sim::kTheta], X[sim::kPsi]);

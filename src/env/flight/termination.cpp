@@ -125,18 +125,18 @@ void finish(const FlightModel& m, FlightData& d, sim::BatchSim& sim, std::size_t
                        sim.v_ned[0][i] + sim.v_ned[1][i] + sim.v_ned[2][i];
     const bool bad = sim.nonfinite[i] || !std::isfinite(chk);
     // an upset's recovery phase: training's path-error stop moves out until the aircraft is back
-    // in normal flight near the path, or the phase's time has passed (docs/model.md §5, "Upsets")
+    // in normal flight near the path, or the phase's time has passed (docs/model.md §5, "Upsets").
+    // The phase is over once it recovered, or from the step after the first at or past recovery_s.
     double limit = m.path_limit;
-    if (r.recovering && !bad) {
-      const UpsetConfig& u = m.cfg.upset;
-      if (recovered(m, d, sim, i)) {
-        r.recovering = 0;
+    const UpsetConfig& u = m.cfg.upset;
+    const auto past = [&](int64_t step) {
+      return static_cast<double>(step) * m.k.dt >= u.recovery_s;
+    };
+    if (r.upset != 0 && r.recovered_step < 0 && (r.step == 1 || !past(r.step - 1)) && !bad) {
+      if (recovered(m, d, sim, i))
         r.recovered_step = r.step;
-      } else if (static_cast<double>(r.step) * m.k.dt >= u.recovery_s) {
-        r.recovering = 0;
-      } else {
+      else if (!past(r.step))
         limit = std::max(limit, u.recovery_path_error_m);
-      }
     }
     int32_t cause = kRunning;
     if (bad)
