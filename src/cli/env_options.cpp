@@ -15,7 +15,7 @@ void EnvOptions::add(CLI::App* sub, const std::string& seed_help) {
 
 env::EnvConfig EnvOptions::load() const {
   if (file.empty() && sets.empty()) return env::EnvConfig{};
-  return env::load_env_config(file, sets);
+  return env::load_env_config(file, sets, env::EnvSection::kRequired);
 }
 
 }  // namespace hyperrl::cli

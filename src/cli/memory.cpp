@@ -10,16 +10,14 @@
 #include <numeric>
 
 #include "hyperrl/core/error.h"
+#include "hyperrl/env/flight_env.h"
 #include "hyperrl/env/observation.h"
 #include "hyperrl/nn/model_config.h"
 
 namespace hyperrl::cli {
 namespace {
 
-// One flight environment row: its data arrays, path, records and simulator state. Measured with
-// `hyperrl bench env --envs N --steps 10` at N = 1024 and 65536 (peak RSS difference / rows, 5.8
-// KiB; commit b51e455); rounded up.
-constexpr double kFlightRowBytes = 6.0 * 1024;
+using env::kFlightRowBytes;
 constexpr double kPendulumRowBytes = 256;
 // One kept evaluation episode (its record, strings and the per-deflection accumulators): the
 // hardening probe measured about 375 bytes; rounded up.

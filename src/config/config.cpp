@@ -288,6 +288,13 @@ std::string Document::top_level_string(const std::string& key) const {
   return "";
 }
 
+std::vector<std::string> Document::top_level_keys() const {
+  std::vector<std::string> keys;
+  if (impl_->root.IsMap())
+    for (const auto& kv : impl_->root) keys.push_back(kv.first.as<std::string>());
+  return keys;
+}
+
 // ---------------------------------------------------------------------------------------------
 // Reader: validates while reading; collects every problem.
 

@@ -1,6 +1,7 @@
 // The `env:` config section: field lists, rules and cross-field checks (docs/model.md §3–§8).
 #include "hyperrl/env/env_config.h"
 
+#include <algorithm>
 #include <cmath>
 
 #include "hyperrl/core/error.h"
@@ -301,9 +302,21 @@ sim::Aircraft load_aircraft(const EnvConfig& cfg) {
   return sim::load_aircraft(cfg.aircraft, cfg.aircraft_set);
 }
 
-EnvConfig load_env_config(const std::string& path, const std::vector<std::string>& overrides) {
+EnvConfig load_env_config(const std::string& path, const std::vector<std::string>& overrides,
+                          EnvSection section) {
   config::Document doc = path.empty() ? config::Document::parse("{}", "<defaults>")
                                       : config::Document::load_file(path);
+  if (!path.empty() && section == EnvSection::kRequired) {
+    const std::vector<std::string> keys = doc.top_level_keys();
+    if (std::find(keys.begin(), keys.end(), "env") == keys.end()) {
+      std::string found;
+      for (const auto& k : keys) found += (found.empty() ? "" : ", ") + k;
+      throw config::ConfigError(
+          {{path, "line 1", "env",
+            "the file has no env: section (top-level keys: " + (found.empty() ? "none" : found) +
+                "); environment keys live under env:"}});
+    }
+  }
   for (const auto& o : overrides) doc.set(o);
   EnvConfig c;
   config::read(doc, "env", false, [&](config::Visitor& v) { c.visit(v); });

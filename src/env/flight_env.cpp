@@ -129,6 +129,29 @@ void FlightVecEnv::reset(const StepOutputs& out) {
       L);
 }
 
+void FlightVecEnv::reset_rows(const uint8_t* mask, const StepOutputs& out) {
+  Impl& m = *impl_;
+  for (std::size_t i = 0; i < m.model.N; ++i) {
+    if (!mask[i]) continue;
+    m.data.has_pending[i] = 0;
+    flight::reset_row(m.model, m.data, m.sim, i);
+    flight::write_row(m.model, m.data, i, out);
+    if (out.reward) out.reward[i] = 0.0f;
+    if (out.terminated) out.terminated[i] = 0;
+    if (out.truncated) out.truncated[i] = 0;
+  }
+}
+
+int64_t FlightVecEnv::next_unstarted() const {
+  const Impl& m = *impl_;
+  int64_t next = m.data.set.first;
+  for (std::size_t i = 0; i < m.model.N; ++i) {
+    const flight::RowMeta& r = m.data.meta[i];
+    if (r.started > 0) next = std::max(next, r.index + 1);
+  }
+  return next;
+}
+
 void FlightVecEnv::step(const float* actions, const StepOutputs& out) {
   Impl& m = *impl_;
   const bool prof = m.profiling;

@@ -85,6 +85,9 @@ kept_on_failure "report: a failed report leaves the previous set whole and no st
 refused_while_locked "report: a second report into a folder in use" \
   "is in use by another hyperrl report" "$tmp/r3" "$bin" report "$mlp" --eval "$tmp/rep" --out "$tmp/r3"
 ac=$src/configs/aircraft/cz150_surrogate.yaml
+printf 'evn:\n  dt: 0.02\n' > "$tmp/evn.yaml"
+expect_error "simulate --env FILE without env:" "no env: section (top-level keys: evn)" \
+  "$bin" simulate --env "$tmp/evn.yaml" --scenario nominal
 expect_error "trim --gamma 3" "--gamma" "$bin" trim --aircraft "$ac" --airspeed 21 --gamma 3
 expect_error "trim --kappa 5" "--kappa" "$bin" trim --aircraft "$ac" --airspeed 21 --kappa 5
 expect_error "trim --airspeed -1" "--airspeed" "$bin" trim --aircraft "$ac" --airspeed -1

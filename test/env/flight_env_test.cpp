@@ -769,6 +769,88 @@ TEST_CASE("Checkpointed state continues bit-exactly", "[property]") {
   }
 }
 
+TEST_CASE("An env file without an env: section is an error, not the defaults", "[unit]") {
+  const std::string file = std::string(HYPERRL_SOURCE_DIR) + "/experiments/mlp.yaml";
+  try {
+    load_env_config(file, {}, EnvSection::kRequired);
+    FAIL("no error for a file without env:");
+  } catch (const config::ConfigError& e) {
+    CHECK_THAT(std::string(e.what()), Catch::Contains("no env: section"));
+    CHECK_THAT(std::string(e.what()), Catch::Contains("model"));  // the keys it has
+  }
+  // an experiment file may leave env: out (the defaults); no file is the defaults
+  CHECK(load_env_config(file).dt == EnvConfig{}.dt);
+  CHECK(load_env_config("", {}, EnvSection::kRequired).dt == EnvConfig{}.dt);
+}
+
+TEST_CASE("A damaged env state is refused, never loaded", "[property]") {
+  EnvConfig c;
+  const int n = 4;
+  FlightVecEnv e1(c, aircraft(), options(n, 1));
+  Buffers b(n);
+  e1.reset(b.out());
+  std::vector<float> act(n * kActDim, 0.1f);
+  for (int k = 0; k < 5; ++k) e1.step(act.data(), b.out());
+  const std::string st = e1.save_state();
+  FlightVecEnv e2(c, aircraft(), options(n, 1));
+  // a flipped bit anywhere past the header (the episode set, a row array, the simulator state,
+  // the checksum itself) is a CheckpointError naming the damage
+  for (const std::size_t at :
+       {std::size_t{40}, st.size() / 3, st.size() / 2, st.size() - 20, st.size() - 2}) {
+    std::string bad = st;
+    bad[at] = static_cast<char>(bad[at] ^ 0x04);
+    CHECK_THROWS_WITH(e2.load_state(bad), Catch::Contains("damaged"));
+  }
+  CHECK_THROWS_WITH(e2.load_state(st.substr(0, st.size() - 1)), Catch::Contains("damaged"));
+  CHECK_NOTHROW(e2.load_state(st));
+}
+
+TEST_CASE("reset_rows starts the next episode of its rows only", "[episodes]") {
+  EnvConfig c;
+  const int n = 4;
+  FlightVecEnv env(c, aircraft(), options(n, 1));
+  Buffers b(n);
+  env.reset(b.out());
+  std::vector<float> act(n * kActDim, 0.05f);
+  for (int k = 0; k < 10; ++k) env.step(act.data(), b.out());
+  const std::vector<float> before = b.obs;
+  const uint8_t mask[n] = {0, 0, 1, 0};
+  env.reset_rows(mask, b.out());
+  CHECK(env.episode_index(2) == 2 + n);  // row 2's next episode of first + r + jN
+  CHECK(env.episode_index(1) == 1);
+  CHECK(env.next_unstarted() == 2 + n + 1);
+  for (int r : {0, 1, 3})
+    CHECK(std::equal(b.obs.begin() + r * kObsDim, b.obs.begin() + (r + 1) * kObsDim,
+                     before.begin() + r * kObsDim));
+  // row 2 now flies episode 6 from its start: the first observation of a fresh env's episode 6
+  FlightEnvOptions o = options(1, 1);
+  o.episodes = EpisodeSet{Protocol::kTrain, o.episodes.seed, 2 + n, -1};
+  FlightVecEnv fresh(c, aircraft(), o);
+  Buffers f(1);
+  fresh.reset(f.out());
+  CHECK(std::equal(f.obs.begin(), f.obs.end(), b.obs.begin() + 2 * kObsDim));
+}
+
+TEST_CASE("Rows of an exhausted evaluation set write zeros", "[episodes]") {
+  EnvConfig c;
+  c.mode = "eval";
+  c.episode_s = 1.0;
+  FlightEnvOptions o = options(3, 1);
+  o.episodes = c.eval_set(Protocol::kNominal, 2);
+  FlightVecEnv env(c, aircraft(), o);
+  Buffers b(3);
+  env.reset(b.out());
+  CHECK_FALSE(env.row_active(2));
+  std::vector<float> act(3 * kActDim, 0.4f);
+  for (int k = 0; k < 30; ++k) {
+    env.step(act.data(), b.out());
+    for (int j = 0; j < kObsDim; ++j) REQUIRE(b.obs[2 * kObsDim + j] == 0.0f);
+    for (int j = 0; j < kLamDim; ++j) REQUIRE(b.lam[2 * kLamDim + j] == 0.0f);
+  }
+  CHECK(env.all_done());
+  CHECK(std::all_of(b.obs.begin(), b.obs.end(), [](float x) { return x == 0.0f; }));
+}
+
 namespace {
 /// The first observation and λ of every episode of `set` (one row per episode): a fingerprint that
 /// two different episodes share only by accident.

@@ -108,6 +108,8 @@ class Document {
   const std::string& file() const;
   /// A string field at the top level, or "" if absent (e.g. to find an experiment's aircraft file).
   std::string top_level_string(const std::string& key) const;
+  /// The keys of the top-level mapping, in file order (none for an empty document).
+  std::vector<std::string> top_level_keys() const;
 
   Document(Document&&) noexcept;
   Document& operator=(Document&&) noexcept;

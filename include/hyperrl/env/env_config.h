@@ -307,6 +307,13 @@ struct EnvConfig {
 /// aircraft loads it here).
 sim::Aircraft load_aircraft(const EnvConfig& cfg);
 
-EnvConfig load_env_config(const std::string& path, const std::vector<std::string>& overrides = {});
+/// Whether a file given to load_env_config must have an env: section. An env file (`--env`,
+/// the Python module's config=) must: a typo such as `evn:` would otherwise run on the defaults
+/// without a word. An experiment file may leave env: out (the defaults).
+enum class EnvSection { kOptional, kRequired };
+
+/// The env: section of `path` ("": the defaults) with `--set`-style overrides applied.
+EnvConfig load_env_config(const std::string& path, const std::vector<std::string>& overrides = {},
+                          EnvSection section = EnvSection::kOptional);
 
 }  // namespace hyperrl::env

@@ -75,6 +75,11 @@ struct RowSnapshot {
   std::array<float, kObsDim> obs{};  // current observation (as written to the tensors)
 };
 
+/// The memory of one row: its data arrays, path, records and simulator state. Measured with
+/// `hyperrl bench env --envs N --steps 10` at N = 1024 and 65536 (peak RSS difference / rows, 5.8
+/// KiB; commit b51e455); rounded up.
+inline constexpr double kFlightRowBytes = 6.0 * 1024;
+
 /// Wall time per phase of step() on worker 0, s (profiling only).
 struct StepProfile {
   double act = 0, sim = 0, disturb = 0, reference = 0, obs = 0, finish = 0, total = 0;
@@ -99,6 +104,12 @@ class FlightVecEnv final : public VecEnv {
   std::vector<EpisodeInfo> take_finished() override;
   std::string save_state() const override;
   void load_state(const std::string& blob) override;
+
+  /// Starts the next episode of each row where mask[row] is nonzero (the one it was flying is
+  /// abandoned: not reported, not counted) and writes those rows' outputs, as reset() does for all.
+  void reset_rows(const uint8_t* mask, const StepOutputs& out);
+  /// The first index after every episode this env has started (where a continued stream begins).
+  int64_t next_unstarted() const;
 
   void set_episodes(const EpisodeSet& set) override;
   const EpisodeSet& episodes() const override;

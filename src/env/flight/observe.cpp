@@ -153,6 +153,11 @@ void observe(const FlightModel& m, FlightData& d, const sim::BatchSim& sim, std:
 }
 
 void write_row(const FlightModel& m, const FlightData& d, std::size_t i, const StepOutputs& out) {
+  if (!d.meta[i].active) {  // a row whose set is exhausted writes zeros (its aircraft is parked)
+    if (out.obs) std::fill_n(out.obs + i * kObsDim, kObsDim, 0.0f);
+    if (out.lam) std::fill_n(out.lam + i * kLamDim, kLamDim, 0.0f);
+    return;
+  }
   if (out.obs) {
     float* r = out.obs + i * kObsDim;
     for (int j = 0; j < kObsDim; ++j) r[j] = d.obs[j][i];

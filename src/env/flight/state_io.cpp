@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstring>
 
+#include "hyperrl/core/archive.h"
 #include "hyperrl/core/error.h"
 #include "stages.h"
 
@@ -21,9 +22,10 @@ void get(const std::string& s, std::size_t& at, T* p, std::size_t n) {
   std::memcpy(static_cast<void*>(p), s.data() + at, bytes);
   at += bytes;
 }
-// "HYPERNV6": named row arrays in one buffer, the episode's path errors as PathErrorStats, the
-// episode's flight diagnostics with the commands' smoothness sums, its upset and recovery
-constexpr uint64_t kStateMagic = 0x48595045524E5636ULL;
+// "HYPERNV7": named row arrays in one buffer, the episode's path errors as PathErrorStats, the
+// episode's flight diagnostics with the commands' smoothness sums, its upset and recovery, and a
+// CRC-32 of everything before it (a damaged state is refused, never loaded)
+constexpr uint64_t kStateMagic = 0x48595045524E5637ULL;
 
 }  // namespace
 
@@ -41,13 +43,15 @@ std::string save_state(const FlightModel& m, const FlightData& d, const sim::Bat
   const uint64_t n = simst.size();
   put(s, &n, 1);
   s += simst;
+  const uint32_t crc = crc32(s);
+  put(s, &crc, 1);
   return s;
 }
 
-void load_state(const FlightModel& m, FlightData& d, sim::BatchSim& sim, const std::string& blob) {
+void load_state(const FlightModel& m, FlightData& d, sim::BatchSim& sim, const std::string& state) {
   std::size_t at = 0;
   uint64_t head[4];
-  get(blob, at, head, 4);
+  get(state, at, head, 4);
   if ((head[0] >> 8) == (kStateMagic >> 8) && head[0] != kStateMagic)
     throw CheckpointError("FlightVecEnv::load_state: the state was written in format V" +
                           std::string(1, static_cast<char>(head[0] & 0xFF)) +
@@ -56,6 +60,13 @@ void load_state(const FlightModel& m, FlightData& d, sim::BatchSim& sim, const s
   if (head[0] != kStateMagic || head[1] != m.N || head[2] != m.P || head[3] != d.size_bytes())
     throw CheckpointError("FlightVecEnv::load_state: state is for a different environment (rows " +
                           std::to_string(head[1]) + ", expected " + std::to_string(m.N) + ")");
+  uint32_t crc = 0;
+  if (state.size() < at + sizeof crc)
+    throw CheckpointError("FlightVecEnv::load_state: truncated state");
+  std::memcpy(&crc, state.data() + state.size() - sizeof crc, sizeof crc);
+  const std::string blob = state.substr(0, state.size() - sizeof crc);
+  if (crc32(blob) != crc)
+    throw CheckpointError("FlightVecEnv::load_state: the state is damaged (CRC-32 mismatch)");
   int64_t set[4];
   get(blob, at, set, 4);
   // the share of a larger batch (row_base, world_rows) is this env's, not the state's
