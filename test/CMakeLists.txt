@@ -71,7 +71,12 @@ if(HYPERRL_PYTHON)
   add_test(NAME python.examples
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/python/examples.sh ${Python3_EXECUTABLE}
                    ${CMAKE_BINARY_DIR}/python $<TARGET_FILE:hyperrl> ${PROJECT_SOURCE_DIR})
-  set_tests_properties(python.module python.examples PROPERTIES LABELS "python;fast")
+  # the front ends' contract always; Gymnasium's and SB3's conformity where they are importable
+  add_test(NAME python.frontends
+           COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/python/test_frontends.py
+                   ${CMAKE_BINARY_DIR}/python)
+  set_tests_properties(python.module python.examples python.frontends PROPERTIES LABELS
+                       "python;fast")
 endif()
 add_test(NAME package.cmake_consumer
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cmake_consumer.sh ${CMAKE_BINARY_DIR}

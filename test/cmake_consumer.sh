@@ -26,7 +26,7 @@ cmake --build "$T/build" > "$T/build.log" 2>&1 || { cat "$T/build.log"; exit 1; 
 cd "$T"
 HYPERRL_DATA_DIR="$P/share/hyperrl" "$P/bin/hyperrl" trim --aircraft configs/aircraft/cz150_surrogate.yaml --airspeed 21 | grep -q '^residual: '
 echo "installed hyperrl trim: ok"
-if compgen -G "$P/lib/python3/dist-packages/hyperrl*.so" > /dev/null; then
+if compgen -G "$P/lib/python3/dist-packages/hyperrl/_hyperrl*.so" > /dev/null; then
   PYTHONPATH="$P/lib/python3/dist-packages" HYPERRL_DATA_DIR="$P/share/hyperrl" /usr/bin/python3 -c \
     "import hyperrl; e = hyperrl.FlightVecEnv(2); o, _ = e.reset(); assert o.shape == (2, 34); print('installed Python module: ok')"
 fi

@@ -10,6 +10,7 @@ pkgs=(
   libopenblas0-serial          # serial OpenBLAS: ~5x faster GEMM than netlib; never the pthread build with torch threads
   libopenblas0-pthread         # thread-safe build, for the tests that run two ranks in one process (test/CMakeLists.txt)
   python3-torch python3-matplotlib python3-numpy python3-yaml
+  python3-cloudpickle         # Stable-Baselines3 imports it (the optional SB3 tests, docs/python.md)
   clang-format
   pybind11-dev python3-dev     # the Python module (docs/python.md); CMake skips it without them
   clang-14 libclang-rt-14-dev  # libFuzzer targets (tools/fuzz.sh, docs/hardening.md)

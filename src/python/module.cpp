@@ -12,8 +12,10 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
 #include <memory>
 #include <mutex>
 #include <optional>
@@ -74,7 +76,7 @@ std::vector<std::string> overrides_of(const py::object& o) {
 /// ("env.reward.stall_margin_weight"), exactly as `--set` takes them.
 env::EnvConfig env_config_of(const py::object& config, const py::object& overrides) {
   const std::string path = config.is_none() ? "" : std::string(py::str(config));
-  return env::load_env_config(path, overrides_of(overrides));
+  return env::load_env_config(path, overrides_of(overrides), env::EnvSection::kRequired);
 }
 
 py::dict episode_dict(const env::EpisodeInfo& e) {
@@ -154,12 +156,27 @@ py::array bool_view(uint8_t* data, py::ssize_t n, const py::handle& base) {
 /// The Python-facing batched env: owns the FlightVecEnv and the buffers it writes into.
 class PyFlightVecEnv {
  public:
+  /// The most rows one env takes (about 400 MB); more are refused with the memory they would take.
+  static constexpr int kMaxRows = 1 << 16;
+
   PyFlightVecEnv(int num_envs, const py::object& config, const py::object& overrides,
                  std::optional<int64_t> seed, const std::string& protocol, int threads,
-                 std::optional<int64_t> episodes, int64_t first)
+                 std::optional<int64_t> episodes, int64_t first,
+                 const std::string& nonfinite_actions)
       : cfg_(env_config_of(config, overrides)) {
-    if (num_envs < 1 || num_envs > (1 << 20))
-      throw py::value_error("num_envs must be in [1, 1048576], got " + std::to_string(num_envs));
+    if (num_envs < 1 || num_envs > kMaxRows) {
+      char need[64];
+      std::snprintf(need, sizeof need, "%.1f GB", env::kFlightRowBytes * num_envs / 1e9);
+      throw py::value_error("num_envs must be in [1, " + std::to_string(kMaxRows) + "], got " +
+                            std::to_string(num_envs) +
+                            (num_envs > kMaxRows ? " (it would take about " + std::string(need) +
+                                                       ", 6 KiB per row; step several envs instead)"
+                                                 : std::string()));
+    }
+    if (nonfinite_actions != "end" && nonfinite_actions != "raise")
+      throw py::value_error("nonfinite_actions must be 'end' or 'raise', got '" +
+                            nonfinite_actions + "'");
+    raise_nonfinite_ = nonfinite_actions == "raise";
     if (threads < 1 || threads > 256)
       throw py::value_error("threads must be in [1, 256], got " + std::to_string(threads));
     if (first < 0) throw py::value_error("first must be >= 0, got " + std::to_string(first));
@@ -180,6 +197,7 @@ class PyFlightVecEnv {
     opt.num_envs = num_envs;
     opt.threads = threads;
     opt.episodes = set_;
+    start_ = set_;
     env_ = std::make_unique<env::FlightVecEnv>(cfg_, opt);
     buf_ = std::make_unique<env::StepBuffers>(*env_);
     out_ = buf_->outputs();
@@ -201,13 +219,38 @@ class PyFlightVecEnv {
     return f();
   }
 
+  /// reset(seed=k) starts the set keyed by k at its first episode; reset() starts it the first
+  /// time and afterwards continues after every episode this env has started (no episode is flown
+  /// twice, as Gymnasium continues its stream when no seed is given).
   void reset(std::optional<int64_t> seed) {
     if (seed && *seed < 0) throw py::value_error("seed must be >= 0, got " + std::to_string(*seed));
     exclusive([&] {
-      if (seed) set_.seed = static_cast<uint64_t>(*seed);
+      if (seed) {
+        set_ = start_;
+        set_.seed = static_cast<uint64_t>(*seed);
+      } else if (started_) {
+        set_ = env_->episodes();  // as the env has it (set_state may have changed it)
+        const int64_t next = env_->next_unstarted();
+        if (set_.bounded()) set_.count = std::max<int64_t>(0, set_.first + set_.count - next);
+        set_.first = next;
+      }
       env_->set_episodes(set_);
       env_->reset(out_);
       started_ = true;
+    });
+  }
+
+  /// Starts the next episode in the rows where mask is true (Gymnasium's options["reset_mask"]).
+  void reset_rows(const py::array& mask) {
+    auto m = py::array_t<bool, py::array::c_style | py::array::forcecast>::ensure(mask);
+    if (!m || m.ndim() != 1 || m.shape(0) != num_envs())
+      throw py::value_error("reset: options['reset_mask'] must be a bool array of shape (" +
+                            std::to_string(num_envs()) + ",)");
+    std::vector<uint8_t> rows(static_cast<std::size_t>(num_envs()));
+    for (int r = 0; r < num_envs(); ++r) rows[r] = m.at(r) ? 1 : 0;
+    exclusive([&] {
+      if (!started_) throw Error("reset: options['reset_mask'] needs a reset() first");
+      env_->reset_rows(rows.data(), out_);
     });
   }
 
@@ -225,6 +268,12 @@ class PyFlightVecEnv {
     // float32 C-contiguous: read in place; otherwise one converted copy
     auto in = py::array_t<float, py::array::c_style | py::array::forcecast>::ensure(actions);
     if (!in) throw py::value_error("step: actions must be numbers convertible to float32");
+    if (raise_nonfinite_)
+      for (py::ssize_t i = 0; i < static_cast<py::ssize_t>(n) * a; ++i)
+        if (!std::isfinite(in.data()[i]))
+          throw py::value_error("step: action [" + std::to_string(i / a) + ", " +
+                                std::to_string(i % a) +
+                                "] is not finite (nonfinite_actions='raise')");
     return exclusive([&] {
       if (!started_) throw Error("step: call reset() first");
       env_->step(in.data(), out_);
@@ -232,16 +281,26 @@ class PyFlightVecEnv {
     });
   }
 
+  void load_state(const std::string& state) {
+    exclusive([&] {
+      env_->load_state(state);
+      set_ = env_->episodes();
+      started_ = true;
+    });
+  }
+
   env::StepBuffers& buffers() { return *buf_; }
 
  private:
   env::EnvConfig cfg_;
-  env::EpisodeSet set_;
+  env::EpisodeSet set_;    // the set the next reset() starts (continued past what was started)
+  env::EpisodeSet start_;  // the set as constructed (reset(seed=k) starts it again, re-keyed)
   std::unique_ptr<env::FlightVecEnv> env_;
   std::unique_ptr<env::StepBuffers> buf_;
   env::StepOutputs out_;
   env::TaskSpec spec_;
   bool started_ = false;
+  bool raise_nonfinite_ = false;
   std::mutex mu_;  // one call on the env at a time (the GIL is released while it runs)
 };
 
@@ -297,7 +356,7 @@ sim::TrimMode trim_mode_of(const std::string& s) {
 
 }  // namespace
 
-PYBIND11_MODULE(hyperrl, m) {
+PYBIND11_MODULE(_hyperrl, m) {
   m.doc() =
       "hyperrl: the batched CZ-150 path-following environment, trim solver and Dryden turbulence "
       "of the hyperrl framework (no LibTorch). See docs/python.md.";
@@ -347,36 +406,57 @@ PYBIND11_MODULE(hyperrl, m) {
                              R"(N CZ-150 aircraft on seeded paths (docs/model.md).
 
 FlightVecEnv(num_envs, config=None, overrides=None, seed=None, protocol="train", threads=1,
-             episodes=None, first=0)
+             episodes=None, first=0, nonfinite_actions="end")
 
 config: a YAML file with an env: section (None: the defaults); overrides: {"env.key": value} or
 ["env.key=value", ...] as --set takes them. protocol "train" runs the unbounded training stream of
 `seed` (default 1); "static", "flutter", "nominal" run `episodes` (default 1000) of the fixed set
 `hyperrl eval` flies (seed: env.eval_seed unless given), in eval mode. Row r runs episodes
-first + r + jN; a bounded set's rows stop (zeros) once done.
+first + r + jN; a bounded set's rows stop (zeros) once done. A non-finite action ends its row's
+episode (cause "nonfinite", counted) unless nonfinite_actions="raise" (ValueError).
 
-reset(seed=None) -> (obs, info); step(actions) -> (obs, reward, terminated, truncated, info).
+reset(seed=None, options=None) -> (obs, info): seed=k restarts the set keyed by k; no seed
+continues after every episode started so far; options={"reset_mask": m} restarts rows m only.
+step(actions) -> (obs, reward, terminated, truncated, info).
 Ended rows reset in the same step: info["final_obs"][r] holds the last observation of row r where
 info["_final_obs"][r]; info["episodes"] lists the episodes that ended (MPE, MaxPE, cause, failure).
 The returned arrays view the env's buffers: copy them to keep them past the next step.)")
       .def(py::init<int, const py::object&, const py::object&, std::optional<int64_t>,
-                    const std::string&, int, std::optional<int64_t>, int64_t>(),
+                    const std::string&, int, std::optional<int64_t>, int64_t, const std::string&>(),
            py::arg("num_envs"), py::arg("config") = py::none(), py::arg("overrides") = py::none(),
            py::arg("seed") = py::none(), py::arg("protocol") = "train", py::arg("threads") = 1,
-           py::arg("episodes") = py::none(), py::arg("first") = 0)
+           py::arg("episodes") = py::none(), py::arg("first") = 0,
+           py::arg("nonfinite_actions") = "end")
       .def(
           "reset",
           [](py::object self, std::optional<int64_t> seed, const py::object& options) {
-            if (!options.is_none()) throw py::value_error("reset: options are not supported");
             auto& e = self.cast<PyFlightVecEnv&>();
-            e.reset(seed);
+            py::object mask = py::none();
+            if (!options.is_none()) {
+              const py::dict o = options.cast<py::dict>();
+              for (auto kv : o)
+                if (std::string(py::str(kv.first)) != "reset_mask")
+                  throw py::value_error("reset: unknown option '" + std::string(py::str(kv.first)) +
+                                        "' (the one option is 'reset_mask')");
+              if (o.contains("reset_mask")) mask = o["reset_mask"];
+            }
+            if (!mask.is_none()) {
+              if (seed)
+                throw py::value_error("reset: a seed re-keys every row; not with reset_mask");
+              e.reset_rows(mask);
+            } else {
+              e.reset(seed);
+            }
             env::StepBuffers& b = e.buffers();
             py::dict info;
             info["lam"] = view(b.lam.data(), b.rows, b.lam_dim, self);
             return py::make_tuple(view(b.obs.data(), b.rows, b.obs_dim, self), info);
           },
           py::arg("seed") = py::none(), py::arg("options") = py::none(),
-          "Starts every row's first episode (seed: a new seed for the set). Returns (obs, info).")
+          "reset(seed=k): every row starts the set keyed by k at its first episode; reset(): the "
+          "first time the set as constructed, later the episodes after every one started so far; "
+          "options={'reset_mask': m}: only the rows where m is True start their next episode. "
+          "Returns (obs, info).")
       .def(
           "step",
           [](py::object self, const py::array& actions) {
@@ -418,7 +498,8 @@ The returned arrays view the env's buffers: copy them to keep them past the next
       .def_property_readonly("episode_steps",
                              [](PyFlightVecEnv& e) { return e.config().episode_steps(); })
       .def_property_readonly("episodes", &PyFlightVecEnv::episode_set,
-                             "The EpisodeSet the next reset() starts.")
+                             "The EpisodeSet the last reset() started (before any: the one the "
+                             "first reset() starts).")
       .def_property_readonly(
           "all_done",
           [](PyFlightVecEnv& e) { return e.exclusive([&] { return e.env().all_done(); }); },
@@ -449,7 +530,7 @@ The returned arrays view the env's buffers: copy them to keep them past the next
           "set_state",
           [](PyFlightVecEnv& e, const py::bytes& b) {
             const std::string state = b;
-            e.exclusive([&] { e.env().load_state(state); });
+            e.load_state(state);
           },
           py::arg("state"));
 

@@ -137,6 +137,42 @@ class Determinism(unittest.TestCase):
             np.testing.assert_array_equal(env.step(a)[0], o)
 
 
+class Seeding(unittest.TestCase):
+    def test_reset_without_a_seed_continues(self):
+        # reset() continues after every episode started (Gymnasium continues its stream); reset(k)
+        # restarts the set keyed by k at its first episode
+        env = hyperrl.FlightVecEnv(3, seed=4)
+        first, _ = env.reset()
+        first = first.copy()
+        env.step(np.zeros((3, 4), np.float32))
+        again, _ = env.reset()
+        self.assertEqual(env.episodes.first, 3)  # episodes 0-2 were started
+        self.assertFalse(np.array_equal(first, again))
+        keyed, _ = env.reset(seed=4)
+        np.testing.assert_array_equal(keyed, first)
+        self.assertEqual(env.episodes.first, 0)
+        bounded = hyperrl.FlightVecEnv(4, protocol="static", episodes=6)
+        bounded.reset()
+        bounded.reset()  # episodes 4 and 5 are left: two rows fly them, two are exhausted
+        self.assertEqual(list(bounded.active), [True, True, False, False])
+
+    def test_reset_mask_restarts_only_its_rows(self):
+        env = hyperrl.FlightVecEnv(4, seed=5)
+        env.reset()
+        rng = np.random.default_rng(1)
+        for _ in range(5):
+            env.step(random_actions(rng, 4) * 0.1)
+        before = env.step(np.zeros((4, 4), np.float32))[0].copy()
+        obs, _ = env.reset(options={"reset_mask": np.array([False, True, False, False])})
+        np.testing.assert_array_equal(obs[[0, 2, 3]], before[[0, 2, 3]])
+        # row 1 starts its next episode, 1 + 4: the first observation a fresh env gives it
+        ref = hyperrl.FlightVecEnv(1, seed=5, first=5)
+        np.testing.assert_array_equal(obs[1], ref.reset()[0][0])
+        for bad in ({"reset_mask": np.ones(3, bool)}, {"bogus": 1}):
+            with self.assertRaises(ValueError):
+                env.reset(options=bad)
+
+
 class Threads(unittest.TestCase):
     def test_two_threads_on_one_env(self):
         # calls from two Python threads are serialised by the env (docs/python.md, "Threads"):
@@ -222,6 +258,67 @@ class Errors(unittest.TestCase):
                 env.step(bad)
         with self.assertRaises(ValueError):
             env.step(np.array([["a"] * 4] * 4))
+
+    def test_config_file_without_env_section(self):
+        # a typo such as `evn:` ran on the defaults without a word
+        with tempfile.NamedTemporaryFile("w", suffix=".yaml", delete=False) as f:
+            f.write("evn:\n  dt: 0.02\n")
+        try:
+            with self.assertRaises(hyperrl.ConfigError) as cm:
+                hyperrl.FlightVecEnv(2, config=f.name)
+        finally:
+            os.unlink(f.name)
+        self.assertIn("no env: section", str(cm.exception))
+        self.assertIn("evn", str(cm.exception))
+
+    def test_damaged_state_is_refused(self):
+        env = hyperrl.FlightVecEnv(3, seed=2)
+        env.reset()
+        env.step(np.zeros((3, 4), np.float32))
+        state = bytearray(env.get_state())
+        ref = env.step(np.zeros((3, 4), np.float32))[0].copy()
+        for at in (40, len(state) // 2, len(state) - 9):
+            bad = bytearray(state)
+            bad[at] ^= 0x10
+            with self.assertRaises(hyperrl.Error) as cm:
+                env.set_state(bytes(bad))
+            self.assertIn("damaged", str(cm.exception))
+        env.set_state(bytes(state))  # the intact state still loads, and continues exactly
+        np.testing.assert_array_equal(env.step(np.zeros((3, 4), np.float32))[0], ref)
+
+    def test_exhausted_rows_are_zero(self):
+        env = hyperrl.FlightVecEnv(3, protocol="nominal", episodes=1, overrides={"episode_s": 1.0})
+        obs, info = env.reset()
+        self.assertTrue(np.all(obs[1:] == 0) and np.all(info["lam"][1:] == 0))
+        for _ in range(40):
+            obs, rew, term, trunc, info = env.step(np.full((3, 4), 0.3, np.float32))
+            self.assertTrue(np.all(obs[1:] == 0) and np.all(rew[1:] == 0))
+            self.assertFalse(term[1:].any() or trunc[1:].any())
+        self.assertTrue(env.all_done)
+        self.assertTrue(np.all(obs == 0))
+
+    def test_num_envs_is_bounded(self):
+        with self.assertRaises(ValueError) as cm:
+            hyperrl.FlightVecEnv(2 ** 20)
+        self.assertIn("65536", str(cm.exception))
+        self.assertIn("6.4 GB", str(cm.exception))
+
+    def test_nonfinite_actions(self):
+        # by default a non-finite action ends its row's episode (cause nonfinite) and is counted
+        bad = np.zeros((2, 4), np.float32)
+        bad[1, 2] = np.nan
+        env = hyperrl.FlightVecEnv(2)
+        env.reset()
+        _, _, term, _, info = env.step(bad)
+        self.assertEqual(list(term), [False, True])
+        self.assertEqual([e["cause"] for e in info["episodes"]], ["nonfinite"])
+        strict = hyperrl.FlightVecEnv(2, nonfinite_actions="raise")
+        strict.reset()
+        with self.assertRaises(ValueError) as cm:
+            strict.step(bad)
+        self.assertIn("[1, 2]", str(cm.exception))
+        with self.assertRaises(ValueError):
+            hyperrl.FlightVecEnv(2, nonfinite_actions="ignore")
 
     def test_bad_arguments(self):
         for kw in ({"num_envs": 0}, {"num_envs": 2, "threads": 0}, {"num_envs": 2, "seed": -1},
