@@ -311,9 +311,12 @@ py::dict step_info(PyFlightVecEnv& e, const py::handle& self,
   info["lam"] = view(b.lam.data(), b.rows, b.lam_dim, self);
   info["final_obs"] = view(b.final_obs.data(), b.rows, b.obs_dim, self);
   info["final_lam"] = view(b.final_lam.data(), b.rows, b.lam_dim, self);
+  // the rows that ended, from the episodes taken under the env's lock (the buffers may already
+  // hold another thread's step)
   py::array_t<bool> mask(b.rows);
   auto m = mask.mutable_unchecked<1>();
-  for (int r = 0; r < b.rows; ++r) m(r) = b.terminated[r] || b.truncated[r];
+  for (int r = 0; r < b.rows; ++r) m(r) = false;
+  for (const env::EpisodeInfo& x : ended) m(x.row) = true;
   info["_final_obs"] = mask;
   py::list eps;
   for (const env::EpisodeInfo& x : ended) eps.append(episode_dict(x));
