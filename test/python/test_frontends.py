@@ -185,6 +185,26 @@ class Gymnasium(unittest.TestCase):
             warnings.simplefilter("ignore")
             self.assertGreater(wrong(blind)[1], n // 2)
 
+    def test_dict_info_to_list(self):
+        # info["episodes"] was a list, which DictInfoToList cannot take
+        from gymnasium.wrappers.vector import DictInfoToList
+        import hyperrl.gym as hg
+        env = DictInfoToList(hg.FlightVectorEnv(4, seed=2))
+        env.reset(seed=2)
+        rng = np.random.default_rng(1)
+        ended = 0
+        for _ in range(400):
+            _, _, term, trunc, infos = env.step(rng.uniform(-2, 2, (4, 4)).astype(np.float32))
+            self.assertEqual(len(infos), 4)
+            for r in range(4):
+                self.assertEqual(infos[r]["lam"].shape, (6,))
+                self.assertEqual("final_info" in infos[r], bool(term[r] or trunc[r]))
+                if "final_info" in infos[r]:
+                    ended += 1
+                    self.assertIn(infos[r]["final_info"]["cause"], ("path_error", "time_limit"))
+                    self.assertEqual(infos[r]["final_obs"].shape, (40,))
+        self.assertGreater(ended, 5)
+
     def test_rescale_action(self):
         from gymnasium.wrappers.vector import RescaleAction
         import hyperrl.gym as hg
