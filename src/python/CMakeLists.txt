@@ -2,7 +2,7 @@
 # plain-C++ libraries only, so that `import hyperrl` never loads LibTorch) and the pure-Python
 # front ends beside it (hyperrl.gym, hyperrl.sb3). Built into ${CMAKE_BINARY_DIR}/python/hyperrl.
 set(HYPERRL_PY_PACKAGE ${CMAKE_BINARY_DIR}/python/hyperrl)
-pybind11_add_module(hyperrl_python MODULE NO_EXTRAS module.cpp)   # no LTO (its lto-wrapper warns)
+pybind11_add_module(hyperrl_python MODULE NO_EXTRAS module.cpp vec_env.cpp common.cpp)  # no LTO
 set_target_properties(hyperrl_python PROPERTIES OUTPUT_NAME _hyperrl
                       LIBRARY_OUTPUT_DIRECTORY ${HYPERRL_PY_PACKAGE} CXX_VISIBILITY_PRESET hidden)
 target_link_libraries(hyperrl_python PRIVATE hyperrl_metrics hyperrl_env hyperrl_sim hyperrl_config

@@ -1,0 +1,103 @@
+// Helpers the Python module's files share (common.h).
+#include "common.h"
+
+#include "hyperrl/core/error.h"
+
+namespace hyperrl::python {
+namespace {
+
+/// "key=value" with the key under env: ("noise.enabled" and "env.noise.enabled" name the same
+/// key; an unknown one is then the config's error, never silently ignored).
+std::string under_env(const std::string& assignment) {
+  return assignment.rfind("env.", 0) == 0 ? assignment : "env." + assignment;
+}
+
+}  // namespace
+
+/// --set style overrides from a dict {"env.noise.enabled": False} or a list ["key=value", ...].
+/// Python's True/False become YAML's true/false.
+std::vector<std::string> overrides_of(const py::object& o) {
+  std::vector<std::string> out;
+  if (o.is_none()) return out;
+  if (py::isinstance<py::dict>(o)) {
+    for (auto item : o.cast<py::dict>()) {
+      const std::string key = py::str(item.first);
+      const py::handle v = item.second;
+      std::string value;
+      if (py::isinstance<py::bool_>(v))
+        value = v.cast<bool>() ? "true" : "false";
+      else if (py::isinstance<py::list>(v) || py::isinstance<py::tuple>(v)) {
+        value = "[";
+        for (auto x : v) value += (value.size() > 1 ? ", " : "") + std::string(py::str(x));
+        value += "]";
+      } else
+        value = py::str(v);
+      out.push_back(under_env(key + "=" + value));
+    }
+    return out;
+  }
+  for (auto x : o) out.push_back(under_env(py::str(x)));
+  return out;
+}
+
+/// The env config of a file (None: the defaults) with overrides; the keys are the `env:` section's
+/// ("env.reward.stall_margin_weight"), exactly as `--set` takes them.
+env::EnvConfig env_config_of(const py::object& config, const py::object& overrides) {
+  const std::string path = config.is_none() ? "" : std::string(py::str(config));
+  return env::load_env_config(path, overrides_of(overrides), env::EnvSection::kRequired);
+}
+
+py::dict episode_dict(const env::EpisodeInfo& e) {
+  py::dict d;
+  d["row"] = e.row;
+  d["index"] = e.index;
+  d["return"] = e.ep_return;
+  d["length"] = e.length;
+  d["mpe"] = e.mpe;
+  d["maxpe"] = e.maxpe;
+  d["cause"] = e.cause;
+  d["scenario"] = e.scenario;
+  d["actuator"] = e.actuator;
+  d["lam_bar"] = e.lam_bar;
+  d["departed"] = e.departed != 0;
+#define HYPERRL_X(name) d[#name] = e.name;
+  HYPERRL_EPISODE_DIAGNOSTICS(HYPERRL_X)
+#undef HYPERRL_X
+  return d;
+}
+
+/// The inverse of episode_dict for the fields Table I and the per-episode CSV use.
+env::EpisodeInfo episode_of(const py::handle& h) {
+  const py::dict d = py::reinterpret_borrow<py::dict>(h);
+  const auto num = [&](const char* k, double fallback) {
+    return d.contains(k) ? d[k].cast<double>() : fallback;
+  };
+  env::EpisodeInfo e;
+  if (!d.contains("index") || !d.contains("mpe") || !d.contains("maxpe"))
+    throw py::value_error(
+        "an episode needs at least 'index', 'mpe' and 'maxpe' (as step() reports)");
+  e.index = d["index"].cast<int64_t>();
+  e.mpe = d["mpe"].cast<double>();
+  e.maxpe = d["maxpe"].cast<double>();
+  e.length = d.contains("length") ? d["length"].cast<int64_t>() : 0;
+  e.cause = d.contains("cause") ? d["cause"].cast<std::string>() : "time_limit";
+  e.actuator = d.contains("actuator") ? d["actuator"].cast<std::string>() : "none";
+  e.scenario = d.contains("scenario") ? d["scenario"].cast<std::string>() : "";
+  e.lam_bar = num("lam_bar", 0.0);
+  e.departed = d.contains("departed") && d["departed"].cast<bool>() ? 1 : 0;
+#define HYPERRL_X(name) e.name = num(#name, NAN);
+  HYPERRL_EPISODE_DIAGNOSTICS(HYPERRL_X)
+#undef HYPERRL_X
+  return e;
+}
+
+/// env::parse_protocol with ValueError (a bad name is the caller's value, not a runtime fault).
+env::Protocol protocol_of(const std::string& name) {
+  try {
+    return env::parse_protocol(name);
+  } catch (const Error& e) {
+    throw py::value_error(e.what());
+  }
+}
+
+}  // namespace hyperrl::python
