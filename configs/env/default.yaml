@@ -109,7 +109,7 @@ env:
     k3: 0.02
     k4: 0.2
     rate_units: scaled
-    rate_weights: [1, 1, 1, 10]
+    rate_weights: [1.5, 1.5, 3, 10]
     margin_eps: 1e-06
     stall_margin_weight: 0.5
     tight: [0.05, 0.05, 0.05, 0.05, 0.05, 0.05, 1, 1, 1]

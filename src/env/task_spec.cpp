@@ -40,8 +40,8 @@ std::vector<std::vector<float>> TaskSpec::failure_grid() const {
   for (std::size_t a = 0; a < actuators.size(); ++a) {
     for (double v : lambda_train) {
       std::vector<float> l(lam.size(), 0.0f);
-      l[2 * a] = 1.0f;                       // λ_fail
-      l[2 * a + 1] = static_cast<float>(v);  // λ_val
+      l[lam_fail(static_cast<int>(a))] = 1.0f;
+      l[lam_val(static_cast<int>(a))] = static_cast<float>(v);
       grid.push_back(l);
     }
   }

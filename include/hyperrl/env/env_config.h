@@ -186,7 +186,7 @@ struct RewardConfig {
   double k3 = 0.02;  // barrier weight on Σ log(m + eps), -
   double k4 = 0.2;   // rate penalty on ‖Δδ_cmd / s‖² (scaled) or ‖Δδ_cmd‖² (raw), -
   std::string rate_units = "scaled";  // scaled: Δδ_cmd / s (action units) | raw: rad and rev/s
-  std::vector<double> rate_weights = {1.0, 1.0, 1.0, 10.0};  // per channel (dE, dA, dR, n), -
+  std::vector<double> rate_weights = {1.5, 1.5, 3.0, 10.0};  // per channel (dE, dA, dR, n), -
   double margin_eps = 1e-6;                                  // eps inside the barrier log, -
   // stall-margin barrier k_V log(m_V + eps) on the true airspeed,
   // m_V = clip((V_r − V_stall) / (V_nom − V_stall), 0, 1) (docs/model.md §7; weight 0: off, the
