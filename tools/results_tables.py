@@ -14,10 +14,13 @@ Data (docs/results/data/, written by the commands in RESULTS.md "Reproduce"):
                     re-derives it here, independently, from the episodes
   lipschitz.csv     `hyperrl report` of the shipped weights: the actor's Lipschitz bounds
   table4.csv        parameter counts, FLOPs and seconds per iteration (RESULTS.md, Table IV)
-  study_10seeds_episodes.csv.gz, severity_level{1,2,3}_episodes.csv.gz,
-  severity_level{0,1,2,3}_fast_flutter_episodes.csv.gz
-                    the failure-severity map's runs (tools/severity_map.sh): its table is
-                    tools/severity_map.py's over these files
+  study_10seeds_episodes.csv.gz
+                    the 90 study runs (nine variants x 10 seeds) on the reported sets
+  severity_level{0,1,2,3}_episodes.csv.gz, severity_level{0,1,2,3}_fast_flutter_episodes.csv.gz
+                    the failure-severity map's runs (tools/severity_map.sh; level 0: the study's
+                    MLP, FiLM + HC and LoRA 64 seeds 1-5 as the map measured them, at the rate
+                    weights [1, 1, 1, 10] of their training): its table is tools/severity_map.py's
+                    over these files
 
 A generated block in a Markdown file sits between `<!-- generated: NAME -->` and
 `<!-- end: NAME -->`; everything outside the markers is prose. Statistics: means over the episodes
@@ -238,8 +241,7 @@ def table_smoothness(rows, policies):
 def table_severity_map():
     sys.path.insert(0, os.path.join(ROOT, "tools"))
     import severity_map
-    specs = ["0=" + os.path.join(DATA, "study_10seeds_episodes.csv.gz")]
-    specs += [f"{k}=" + os.path.join(DATA, f"severity_level{k}_episodes.csv.gz") for k in (1, 2, 3)]
+    specs = [f"{k}=" + os.path.join(DATA, f"severity_level{k}_episodes.csv.gz") for k in (0, 1, 2, 3)]
     specs += [f"{k}=" + os.path.join(DATA, f"severity_level{k}_fast_flutter_episodes.csv.gz") +
               ":fast_flutter" for k in (0, 1, 2, 3)]
     variants = ["mlp", "film_hc", "lora64"]
