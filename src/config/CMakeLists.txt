@@ -1,3 +1,3 @@
 # config: YAML -> typed structs, validation, overrides. No torch.
-add_library(hyperrl_config STATIC config.cpp writer.cpp)
+add_library(hyperrl_config STATIC config.cpp reader.cpp writer.cpp)
 target_link_libraries(hyperrl_config PUBLIC hyperrl_core PRIVATE yaml-cpp)

@@ -8,4 +8,5 @@ target_compile_options(hyperrl_env PRIVATE ${HYPERRL_SIMD_FLAGS})
 # The autopilot's design (Eigen's complex LU and eigen solvers) trips GCC 12's
 # -Wmaybe-uninitialized inside avx512fintrin.h under -march=native: a false positive in the
 # compiler's own intrinsics header, not in our code.
-set_source_files_properties(autopilot.cpp PROPERTIES COMPILE_OPTIONS "-Wno-maybe-uninitialized")
+set_source_files_properties(autopilot_design.cpp autopilot_analysis.cpp PROPERTIES COMPILE_OPTIONS
+                            "-Wno-maybe-uninitialized")
