@@ -13,7 +13,6 @@
 
 namespace hyperrl::config {
 
-
 class Reader final : public Visitor {
  public:
   Reader(const Document& doc, bool strict) : doc_(*doc.impl_), strict_(strict) {

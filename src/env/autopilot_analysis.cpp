@@ -281,4 +281,3 @@ std::vector<std::complex<double>> design_poles(const Autopilot& ap, ApLoop loop)
 }
 
 }  // namespace hyperrl::env
-
