@@ -52,6 +52,16 @@ struct FlightVecEnv::Impl {
     for (std::size_t i = model.N; i < model.P; ++i) flight::park_row(model, data, sim, i);
   }
 
+  /// Row i starts its next episode (nothing pending) and writes its first outputs.
+  void start_row(std::size_t i, const StepOutputs& out) {
+    data.has_pending[i] = 0;
+    flight::reset_row(model, data, sim, i);
+    flight::write_row(model, data, i, out);
+    if (out.reward) out.reward[i] = 0.0f;
+    if (out.terminated) out.terminated[i] = 0;
+    if (out.truncated) out.truncated[i] = 0;
+  }
+
   /// The step of one worker slice [b, e), in chunks.
   void step_slice(std::size_t b, std::size_t e, const float* actions, const StepOutputs& out,
                   bool prof) {
@@ -109,37 +119,19 @@ int FlightVecEnv::num_envs() const { return static_cast<int>(impl_->model.N); }
 
 void FlightVecEnv::reset(const StepOutputs& out) {
   Impl& m = *impl_;
-  for (std::size_t i = 0; i < m.model.N; ++i) {
-    m.data.meta[i] = flight::RowMeta{};
-    m.data.has_pending[i] = 0;
-  }
+  for (std::size_t i = 0; i < m.model.N; ++i) m.data.meta[i] = flight::RowMeta{};
   m.finished.clear();
   m.pool->parallel_for(
       m.model.P,
       [&](int, std::size_t b, std::size_t e) {
-        const std::size_t eN = std::min(e, m.model.N);
-        for (std::size_t i = b; i < eN; ++i) {
-          flight::reset_row(m.model, m.data, m.sim, i);
-          flight::write_row(m.model, m.data, i, out);
-          if (out.reward) out.reward[i] = 0.0f;
-          if (out.terminated) out.terminated[i] = 0;
-          if (out.truncated) out.truncated[i] = 0;
-        }
+        for (std::size_t i = b; i < std::min(e, m.model.N); ++i) m.start_row(i, out);
       },
       L);
 }
 
 void FlightVecEnv::reset_rows(const uint8_t* mask, const StepOutputs& out) {
-  Impl& m = *impl_;
-  for (std::size_t i = 0; i < m.model.N; ++i) {
-    if (!mask[i]) continue;
-    m.data.has_pending[i] = 0;
-    flight::reset_row(m.model, m.data, m.sim, i);
-    flight::write_row(m.model, m.data, i, out);
-    if (out.reward) out.reward[i] = 0.0f;
-    if (out.terminated) out.terminated[i] = 0;
-    if (out.truncated) out.truncated[i] = 0;
-  }
+  for (std::size_t i = 0; i < impl_->model.N; ++i)
+    if (mask[i]) impl_->start_row(i, out);
 }
 
 int64_t FlightVecEnv::next_unstarted() const {

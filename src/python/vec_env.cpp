@@ -37,13 +37,13 @@ class PyFlightVecEnv {
                  const std::string& nonfinite_actions)
       : cfg_(env_config_of(config, overrides)) {
     if (num_envs < 1 || num_envs > kMaxRows) {
-      char need[64];
-      std::snprintf(need, sizeof need, "%.1f GB", env::kFlightRowBytes * num_envs / 1e9);
+      char need[96];
+      std::snprintf(need, sizeof need,
+                    " (it would take about %.1f GB, %.0f KiB per row; step "
+                    "several envs instead)",
+                    env::kFlightRowBytes * num_envs / 1e9, env::kFlightRowBytes / 1024);
       throw py::value_error("num_envs must be in [1, " + std::to_string(kMaxRows) + "], got " +
-                            std::to_string(num_envs) +
-                            (num_envs > kMaxRows ? " (it would take about " + std::string(need) +
-                                                       ", 6 KiB per row; step several envs instead)"
-                                                 : std::string()));
+                            std::to_string(num_envs) + (num_envs > kMaxRows ? need : ""));
     }
     if (nonfinite_actions != "end" && nonfinite_actions != "raise")
       throw py::value_error("nonfinite_actions must be 'end' or 'raise', got '" +
@@ -56,20 +56,19 @@ class PyFlightVecEnv {
     const env::Protocol p = protocol_of(protocol);
     if (p == env::Protocol::kTrain) {
       if (episodes) throw py::value_error("episodes: the training stream is unbounded");
-      set_ = env::EpisodeSet{p, static_cast<uint64_t>(seed.value_or(1)), first, -1};
+      start_ = env::EpisodeSet{p, static_cast<uint64_t>(seed.value_or(1)), first, -1};
     } else {
       // as `hyperrl eval`: the fixed sets are flown in eval mode (no 25 m termination)
       cfg_.mode = "eval";
       const int64_t count = episodes.value_or(1000);
       if (count < 1) throw py::value_error("episodes must be >= 1, got " + std::to_string(count));
-      set_ = cfg_.eval_set(p, count, first);
-      if (seed) set_.seed = static_cast<uint64_t>(*seed);
+      start_ = cfg_.eval_set(p, count, first);
+      if (seed) start_.seed = static_cast<uint64_t>(*seed);
     }
     env::FlightEnvOptions opt;
     opt.num_envs = num_envs;
     opt.threads = threads;
-    opt.episodes = set_;
-    start_ = set_;
+    opt.episodes = start_;
     env_ = std::make_unique<env::FlightVecEnv>(cfg_, opt);
     buf_ = std::make_unique<env::StepBuffers>(*env_);
     out_ = buf_->outputs();
@@ -78,7 +77,6 @@ class PyFlightVecEnv {
 
   int num_envs() const { return env_->num_envs(); }
   const env::EnvConfig& config() const { return cfg_; }
-  const env::EpisodeSet& episode_set() const { return set_; }
   const env::TaskSpec& spec() const { return spec_; }
   env::FlightVecEnv& env() { return *env_; }
 
@@ -91,6 +89,10 @@ class PyFlightVecEnv {
     return f();
   }
 
+  env::EpisodeSet episode_set() {
+    return exclusive([&] { return env_->episodes(); });
+  }
+
   /// reset(seed=k) starts the set keyed by k at its first episode; reset() starts it the first
   /// time and afterwards continues after every episode this env has started (no episode is flown
   /// twice, as Gymnasium continues its stream when no seed is given).
@@ -98,15 +100,12 @@ class PyFlightVecEnv {
     if (seed && *seed < 0) throw py::value_error("seed must be >= 0, got " + std::to_string(*seed));
     exclusive([&] {
       if (seed) {
-        set_ = start_;
-        set_.seed = static_cast<uint64_t>(*seed);
-      } else if (started_) {
-        set_ = env_->episodes();  // as the env has it (set_state may have changed it)
-        const int64_t next = env_->next_unstarted();
-        if (set_.bounded()) set_.count = std::max<int64_t>(0, set_.first + set_.count - next);
-        set_.first = next;
+        env::EpisodeSet s = start_;
+        s.seed = static_cast<uint64_t>(*seed);
+        env_->set_episodes(s);
+      } else if (started_) {  // the env's set (set_state may have changed it), continued
+        env_->set_episodes(env_->episodes().from(env_->next_unstarted()));
       }
-      env_->set_episodes(set_);
       env_->reset(out_);
       started_ = true;
     });
@@ -156,7 +155,6 @@ class PyFlightVecEnv {
   void load_state(const std::string& state) {
     exclusive([&] {
       env_->load_state(state);
-      set_ = env_->episodes();
       started_ = true;
     });
   }
@@ -165,7 +163,6 @@ class PyFlightVecEnv {
 
  private:
   env::EnvConfig cfg_;
-  env::EpisodeSet set_;    // the set the next reset() starts (continued past what was started)
   env::EpisodeSet start_;  // the set as constructed (reset(seed=k) starts it again, re-keyed)
   std::unique_ptr<env::FlightVecEnv> env_;
   std::unique_ptr<env::StepBuffers> buf_;

@@ -5,6 +5,7 @@
 // rl::TrainEvalConfig::validation_set, rl::RunConfig::train_set); nothing else holds a seed of one.
 #pragma once
 
+#include <algorithm>
 #include <cstdint>
 #include <string>
 
@@ -32,6 +33,14 @@ struct EpisodeSet {
   bool bounded() const { return count >= 0; }
   /// The set holding only episode `k` of this one (same protocol and seed).
   EpisodeSet single(int64_t k) const { return {protocol, seed, k, 1}; }
+  /// This set continued at episode `next`: the same protocol and seed, and of a bounded set what
+  /// is left of it (count 0 once `next` is past its end).
+  EpisodeSet from(int64_t next) const {
+    EpisodeSet s = *this;
+    if (bounded()) s.count = std::max<int64_t>(0, first + count - next);
+    s.first = next;
+    return s;
+  }
   /// This set as rows [row_base, row_base + n) of a batch of `world_rows` rows.
   EpisodeSet shard(int64_t base, int64_t rows) const {
     EpisodeSet s = *this;

@@ -3,6 +3,7 @@
 // recomputed on load, so a restored env continues bit-exactly.
 #include <cmath>
 #include <cstring>
+#include <string_view>
 
 #include "hyperrl/core/archive.h"
 #include "hyperrl/core/error.h"
@@ -16,7 +17,7 @@ void put(std::string& s, const T* p, std::size_t n) {
   s.append(reinterpret_cast<const char*>(p), n * sizeof(T));
 }
 template <class T>
-void get(const std::string& s, std::size_t& at, T* p, std::size_t n) {
+void get(std::string_view s, std::size_t& at, T* p, std::size_t n) {
   const std::size_t bytes = n * sizeof(T);
   if (at + bytes > s.size()) throw CheckpointError("FlightVecEnv::load_state: truncated state");
   std::memcpy(static_cast<void*>(p), s.data() + at, bytes);
@@ -64,7 +65,7 @@ void load_state(const FlightModel& m, FlightData& d, sim::BatchSim& sim, const s
   if (state.size() < at + sizeof crc)
     throw CheckpointError("FlightVecEnv::load_state: truncated state");
   std::memcpy(&crc, state.data() + state.size() - sizeof crc, sizeof crc);
-  const std::string blob = state.substr(0, state.size() - sizeof crc);
+  const std::string_view blob = std::string_view(state).substr(0, state.size() - sizeof crc);
   if (crc32(blob) != crc)
     throw CheckpointError("FlightVecEnv::load_state: the state is damaged (CRC-32 mismatch)");
   int64_t set[4];
@@ -78,7 +79,7 @@ void load_state(const FlightModel& m, FlightData& d, sim::BatchSim& sim, const s
   uint64_t n = 0;
   get(blob, at, &n, 1);
   if (at + n != blob.size()) throw CheckpointError("FlightVecEnv::load_state: bad simulator state");
-  sim.load_state(blob.substr(at, n));
+  sim.load_state(std::string(blob.substr(at, n)));
   // outputs depend on state and held inputs only: recompute them row by row as after a reset
   sim.update_row_outputs(0, m.P);
   std::fill(d.has_pending.begin(), d.has_pending.end(), 0);

@@ -59,15 +59,8 @@ class VectorFront:
 
     # ---- the Gymnasium vector API ---------------------------------------------------------------
     def reset(self, seed=None, options=None):
-        if options is not None and not isinstance(options, dict):
-            raise TypeError(f"reset: options must be a dict, got {type(options).__name__}")
-        options = dict(options or {})
-        mask = options.pop("reset_mask", None)
-        if options:
-            raise ValueError(f"reset: unknown options {sorted(options)} (the one option is "
-                             "'reset_mask')")
-        obs, raw = self.env.reset(seed=seed, options=None if mask is None else
-                                  {"reset_mask": np.asarray(mask)})
+        # FlightVecEnv checks the options (reset_mask is the one it takes)
+        obs, raw = self.env.reset(seed=seed, options=options)
         return self.observation(obs, raw["lam"]), {"lam": self._keep(raw["lam"])}
 
     def step(self, actions):
@@ -82,16 +75,13 @@ class VectorFront:
     def final(self, raw, ended):
         """final_obs, final_info and their masks for the episodes that ended in this step."""
         n = self.num_envs
-        done = np.zeros(n, dtype=bool)
+        done = raw["_final_obs"]  # the ended rows (a fresh array each step)
         final_obs = np.full(n, None, dtype=object)
-        for e in ended:
-            r = e["row"]
-            done[r] = True
-            final_obs[r] = self.row(raw["final_obs"][r], raw["final_lam"][r])
         # the info the ended episodes' last step would have returned: its λ, then its record
         lam = np.zeros((n, self.lam_dim), dtype=np.float32)
-        for e in ended:
-            lam[e["row"]] = raw["final_lam"][e["row"]]
+        for r in np.flatnonzero(done):
+            final_obs[r] = self.row(raw["final_obs"][r], raw["final_lam"][r])
+            lam[r] = raw["final_lam"][r]
         final_info = {"lam": lam, "_lam": done.copy()}
         for key, value in ended[0].items():
             if key == "row":
