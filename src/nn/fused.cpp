@@ -8,10 +8,12 @@
 // distinct λ row when the model would (the main networks read and accumulate through the sample →
 // row map), and the trunk sums the actor head's and the critic head's gradients. GEMMs go to the
 // BLAS autograd uses (sgemm_ called directly when the process has loaded it, else through ATen)
-// into buffers kept between minibatches; tanh is the fast rational form FastActor uses.
+// into buffers kept between minibatches; tanh is the fast rational form FastActor uses. With a
+// pool of two or more threads and a BLAS two threads may share (core/blas.h), the actor and the
+// critic run their forward and backward at the same time, each on its own buffers: the same
+// operations in the same order as on one thread, so the result does not depend on the count.
 #include "hyperrl/nn/fused.h"
 
-#include <dlfcn.h>
 #include <torch/torch.h>
 
 #include <algorithm>
@@ -19,7 +21,9 @@
 #include <map>
 
 #include "fused_kernels.h"
+#include "hyperrl/core/blas.h"
 #include "hyperrl/core/error.h"
+#include "hyperrl/core/thread_pool.h"
 
 namespace hyperrl::nn {
 
@@ -40,17 +44,6 @@ torch::Tensor& grad_of(torch::Tensor& p) {
   return p.mutable_grad();
 }
 
-// The BLAS the process runs (LibTorch's libblas.so.3), called directly: at the sizes of a PPO
-// minibatch ATen's dispatch per GEMM is a large part of a small GEMM's time. Looked up once;
-// without it (no BLAS loaded) the ATen calls below are used.
-using Sgemm = void (*)(const char*, const char*, const int*, const int*, const int*, const float*,
-                       const float*, const int*, const float*, const int*, const float*, float*,
-                       const int*);
-Sgemm blas_sgemm() {
-  static const Sgemm f = reinterpret_cast<Sgemm>(::dlsym(RTLD_DEFAULT, "sgemm_"));
-  return f;
-}
-
 // Row-major C [M, N] = op(A) op(B) + beta C, with op(A) [M, K], op(B) [K, N] and each matrix's
 // row length lda, ldb, ldc (column-major BLAS computes Cᵀ = op(B)ᵀ op(A)ᵀ).
 void gemm(Sgemm f, bool ta, bool tb, int64_t M, int64_t N, int64_t K, const float* A, int64_t lda,
@@ -62,12 +55,30 @@ void gemm(Sgemm f, bool ta, bool tb, int64_t M, int64_t N, int64_t K, const floa
   f(&cb, &ca, &m, &n, &k, &one, B, &lb, A, &la, &beta, C, &lc);
 }
 
+// C = op(A) op(B) (beta 0: C shaped here) or C += op(A) op(B) (beta 1) for contiguous A and B,
+// through the BLAS `f` called directly (at a minibatch's sizes ATen's dispatch per GEMM is a large
+// part of a small GEMM's time), or through ATen without one.
+void mm(Sgemm f, torch::Tensor& C, const torch::Tensor& A, bool ta, const torch::Tensor& B, bool tb,
+        float beta) {
+  const int64_t M = A.size(ta ? 1 : 0), K = A.size(ta ? 0 : 1), N = B.size(tb ? 0 : 1);
+  if (beta == 0.0f) shaped(C, M, N);
+  if (!f || M == 0) {
+    const torch::Tensor a = ta ? A.t() : A, b = tb ? B.t() : B;
+    if (beta == 0.0f)
+      at::mm_out(C, a, b);
+    else
+      C.addmm_(a, b);
+    return;
+  }
+  gemm(f, ta, tb, M, N, K, A.data_ptr<float>(), A.size(1), B.data_ptr<float>(), B.size(1), beta,
+       C.data_ptr<float>(), N);
+}
+
 // y = x Wᵀ + b into y.
-void linear(torch::Tensor& y, const torch::Tensor& x, const torch::Tensor& w,
+void linear(Sgemm f, torch::Tensor& y, const torch::Tensor& x, const torch::Tensor& w,
             const torch::Tensor& b) {
-  const int64_t B = x.size(0), in = x.size(1), out = w.size(0);
+  const int64_t B = x.size(0), out = w.size(0);
   shaped(y, B, out);
-  const Sgemm f = blas_sgemm();
   if (!f || B == 0) {
     at::addmm_out(y, b, x, w.t());
     return;
@@ -75,41 +86,26 @@ void linear(torch::Tensor& y, const torch::Tensor& x, const torch::Tensor& w,
   float* yd = y.data_ptr<float>();
   const float* bd = b.data_ptr<float>();
   for (int64_t i = 0; i < B; ++i) std::copy(bd, bd + out, yd + i * out);
-  gemm(f, false, true, B, out, in, x.data_ptr<float>(), in, w.data_ptr<float>(), in, 1.0f, yd, out);
+  mm(f, y, x, false, w, true, 1.0f);
 }
 
 // dW = gᵀ x, db = Σ_rows g into the parameters' .grad.
-void linear_grads(torch::Tensor& w, torch::Tensor& b, const torch::Tensor& g,
+void linear_grads(Sgemm f, torch::Tensor& w, torch::Tensor& b, const torch::Tensor& g,
                   const torch::Tensor& x) {
-  const int64_t B = g.size(0), out = g.size(1), in = x.size(1);
-  const Sgemm f = blas_sgemm();
+  const int64_t B = g.size(0), out = g.size(1);
   if (!f || B == 0) {
     at::mm_out(grad_of(w), g.t(), x);
     at::sum_out(grad_of(b), g, {0});
     return;
   }
+  mm(f, grad_of(w), g, true, x, false, 0.0f);
   const float* gd = g.data_ptr<float>();
-  gemm(f, true, false, out, in, B, gd, out, x.data_ptr<float>(), in, 0.0f,
-       grad_of(w).data_ptr<float>(), in);
   float* db = grad_of(b).data_ptr<float>();
   std::fill(db, db + out, 0.0f);
   for (int64_t i = 0; i < B; ++i) {
     const float* gi = gd + i * out;
     for (int64_t j = 0; j < out; ++j) db[j] += gi[j];
   }
-}
-
-// gx = g W (g [B, out], W [out, in]) into gx.
-void backward_input(torch::Tensor& gx, const torch::Tensor& g, const torch::Tensor& w) {
-  const int64_t B = g.size(0), out = g.size(1), in = w.size(1);
-  shaped(gx, B, in);
-  const Sgemm f = blas_sgemm();
-  if (!f || B == 0) {
-    at::mm_out(gx, g, w);
-    return;
-  }
-  gemm(f, false, false, B, in, out, g.data_ptr<float>(), out, w.data_ptr<float>(), in, 0.0f,
-       gx.data_ptr<float>(), in);
 }
 
 namespace k = fused_kernels;
@@ -120,6 +116,7 @@ struct Lin {
 
 // One main network (plain, FiLM or LoRA) and the activations of its last forward.
 struct Net {
+  Sgemm f = nullptr;  // the BLAS its GEMMs call (null: ATen)
   Mode mode = Mode::kPlain;
   int64_t rank = 0;
   std::vector<int64_t> width;   // hidden widths
@@ -144,12 +141,12 @@ struct Net {
     const torch::Tensor* at = &x;
     for (size_t l = 0; l < hidden(); ++l) {
       const int64_t H = width[l];
-      linear(z[l], *at, layers[l].w, layers[l].b);
+      linear(f, z[l], *at, layers[l].w, layers[l].b);
       if (mode == Mode::kLora) {
-        at::mm_out(shaped(q[l], B, rank), *at, v[l]);
+        mm(f, q[l], *at, false, v[l], false, 0.0f);
         k::lora_forward(shaped(m[l], B, rank).data_ptr<float>(), q[l].data_ptr<float>(), md, row, B,
                         rank, M, offset[l]);
-        z[l].addmm_(m[l], u[l].t());
+        mm(f, z[l], m[l], false, u[l], true, 1.0f);
       }
       shaped(h[l], B, H);
       float* hd = h[l].data_ptr<float>();
@@ -160,7 +157,7 @@ struct Net {
         k::tanh_forward(hd, zd, B * H);
       at = &h[l];
     }
-    linear(out, *at, layers.back().w, layers.back().b);
+    linear(f, out, *at, layers.back().w, layers.back().b);
   }
 
   // From dL/dout [B, out]; writes the parameters' .grad and, for FiLM/LoRA, dL/dmod into gmod
@@ -172,8 +169,8 @@ struct Net {
     const float* md = mod.defined() ? mod.data_ptr<float>() : nullptr;
     float* gmd = gmod ? gmod->data_ptr<float>() : nullptr;
     const size_t L = hidden();
-    linear_grads(layers[L].w, layers[L].b, gout, h[L - 1]);
-    backward_input(gx, gout, layers[L].w);
+    linear_grads(f, layers[L].w, layers[L].b, gout, h[L - 1]);
+    mm(f, gx, gout, false, layers[L].w, false, 0.0f);
     for (size_t l = L; l-- > 0;) {
       const int64_t H = width[l];
       const torch::Tensor& xin = l == 0 ? x : h[l - 1];
@@ -185,16 +182,16 @@ struct Net {
                          z[l].data_ptr<float>(), md, row, B, H, M, offset[l]);
         gzt = &gz;
       } else if (mode == Mode::kLora) {
-        at::mm_out(grad_of(u[l]), gx.t(), m[l]);
-        at::mm_out(shaped(gm, B, rank), gx, u[l]);
+        mm(f, grad_of(u[l]), gx, true, m[l], false, 0.0f);
+        mm(f, gm, gx, false, u[l], false, 0.0f);
         k::lora_backward(shaped(gq, B, rank).data_ptr<float>(), gmd, gm.data_ptr<float>(),
                          q[l].data_ptr<float>(), md, row, B, rank, M, offset[l]);
-        at::mm_out(grad_of(v[l]), xin.t(), gq);
+        mm(f, grad_of(v[l]), xin, true, gq, false, 0.0f);
       }
-      linear_grads(layers[l].w, layers[l].b, *gzt, xin);
+      linear_grads(f, layers[l].w, layers[l].b, *gzt, xin);
       if (l > 0) {
-        backward_input(gx2, *gzt, layers[l].w);
-        if (mode == Mode::kLora) gx2.addmm_(gq, v[l].t());
+        mm(f, gx2, *gzt, false, layers[l].w, false, 0.0f);
+        if (mode == Mode::kLora) mm(f, gx2, gq, false, v[l], true, 1.0f);
         std::swap(gx, gx2);
       }
     }
@@ -203,6 +200,7 @@ struct Net {
 
 // The hypernetwork: trunk and the heads of the conditioned networks, on λ's distinct rows.
 struct Hyper {
+  Sgemm f = nullptr;
   Lin t0, t1;
   struct Head {
     Lin lin;
@@ -225,13 +223,13 @@ struct Hyper {
     } else {
       rows = lam;
     }
-    linear(y0, rows, t0.w, t0.b);
+    linear(f, y0, rows, t0.w, t0.b);
     k::tanh_forward(y0.data_ptr<float>(), y0.data_ptr<float>(), y0.numel());
-    linear(zl, y0, t1.w, t1.b);
+    linear(f, zl, y0, t1.w, t1.b);
     k::tanh_forward(zl.data_ptr<float>(), zl.data_ptr<float>(), zl.numel());
     const int64_t D = rows.size(0);
     for (Head& hd : heads) {
-      linear(hd.p, zl, hd.lin.w, hd.lin.b);
+      linear(f, hd.p, zl, hd.lin.w, hd.lin.b);
       const int64_t M = hd.p.size(1);
       k::head_forward(shaped(hd.mod, D, M).data_ptr<float>(), hd.p.data_ptr<float>(),
                       hd.offset.data(), hd.mode == Mode::kFilm, hd.scale, D, M);
@@ -251,17 +249,14 @@ struct Hyper {
       torch::Tensor& g = *gmods[k];
       // dL/dp = dL/dmod · (0.1 | 1 / n_r), in place
       k::head_backward(g.data_ptr<float>(), hd.mode == Mode::kFilm, hd.scale, D * M);
-      linear_grads(hd.lin.w, hd.lin.b, g, zl);
-      if (k == 0)
-        backward_input(gz, g, hd.lin.w);
-      else
-        gz.addmm_(g, hd.lin.w);
+      linear_grads(f, hd.lin.w, hd.lin.b, g, zl);
+      mm(f, gz, g, false, hd.lin.w, false, k == 0 ? 0.0f : 1.0f);
     }
     k::tanh_backward(gz.data_ptr<float>(), zl.data_ptr<float>(), gz.numel());
-    linear_grads(t1.w, t1.b, gz, y0);
-    backward_input(gy, gz, t1.w);
+    linear_grads(f, t1.w, t1.b, gz, y0);
+    mm(f, gy, gz, false, t1.w, false, 0.0f);
     k::tanh_backward(gy.data_ptr<float>(), y0.data_ptr<float>(), gy.numel());
-    linear_grads(t0.w, t0.b, gy, rows);
+    linear_grads(f, t0.w, t0.b, gy, rows);
   }
 };
 
@@ -273,6 +268,7 @@ std::string fused_unsupported_reason(const ActorCriticImpl& model) {
 }
 
 struct FusedActorCritic::Impl {
+  ThreadPool* pool = nullptr;  // non-null: the actor and the critic run in parallel
   Dims dims;
   bool hyper = false, hyper_critic = false;
   Net actor, critic;
@@ -281,12 +277,34 @@ struct FusedActorCritic::Impl {
   torch::Tensor input, input_buf;  // [obs, λ] for the networks that take it (input_buf's or obs)
   torch::Tensor value;             // [B] view of critic.out
   torch::Tensor g_mod_a, g_mod_c, g_value2;
+
+  // actor() then critic(), or both at once on the pool.
+  template <class A, class C>
+  void both(const A& actor_part, const C& critic_part) {
+    if (!pool) {
+      actor_part();
+      critic_part();
+      return;
+    }
+    pool->parallel_for(2, [&](int, size_t b, size_t e) {
+      torch::NoGradGuard ng;  // thread-local: the pool's thread has none of its own
+      for (size_t i = b; i < e; ++i) i == 0 ? actor_part() : critic_part();
+    });
+  }
 };
 
-FusedActorCritic::FusedActorCritic(ActorCriticImpl& model) : impl_(std::make_unique<Impl>()) {
+int FusedActorCritic::threads() const { return impl_->pool ? impl_->pool->size() : 1; }
+
+FusedActorCritic::FusedActorCritic(ActorCriticImpl& model, ThreadPool* pool)
+    : impl_(std::make_unique<Impl>()) {
   const std::string why = fused_unsupported_reason(model);
   if (!why.empty()) throw Error("fused update: " + why);
   Impl& s = *impl_;
+  // one BLAS for every GEMM of the pass; concurrent_sgemm() computes what process_sgemm() does
+  const Sgemm shared = pool && pool->size() > 1 ? concurrent_sgemm() : nullptr;
+  const Sgemm f = shared ? shared : process_sgemm();
+  s.pool = shared ? pool : nullptr;
+  s.actor.f = s.critic.f = s.hn.f = f;
   const ModelConfig& cfg = model.config();
   s.dims = model.dims();
   s.hyper = cfg.kind != "mlp";
@@ -369,8 +387,14 @@ void FusedActorCritic::forward(const torch::Tensor& obs, const torch::Tensor& la
   if (s.hyper) s.hn.forward(lam);
   const torch::Tensor none;
   const int64_t* row = s.hyper ? s.hn.row() : nullptr;
-  s.actor.forward(joined_actor ? s.input : obs, s.hyper ? s.hn.heads[0].mod : none, row);
-  s.critic.forward(joined_critic ? s.input : obs, s.hyper_critic ? s.hn.heads[1].mod : none, row);
+  s.both(
+      [&] {
+        s.actor.forward(joined_actor ? s.input : obs, s.hyper ? s.hn.heads[0].mod : none, row);
+      },
+      [&] {
+        s.critic.forward(joined_critic ? s.input : obs, s.hyper_critic ? s.hn.heads[1].mod : none,
+                         row);
+      });
   s.value = s.critic.out.view({-1});
 }
 
@@ -397,8 +421,9 @@ void FusedActorCritic::backward(const torch::Tensor& g_mean, const torch::Tensor
     if (ga) ga->zero_();
     if (gc) gc->zero_();
   }
-  s.actor.backward(g_mean, s.hyper ? s.hn.heads[0].mod : torch::Tensor(), row, ga);
-  s.critic.backward(gv, s.hyper_critic ? s.hn.heads[1].mod : torch::Tensor(), row, gc);
+  const torch::Tensor none;
+  s.both([&] { s.actor.backward(g_mean, s.hyper ? s.hn.heads[0].mod : none, row, ga); },
+         [&] { s.critic.backward(gv, s.hyper_critic ? s.hn.heads[1].mod : none, row, gc); });
   if (s.hyper) {
     std::vector<torch::Tensor*> g = {ga};
     if (gc) g.push_back(gc);

@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include "hyperrl/core/error.h"
+#include "hyperrl/core/thread_pool.h"
 #include "hyperrl/nn/fused.h"
 
 namespace hyperrl::rl {
@@ -294,7 +295,8 @@ struct FlatAdam {
     return total;
   }
 
-  void step() {
+  // Entry by entry, so `pool` (null: this thread) may split the entries without changing a bit.
+  void step(ThreadPool* pool) {
     ++steps;
     const double bc1 = 1.0 - std::pow(kBeta1, static_cast<double>(steps));
     const double bc2 = 1.0 - std::pow(kBeta2, static_cast<double>(steps));
@@ -306,12 +308,18 @@ struct FlatAdam {
     const float* g = grad.data_ptr<float>();
     float* m = exp_avg.data_ptr<float>();
     float* v = exp_avg_sq.data_ptr<float>();
-    const int64_t n = data.numel();
-    for (int64_t i = 0; i < n; ++i) {
-      m[i] = m[i] * b1 + c1 * g[i];
-      v[i] = v[i] * b2 + c2 * (g[i] * g[i]);
-      p[i] = p[i] - step_size * (m[i] / (std::sqrt(v[i]) / sq + e));
-    }
+    const auto body = [=](int, size_t begin, size_t end) {
+      for (size_t i = begin; i < end; ++i) {
+        m[i] = m[i] * b1 + c1 * g[i];
+        v[i] = v[i] * b2 + c2 * (g[i] * g[i]);
+        p[i] = p[i] - step_size * (m[i] / (std::sqrt(v[i]) / sq + e));
+      }
+    };
+    const size_t n = static_cast<size_t>(data.numel());
+    if (pool)
+      pool->parallel_for(n, body, 16);
+    else
+      body(0, 0, n);
   }
 
   // The state into / out of torch's Adam (the checkpoint format: per-parameter step, exp_avg and
@@ -359,6 +367,7 @@ struct PpoLearner::Impl {
   std::unique_ptr<torch::optim::Adam> adam;
   std::shared_ptr<World> world;  // null or single: one process
   RowShare share;
+  std::unique_ptr<ThreadPool> pool;  // the update's threads beyond this one (null: one thread)
   std::unique_ptr<nn::FusedActorCritic> fused;  // null: autograd
   torch::Tensor g_mean, g_value, g_log_std;     // the fused loss's output gradients
   // With the fused pass, every parameter and its .grad are views into one buffer each, and Adam and
@@ -373,7 +382,7 @@ struct PpoLearner::Impl {
   void clip_and_step(double max_grad_norm) {
     if (flat) {
       flat->clip(max_grad_norm);
-      flat->step();
+      flat->step(pool.get());
     } else {
       clip_grad_norm(params, max_grad_norm);
       adam->step();
@@ -383,8 +392,10 @@ struct PpoLearner::Impl {
 };
 
 PpoLearner::PpoLearner(std::shared_ptr<nn::ActorCriticImpl> model, const PpoConfig& cfg,
-                       std::shared_ptr<World> world, RowShare share)
+                       std::shared_ptr<World> world, RowShare share, int threads)
     : impl_(std::make_unique<Impl>()) {
+  if (threads < 1)
+    throw Error("ppo: the update needs at least one thread, got " + std::to_string(threads));
   impl_->model = std::move(model);
   impl_->cfg = cfg;
   impl_->world = std::move(world);
@@ -398,12 +409,15 @@ PpoLearner::PpoLearner(std::shared_ptr<nn::ActorCriticImpl> model, const PpoConf
       impl_->params, torch::optim::AdamOptions(cfg.lr).eps(cfg.adam_eps));
   if (cfg.fused_update && nn::fused_unsupported_reason(*impl_->model).empty()) {
     impl_->flat = std::make_unique<FlatAdam>(impl_->params, cfg.lr, cfg.adam_eps);
-    impl_->fused = std::make_unique<nn::FusedActorCritic>(*impl_->model);
+    if (threads > 1) impl_->pool = std::make_unique<ThreadPool>(threads);
+    impl_->fused = std::make_unique<nn::FusedActorCritic>(*impl_->model, impl_->pool.get());
+    if (impl_->fused->threads() == 1) impl_->pool.reset();  // no BLAS two threads may share
   }
 }
 
 bool PpoLearner::fused() const { return impl_->fused != nullptr; }
 nn::FusedActorCritic* PpoLearner::fused_pass() const { return impl_->fused.get(); }
+int PpoLearner::threads() const { return impl_->fused ? impl_->fused->threads() : 1; }
 
 PpoLearner::~PpoLearner() = default;
 

@@ -18,6 +18,7 @@
 #include <mutex>
 #include <thread>
 
+#include "hyperrl/core/blas.h"
 #include "hyperrl/core/error.h"
 #include "hyperrl/core/fs.h"
 #include "hyperrl/core/thread_pool.h"
@@ -78,18 +79,18 @@ std::vector<EndedEpisode> decode_ended(const std::string& bytes, int rank) {
 void configure_threads(const RunConfig& run) {
   static std::once_flag once;
   std::call_once(once, [&] {
-    at::set_num_threads(run.torch_threads);
     try {
       at::set_num_interop_threads(1);
     } catch (const c10::Error&) {
       // Inter-op threads were fixed earlier in this process; the intra-op count is what matters.
     }
   });
-  at::set_num_threads(run.torch_threads);
+  // ATen's own intra-op pool stays at one thread: its reductions split by the thread count, which
+  // would make a result depend on it; the update's threads are the learner's (PpoLearner).
+  at::set_num_threads(1);
   const unsigned hw = std::thread::hardware_concurrency();
-  spdlog::info(
-      "threads: {} env/inference workers, {} torch intra-op thread(s), {} inter-op; {} cores",
-      run.threads, at::get_num_threads(), at::get_num_interop_threads(), hw);
+  spdlog::info("threads: {} env/inference workers, {} update thread(s); {} cores", run.threads,
+               run.torch_threads, hw);
   if (hw > 0 &&
       (static_cast<unsigned>(run.threads) > hw || static_cast<unsigned>(run.torch_threads) > hw))
     spdlog::warn(
@@ -234,7 +235,8 @@ Trainer::Trainer(LearnerConfig cfg, std::string config_yaml, TrainEnvs envs, Tra
   // Network initialisation draws from torch's global generator, seeded by the run seed.
   torch::manual_seed(static_cast<uint64_t>(m.cfg.run.seed));
   m.model = nn::make_actor_critic(m.cfg.model, dims);
-  m.learner = std::make_unique<PpoLearner>(m.model, m.cfg.ppo, m.world, m.share);
+  m.learner =
+      std::make_unique<PpoLearner>(m.model, m.cfg.ppo, m.world, m.share, m.cfg.run.torch_threads);
   m.pool = std::make_unique<ThreadPool>(m.cfg.run.threads);
   m.actor = std::make_unique<ActorForward>(m.model, *m.pool);
   const uint64_t seed = static_cast<uint64_t>(m.cfg.run.seed);
@@ -360,9 +362,12 @@ void Trainer::train(int64_t max_iterations, const std::function<bool()>& should_
           ? std::string()
           : "; " + m.world->spec().describe() + ", rows [" + std::to_string(m.share.base) + ", " +
                 std::to_string(m.share.base + m.share.rows) + ")");
-  if (m.learner->fused())
-    spdlog::info("update: the fused pass (ppo.fused_update)");
-  else
+  if (m.learner->fused()) {
+    std::string why;
+    if (m.cfg.run.torch_threads > 1 && m.learner->threads() == 1) concurrent_sgemm(&why);
+    spdlog::info("update: the fused pass (ppo.fused_update) on {} thread(s){}",
+                 m.learner->threads(), why.empty() ? "" : " (" + why + ")");
+  } else
     spdlog::info("update: autograd ({})", m.cfg.ppo.fused_update
                                               ? nn::fused_unsupported_reason(*m.model)
                                               : "ppo.fused_update: false");

@@ -21,4 +21,22 @@ BlasInfo blas_info();
 /// "OpenBLAS 0.3.21 ... (openblas-serial/libblas.so.3), 1 thread".
 std::string describe_blas();
 
+/// Fortran sgemm_ (column-major), as every BLAS exports it.
+using Sgemm = void (*)(const char*, const char*, const int*, const int*, const int*, const float*,
+                       const float*, const int*, const float*, const int*, const float*, float*,
+                       const int*);
+
+/// The process's sgemm_ (what LibTorch calls), or null when no BLAS is loaded.
+Sgemm process_sgemm();
+
+/// An sgemm_ that two threads may call at once and that computes bit for bit what
+/// process_sgemm() computes, or null when there is none (then GEMMs stay on one thread). Debian's
+/// serial OpenBLAS keeps its packing buffers in unlocked globals, so two threads in it corrupt each
+/// other's results (docs/build_and_speed.md §3); the pthread build of the same release, opened at
+/// one thread with its own symbols (RTLD_DEEPBIND) beside it, locks them and runs the same kernels.
+/// Either is accepted only after a probe GEMM agrees bitwise with process_sgemm(). A process whose
+/// BLAS is already OpenBLAS's threaded build gets process_sgemm() itself. Sanitizer builds open
+/// nothing (ASan and TSan refuse RTLD_DEEPBIND). Looked up once; `why` (optional) says why null.
+Sgemm concurrent_sgemm(std::string* why = nullptr);
+
 }  // namespace hyperrl

@@ -13,6 +13,10 @@
 
 #include "hyperrl/nn/actor_critic.h"
 
+namespace hyperrl {
+class ThreadPool;
+}
+
 namespace hyperrl::nn {
 
 /// Why `model` cannot run the fused pass, or "" when it can (spectral normalisation is not fused).
@@ -20,8 +24,11 @@ std::string fused_unsupported_reason(const ActorCriticImpl& model);
 
 class FusedActorCritic {
  public:
-  /// Binds to the model's parameters (by name). Throws hyperrl::Error when unsupported.
-  explicit FusedActorCritic(ActorCriticImpl& model);
+  /// Binds to the model's parameters (by name). Throws hyperrl::Error when unsupported. With a
+  /// `pool` of two or more threads (kept by the caller) and a BLAS that two threads may call at
+  /// once (core/blas.h), the actor's and the critic's passes run in parallel, bit for bit as on
+  /// one thread; otherwise, or without a pool, on the calling thread.
+  explicit FusedActorCritic(ActorCriticImpl& model, ThreadPool* pool = nullptr);
   ~FusedActorCritic();
   FusedActorCritic(const FusedActorCritic&) = delete;
   FusedActorCritic& operator=(const FusedActorCritic&) = delete;
@@ -32,6 +39,10 @@ class FusedActorCritic {
   void forward(const torch::Tensor& obs, const torch::Tensor& lam);
   const torch::Tensor& mean() const;
   const torch::Tensor& value() const;
+
+  /// The threads the pass runs on: 1, or the pool's size when the actor and the critic run in
+  /// parallel.
+  int threads() const;
 
   /// Given dL/dmean [B, act], dL/dvalue [B] and dL/dlog_std [act] of a scalar loss L of the last
   /// forward, writes dL/dθ into every parameter's .grad (overwriting it; allocated when

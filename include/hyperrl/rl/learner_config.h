@@ -19,7 +19,7 @@ struct RunConfig {
   std::string out_dir = "runs";  // parent folder of run directories
   int64_t seed = 1;              // run seed: env episodes, network init and sampling derive from it
   int threads = 2;               // environment worker threads (1..64)
-  int torch_threads = 1;         // torch intra-op threads (1..64); never oversubscribe with workers
+  int torch_threads = 2;         // the PPO update's threads (1..64; the same result for any count)
   std::string task = "flight";   // the task registry builds its envs: flight (CZ-150) | pendulum
 
   void visit(config::Visitor& v) {

@@ -114,10 +114,14 @@ std::vector<int64_t> random_permutation(int64_t n, Rng& rng);
 /// are the world's (one all-reduce of sums), each rank's loss is its samples' share of the world's
 /// mean loss, and the gradients are summed over ranks (one all-reduce) before the clip and the Adam
 /// step: the same update as one process over the whole rollout, up to float summation order.
+///
+/// `threads` (run.torch_threads) is the update's thread count: with two or more, the fused pass
+/// runs the actor and the critic in parallel and the Adam step splits its entries (fused.h); the
+/// result is bit for bit the one-thread result.
 class PpoLearner {
  public:
   PpoLearner(std::shared_ptr<nn::ActorCriticImpl> model, const PpoConfig& cfg,
-             std::shared_ptr<World> world = nullptr, RowShare share = {});
+             std::shared_ptr<World> world = nullptr, RowShare share = {}, int threads = 1);
   ~PpoLearner();
 
   /// n_epochs passes over `data` in minibatches of batch_size taken in the order `permute` gives
@@ -141,6 +145,8 @@ class PpoLearner {
   bool fused() const;
   /// That pass (null with autograd), for the rollout's batched evaluation.
   nn::FusedActorCritic* fused_pass() const;
+  /// The threads the update runs on (1 with autograd or without a BLAS two threads may share).
+  int threads() const;
 
   /// Sets the learning rate of every parameter group.
   void set_learning_rate(double lr);
