@@ -7,12 +7,14 @@
 #include <filesystem>
 #include <iostream>
 #include <memory>
+#include <mutex>
 #include <sstream>
 
 #include "commands.h"
 #include "env_options.h"
 #include "hyperrl/core/error.h"
 #include "hyperrl/core/fs.h"
+#include "hyperrl/core/thread_pool.h"
 #include "hyperrl/env/env_config.h"
 #include "hyperrl/env/observation.h"
 #include "hyperrl/eval/metrics.h"
@@ -62,7 +64,9 @@ void add_eval_command(CLI::App& app) {
   sub->add_option("--rows", o->rows, "episodes flown at once")
       ->capture_default_str()
       ->check(CLI::Range(1, 1000000));
-  sub->add_option("--threads", o->threads, "environment worker threads")
+  sub->add_option(
+         "--threads", o->threads,
+         "threads: several policies fly side by side, one per thread (else the env's workers)")
       ->capture_default_str()
       ->check(CLI::Range(1, 1024));
   sub->add_flag("!--no-traces", o->traces, "skip the worst-case episode traces");
@@ -120,19 +124,30 @@ void add_eval_command(CLI::App& app) {
       fs::create_directories(out / "traces", ec);
       if (ec) throw Error("eval: cannot create " + out.string() + ": " + ec.message());
     }
-    const bool tty = isatty(fileno(stderr));
-    std::vector<eval::EpisodeRecord> all;
-    std::ostringstream sens;
-    sens << "policy,protocol,lambda,states,mean_norm";
-    for (int j = 0; j < env::kLamDim; ++j) sens << ",mean_abs_lam" << j;
-    sens << "\n";
-    for (auto& pol : policies) {
+    // The policies fly side by side, each on one thread with a one-thread env (no hand-off per
+    // step), the next policy going to the first thread free; every episode's result is the one a
+    // lone run gives (rows are independent of threads), gathered in the policies' order. A policy
+    // that calls the BLAS (a TorchScript forward) keeps them in sequence on the env's threads.
+    bool side_by_side = policies.size() > 1 && o->threads > 1;
+    for (const auto& pol : policies) side_by_side = side_by_side && !pol->calls_blas();
+    const int workers =
+        side_by_side ? std::min<int>(o->threads, static_cast<int>(policies.size())) : 1;
+    const int env_threads = std::max(1, o->threads / workers);
+    const bool tty = isatty(fileno(stderr)) && workers == 1;
+    std::mutex print;
+    struct Flown {
+      std::vector<eval::EpisodeRecord> recs;
+      std::string sens;  // sensitivity.csv's rows
+    };
+    std::vector<Flown> flown(policies.size());
+    run_tasks(static_cast<int>(policies.size()), workers, [&](int i) {
+      eval::Policy& pol = *policies[static_cast<std::size_t>(i)];
       for (env::Protocol proto : protocols) {
         eval::ProtocolOptions po;
         po.episodes = cfg.eval_set(proto, o->episodes);
         po.rows = o->rows;
-        po.threads = o->threads;
-        const std::string name = pol->label() + " " + env::to_string(proto);
+        po.threads = env_threads;
+        const std::string name = pol.label() + " " + env::to_string(proto);
         auto progress = [&](int64_t done, int64_t total) {
           if (tty)
             std::fprintf(stderr, "\r[eval] %-28s %6lld/%lld episodes", name.c_str(),
@@ -140,34 +155,48 @@ void add_eval_command(CLI::App& app) {
         };
         std::vector<eval::EpisodeRecord> recs;
         if (o->sensitivity) {
-          eval::LambdaSensitivity probe(*pol);
+          eval::LambdaSensitivity probe(pol);
           recs = eval::run_protocol(probe, cfg, po, progress);
+          std::ostringstream sens;
           char b[64];
           std::snprintf(b, sizeof b, "%.6g", probe.mean_norm());
-          sens << pol->label() << ',' << env::to_string(proto) << ',' << o->lambda << ','
+          sens << pol.label() << ',' << env::to_string(proto) << ',' << o->lambda << ','
                << probe.states() << ',' << b;
           for (double c : probe.mean_component()) {
             std::snprintf(b, sizeof b, "%.6g", c);
             sens << ',' << b;
           }
-          sens << "\n";
+          flown[static_cast<std::size_t>(i)].sens += sens.str() + "\n";
         } else {
-          recs = eval::run_protocol(*pol, cfg, po, progress);
+          recs = eval::run_protocol(pol, cfg, po, progress);
         }
-        if (tty) std::fprintf(stderr, "\n");
-        std::fprintf(stderr, "[eval] %s: %lld episodes done\n", name.c_str(),
-                     static_cast<long long>(recs.size()));
+        {
+          const std::lock_guard<std::mutex> lock(print);
+          if (tty) std::fprintf(stderr, "\n");
+          std::fprintf(stderr, "[eval] %s: %lld episodes done\n", name.c_str(),
+                       static_cast<long long>(recs.size()));
+        }
         if (o->traces) {
-          const int64_t w = eval::worst_case(recs, pol->label(), env::to_string(proto));
+          const int64_t w = eval::worst_case(recs, pol.label(), env::to_string(proto));
           if (w >= 0) {
             const auto& r = recs[static_cast<std::size_t>(w)];
             eval::write_trace(
-                *pol, cfg, po.episodes.single(r.episode),
-                (out / "traces" / (pol->label() + "_" + r.protocol + "_worst.csv")).string());
+                pol, cfg, po.episodes.single(r.episode),
+                (out / "traces" / (pol.label() + "_" + r.protocol + "_worst.csv")).string());
           }
         }
-        all.insert(all.end(), recs.begin(), recs.end());
+        auto& all_recs = flown[static_cast<std::size_t>(i)].recs;
+        all_recs.insert(all_recs.end(), recs.begin(), recs.end());
       }
+    });
+    std::vector<eval::EpisodeRecord> all;
+    std::ostringstream sens;
+    sens << "policy,protocol,lambda,states,mean_norm";
+    for (int j = 0; j < env::kLamDim; ++j) sens << ",mean_abs_lam" << j;
+    sens << "\n";
+    for (const Flown& f : flown) {
+      all.insert(all.end(), f.recs.begin(), f.recs.end());
+      sens << f.sens;
     }
     const auto summary = eval::summarise(all);
     write_file_atomic((out / "episodes.csv").string(), eval::episodes_csv(all));

@@ -143,4 +143,26 @@ void ThreadPool::worker_loop(int index) {
   }
 }
 
+void run_tasks(int n, int workers, const std::function<void(int)>& task) {
+  std::atomic<int> next{0};
+  std::atomic<bool> failed{false};
+  std::vector<std::exception_ptr> errors(static_cast<size_t>(std::max(n, 0)));
+  const auto work = [&] {
+    for (int i; !failed && (i = next++) < n;) {
+      try {
+        task(i);
+      } catch (...) {
+        errors[static_cast<size_t>(i)] = std::current_exception();
+        failed = true;
+      }
+    }
+  };
+  std::vector<std::thread> threads;
+  for (int w = 1; w < std::min(workers, n); ++w) threads.emplace_back(work);
+  work();
+  for (auto& t : threads) t.join();
+  for (const auto& e : errors)
+    if (e) std::rethrow_exception(e);
+}
+
 }  // namespace hyperrl

@@ -66,6 +66,7 @@ class TorchScriptPolicy final : public Policy {
     std::memcpy(actions, out.data_ptr<float>(),
                 sizeof(float) * static_cast<std::size_t>(n) * env::kActDim);
   }
+  bool calls_blas() const override { return true; }
 
  private:
   torch::jit::Module module_;
@@ -224,6 +225,7 @@ class NominalLambdaPolicy final : public Policy {
     inner_->act(obs, zeros_.data(), n, actions);
   }
   void start(const uint8_t* first, int n) override { inner_->start(first, n); }
+  bool calls_blas() const override { return inner_->calls_blas(); }
 
  private:
   std::unique_ptr<Policy> inner_;

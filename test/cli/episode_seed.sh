@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # `--seed` picks the episode set: `fly` and `eval` fly other episodes under another seed, and the
-# default is env.eval_seed (20240601).
+# default is env.eval_seed (20240601). Policies that fly side by side (eval --threads 2, one policy
+# per thread) give every file one policy after another on the env's threads gives (--threads 1).
 set -eu
 bin=$1
 src=$2
@@ -23,5 +24,16 @@ ev c --seed 7
 cmp -s "$tmp/a/episodes.csv" "$tmp/b/episodes.csv" && check ok "" || check no "eval: the default seed is not env.eval_seed"
 cmp -s "$tmp/a/episodes.csv" "$tmp/c/episodes.csv" && check no "eval --seed 7 gave the same episodes" || check ok ""
 [ -s "$tmp/c/episodes.csv" ] && check ok "" || check no "eval --seed 7 wrote no episodes"
-[ $fail = 0 ] && echo "5 passed, 0 failed"
+
+three() {
+  "$bin" eval "$src/models/mlp.weights" "$src/models/film_hc.weights" "$src/models/lora16.weights" \
+    --protocol static,flutter --episodes 12 --rows 5 --out "$tmp/$1" "${@:2}" > /dev/null 2>&1
+}
+three one --threads 1
+three two --threads 2
+diff -r "$tmp/one" "$tmp/two" > /dev/null && check ok "" ||
+  check no "eval: three policies side by side (--threads 2) differ from one after another"
+[ "$(cut -d, -f1 "$tmp/two/episodes.csv" | uniq | tr '\n' ' ')" = "policy mlp film_hc lora16 " ] &&
+  check ok "" || check no "eval: episodes.csv does not list the policies in the order given"
+[ $fail = 0 ] && echo "7 passed, 0 failed"
 exit $fail

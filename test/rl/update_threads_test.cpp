@@ -134,7 +134,8 @@ TEST_CASE("the update on two threads gives the one-thread parameters, bit for bi
       return [rng = Rng(seed, 0)](int64_t n) mutable { return rl::random_permutation(n, rng); };
     };
     for (int u = 0; u < 2; ++u) {
-      const rl::UpdateStats s1 = one.update(d, 1.0, permute(u)), s2 = two.update(d, 1.0, permute(u));
+      const rl::UpdateStats s1 = one.update(d, 1.0, permute(u)),
+                            s2 = two.update(d, 1.0, permute(u));
       CHECK(s1.loss == s2.loss);
       CHECK(s1.approx_kl == s2.approx_kl);
     }

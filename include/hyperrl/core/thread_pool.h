@@ -50,4 +50,11 @@ class ThreadPool {
   std::exception_ptr error_;
 };
 
+/// Runs task(i) for every i in [0, n) on `workers` threads (the calling thread among them), each
+/// task whole on one thread, the next index going to the first thread that is free: for a few
+/// independent jobs of unequal length (the policies of an evaluation). Returns when every task
+/// started is done; after a failure no further task starts, and the failure of the lowest index is
+/// rethrown.
+void run_tasks(int n, int workers, const std::function<void(int)>& task);
+
 }  // namespace hyperrl

@@ -26,6 +26,9 @@ class Policy {
     (void)first;
     (void)n;
   }
+  /// Whether act() calls the BLAS (a TorchScript forward does): such a policy does not fly beside
+  /// another one in a second thread, since Debian's serial OpenBLAS is not thread-safe.
+  virtual bool calls_blas() const { return false; }
   /// Short label for tables (the run or file name).
   const std::string& label() const { return label_; }
   void set_label(std::string l) { label_ = std::move(l); }
@@ -72,6 +75,7 @@ class LambdaSensitivity final : public Policy {
   explicit LambdaSensitivity(Policy& inner, float h = 1e-2f);
   void act(const float* obs, const float* lam, int n, float* actions) override;
   void start(const uint8_t* first, int n) override { inner_.start(first, n); }
+  bool calls_blas() const override { return inner_.calls_blas(); }
   int64_t states() const { return states_; }
   double mean_norm() const;  // mean ‖∂a/∂λ‖_F over the states (NaN if none)
   std::vector<double> mean_component() const;  // per λ component j: mean Σ_i |∂a_i/∂λ_j|
