@@ -5,7 +5,6 @@ run:
   task: pendulum
   seed: 1
   threads: 1
-  torch_threads: 1
 model:
   kind: mlp
   hidden: [64, 64]

@@ -91,12 +91,13 @@ void bench_learner(const std::vector<std::string>& archs, const std::vector<int>
 }
 
 // Pendulum PPO with RLtools' configuration: 300k steps, 4 envs x 1024 steps, 64-64 tanh actor and
-// critic, batch 256, 2 epochs; wall time split into rollout, inference, GAE and update.
-void bench_pendulum(bool fused) {
+// critic, batch 256, 2 epochs; wall time split into rollout, inference, GAE and update, with the
+// update on `threads` threads (RLtools' own loop runs on one).
+void bench_pendulum(bool fused, int threads) {
   ExperimentConfig c;
   c.run.task = "pendulum";
   c.run.threads = 1;
-  c.run.torch_threads = 1;
+  c.run.torch_threads = threads;
   c.ppo.n_envs = 4;
   c.ppo.n_steps = 1024;
   c.ppo.batch_size = 256;
@@ -118,10 +119,10 @@ void bench_pendulum(bool fused) {
     update += l.update_s;
   }
   std::printf(
-      "pendulum rltools-config %-8s: %lld steps in %.2f s (rollout %.2f, inference %.2f, gae %.3f, "
-      "update %.2f); final ep_rew_mean %.1f\n",
-      fused ? "fused" : "autograd", static_cast<long long>(t->num_timesteps()), since(t0), rollout,
-      inference, gae, update, l.ep_rew_mean);
+      "pendulum rltools-config %-8s %d update thread(s): %lld steps in %.2f s (rollout %.2f, "
+      "inference %.2f, gae %.3f, update %.2f); final ep_rew_mean %.1f\n",
+      fused ? "fused" : "autograd", t->learner_threads(), static_cast<long long>(t->num_timesteps()),
+      since(t0), rollout, inference, gae, update, l.ep_rew_mean);
 }
 
 }  // namespace
@@ -161,7 +162,8 @@ void add_bench_ppo_command(CLI::App& app) {
     if (o->update != "fused") modes.push_back(false);
     bench_learner(o->archs, o->batches, o->samples, o->reps, modes);
     if (o->pendulum)
-      for (const bool fused : modes) bench_pendulum(fused);
+      for (const bool fused : modes)
+        for (const int threads : {1, 2}) bench_pendulum(fused, threads);
     return 0;
   });
 }

@@ -428,6 +428,7 @@ std::shared_ptr<nn::ActorCriticImpl> Trainer::model() const { return impl_->mode
 const LearnerConfig& Trainer::config() const { return impl_->cfg; }
 int64_t Trainer::num_timesteps() const { return impl_->st.num_timesteps; }
 int64_t Trainer::iteration() const { return impl_->st.iteration; }
+int Trainer::learner_threads() const { return impl_->learner->threads(); }
 const std::string& Trainer::run_dir() const { return impl_->opts.run_dir; }
 
 }  // namespace hyperrl::rl

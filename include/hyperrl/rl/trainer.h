@@ -90,6 +90,8 @@ class Trainer {
   const LearnerConfig& config() const;
   int64_t num_timesteps() const;
   int64_t iteration() const;
+  /// The threads the update runs on (PpoLearner::threads).
+  int learner_threads() const;
   const std::string& run_dir() const;
 
  private:
