@@ -121,8 +121,9 @@ void bench_pendulum(bool fused, int threads) {
   std::printf(
       "pendulum rltools-config %-8s %d update thread(s): %lld steps in %.2f s (rollout %.2f, "
       "inference %.2f, gae %.3f, update %.2f); final ep_rew_mean %.1f\n",
-      fused ? "fused" : "autograd", t->learner_threads(), static_cast<long long>(t->num_timesteps()),
-      since(t0), rollout, inference, gae, update, l.ep_rew_mean);
+      fused ? "fused" : "autograd", t->learner_threads(),
+      static_cast<long long>(t->num_timesteps()), since(t0), rollout, inference, gae, update,
+      l.ep_rew_mean);
 }
 
 }  // namespace

@@ -17,8 +17,10 @@
 #include <torch/torch.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <map>
+#include <thread>
 
 #include "fused_kernels.h"
 #include "hyperrl/core/blas.h"
@@ -122,13 +124,17 @@ struct Net {
   std::vector<int64_t> width;   // hidden widths
   std::vector<int64_t> offset;  // per hidden layer: its first modulation column
   int64_t mod_dim = 0;
-  std::vector<Lin> layers;            // hidden layers then the output layer
-  std::vector<torch::Tensor> u, v;    // LoRA U_l [width_l, r], V_l [in_l, r]
-  torch::Tensor x;                    // input of the last forward [B, in]
-  std::vector<torch::Tensor> z, h;    // z_l, x_{l+1} = tanh(...)
-  std::vector<torch::Tensor> q, m;    // LoRA: x_l V_l, q ⊙ r_l
-  torch::Tensor out;                  // [B, out]
-  torch::Tensor gx, gx2, gz, gm, gq;  // backward scratch
+  std::vector<Lin> layers;          // hidden layers then the output layer
+  std::vector<torch::Tensor> u, v;  // LoRA U_l [width_l, r], V_l [in_l, r]
+  torch::Tensor x;                  // input of the last forward [B, in]
+  std::vector<torch::Tensor> z, h;  // z_l, x_{l+1} = tanh(...)
+  std::vector<torch::Tensor> q, m;  // LoRA: x_l V_l, q ⊙ r_l
+  torch::Tensor out;                // [B, out]
+  // backward: dL/dout, per hidden layer g_u (g_x of its output, then through tanh), FiLM's g_z
+  // and LoRA's g_q; LoRA's scratch g_z U
+  torch::Tensor g_out;
+  std::vector<torch::Tensor> gu, gzf, gq;
+  torch::Tensor gm;
 
   size_t hidden() const { return width.size(); }
 
@@ -160,40 +166,59 @@ struct Net {
     linear(f, out, *at, layers.back().w, layers.back().b);
   }
 
-  // From dL/dout [B, out]; writes the parameters' .grad and, for FiLM/LoRA, dL/dmod into gmod
-  // [rows, mod_dim]: every column written (row null), or added to rows the caller zeroed (row).
-  void backward(const torch::Tensor& gout, const torch::Tensor& mod, const int64_t* row,
-                torch::Tensor* gmod) {
+  // The backward in two parts: chain() carries dL/dout [B, out] down through the layers (and, for
+  // FiLM/LoRA, writes dL/dmod into gmod [rows, mod_dim]: every column written (row null), or added
+  // to rows the caller zeroed (row)), keeping every layer's gradients; the weight gradients that
+  // need nothing further down are tasks, run after it in any order and on any thread.
+  void chain(const torch::Tensor& gout, const torch::Tensor& mod, const int64_t* row,
+             torch::Tensor* gmod) {
     const int64_t B = x.size(0);
     const int64_t M = mod_dim;
     const float* md = mod.defined() ? mod.data_ptr<float>() : nullptr;
     float* gmd = gmod ? gmod->data_ptr<float>() : nullptr;
     const size_t L = hidden();
-    linear_grads(f, layers[L].w, layers[L].b, gout, h[L - 1]);
-    mm(f, gx, gout, false, layers[L].w, false, 0.0f);
+    g_out = gout;
+    mm(f, gu[L - 1], gout, false, layers[L].w, false, 0.0f);
     for (size_t l = L; l-- > 0;) {
       const int64_t H = width[l];
-      const torch::Tensor& xin = l == 0 ? x : h[l - 1];
-      // gx := g_u
-      k::tanh_backward(gx.data_ptr<float>(), h[l].data_ptr<float>(), B * H);
-      const torch::Tensor* gzt = &gx;
+      k::tanh_backward(gu[l].data_ptr<float>(), h[l].data_ptr<float>(), B * H);  // g_x -> g_u
       if (mode == Mode::kFilm) {
-        k::film_backward(shaped(gz, B, H).data_ptr<float>(), gmd, gx.data_ptr<float>(),
+        k::film_backward(shaped(gzf[l], B, H).data_ptr<float>(), gmd, gu[l].data_ptr<float>(),
                          z[l].data_ptr<float>(), md, row, B, H, M, offset[l]);
-        gzt = &gz;
       } else if (mode == Mode::kLora) {
-        mm(f, grad_of(u[l]), gx, true, m[l], false, 0.0f);
-        mm(f, gm, gx, false, u[l], false, 0.0f);
-        k::lora_backward(shaped(gq, B, rank).data_ptr<float>(), gmd, gm.data_ptr<float>(),
+        mm(f, gm, gu[l], false, u[l], false, 0.0f);
+        k::lora_backward(shaped(gq[l], B, rank).data_ptr<float>(), gmd, gm.data_ptr<float>(),
                          q[l].data_ptr<float>(), md, row, B, rank, M, offset[l]);
-        mm(f, grad_of(v[l]), xin, true, gq, false, 0.0f);
       }
-      linear_grads(f, layers[l].w, layers[l].b, *gzt, xin);
       if (l > 0) {
-        mm(f, gx2, *gzt, false, layers[l].w, false, 0.0f);
-        if (mode == Mode::kLora) mm(f, gx2, gq, false, v[l], true, 1.0f);
-        std::swap(gx, gx2);
+        mm(f, gu[l - 1], g_z(l), false, layers[l].w, false, 0.0f);
+        if (mode == Mode::kLora) mm(f, gu[l - 1], gq[l], false, v[l], true, 1.0f);
       }
+    }
+  }
+  // g_z of hidden layer l: FiLM's, else g_u itself
+  const torch::Tensor& g_z(size_t l) const { return mode == Mode::kFilm ? gzf[l] : gu[l]; }
+  // The weight-gradient tasks: 0 the output layer's W and b; then per hidden layer its W and b
+  // and, for LoRA, U and V.
+  int tasks() const { return 1 + static_cast<int>(hidden()) * (mode == Mode::kLora ? 3 : 1); }
+  void task(int t) {
+    const size_t L = hidden();
+    if (t == 0) {
+      linear_grads(f, layers[L].w, layers[L].b, g_out, h[L - 1]);
+      return;
+    }
+    const int per = mode == Mode::kLora ? 3 : 1;
+    const size_t l = static_cast<size_t>((t - 1) / per);
+    const torch::Tensor& xin = l == 0 ? x : h[l - 1];
+    switch ((t - 1) % per) {
+      case 0:
+        linear_grads(f, layers[l].w, layers[l].b, g_z(l), xin);
+        break;
+      case 1:
+        mm(f, grad_of(u[l]), gu[l], true, m[l], false, 0.0f);
+        break;
+      default:
+        mm(f, grad_of(v[l]), xin, true, gq[l], false, 0.0f);
     }
   }
 };
@@ -333,10 +358,7 @@ FusedActorCritic::FusedActorCritic(ActorCriticImpl& model, ThreadPool* pool)
     }
     n.mod_dim = off;
     n.layers.push_back({get(prefix + ".out.weight"), get(prefix + ".out.bias")});
-    n.z.resize(n.hidden());
-    n.h.resize(n.hidden());
-    n.q.resize(n.hidden());
-    n.m.resize(n.hidden());
+    for (auto* t : {&n.z, &n.h, &n.q, &n.m, &n.gu, &n.gzf, &n.gq}) t->resize(n.hidden());
   };
   const Mode cond = cfg.kind == "film"   ? Mode::kFilm
                     : cfg.kind == "lora" ? Mode::kLora
@@ -422,8 +444,35 @@ void FusedActorCritic::backward(const torch::Tensor& g_mean, const torch::Tensor
     if (gc) gc->zero_();
   }
   const torch::Tensor none;
-  s.both([&] { s.actor.backward(g_mean, s.hyper ? s.hn.heads[0].mod : none, row, ga); },
-         [&] { s.critic.backward(gv, s.hyper_critic ? s.hn.heads[1].mod : none, row, gc); });
+  const auto actor_chain = [&] {
+    s.actor.chain(g_mean, s.hyper ? s.hn.heads[0].mod : none, row, ga);
+  };
+  const auto critic_chain = [&] {
+    s.critic.chain(gv, s.hyper_critic ? s.hn.heads[1].mod : none, row, gc);
+  };
+  if (!s.pool) {
+    actor_chain();
+    critic_chain();
+    for (Net* n : {&s.actor, &s.critic})
+      for (int t = 0; t < n->tasks(); ++t) n->task(t);
+  } else {
+    // Lane k runs its network's chain, then takes weight-gradient tasks, its own network's first,
+    // then the other's once that chain is done: each task is the same computation on either lane.
+    Net* nets[2] = {&s.actor, &s.critic};
+    std::atomic<int> next[2] = {0, 0};
+    std::atomic<bool> chained[2] = {false, false};
+    s.pool->parallel_for(2, [&](int, size_t b, size_t e) {
+      torch::NoGradGuard ng;
+      for (size_t k = b; k < e; ++k) {
+        k == 0 ? actor_chain() : critic_chain();
+        chained[k].store(true, std::memory_order_release);
+        for (const size_t j : {k, 1 - k}) {
+          while (!chained[j].load(std::memory_order_acquire)) std::this_thread::yield();
+          for (int t; (t = next[j]++) < nets[j]->tasks();) nets[j]->task(t);
+        }
+      }
+    });
+  }
   if (s.hyper) {
     std::vector<torch::Tensor*> g = {ga};
     if (gc) g.push_back(gc);

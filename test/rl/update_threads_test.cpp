@@ -74,7 +74,7 @@ TEST_CASE("the BLAS two threads share computes the process's GEMMs, also two at 
     }
   // two threads in it at once, each against its sequential result
   const auto a1 = normal(64 * 64, rng), b1 = normal(64 * 1024, rng);
-  const auto a2 = normal(1024 * 38, rng), b2 = normal(38 * 64, rng);
+  const auto a2 = normal(38 * 64, rng), b2 = normal(1024 * 38, rng);  // Aᵀ and Bᵀ stored
   const auto r1 = gemm(shared, "NN", 64, 1024, 64, a1, b1);
   const auto r2 = gemm(shared, "TT", 64, 1024, 38, a2, b2);
   int wrong[2] = {0, 0};
