@@ -5,7 +5,8 @@ add_library(hyperrl_rl STATIC
   ppo_config.cpp   # plain: the ppo: section
   gae.cpp          # plain: GAE and explained variance (float32, SB3's order)
   run_dir.cpp      # plain: config.yaml, progress.csv schema, resume truncation, progress report
-  ppo.cpp          # torch: losses, gradient clipping, Adam, epochs/minibatches
+  ppo.cpp          # torch: the PPO loss, gradient clipping, the epoch/minibatch loop
+  ppo_parts.cpp    # torch: the fused loss with its gradients, CAPS' terms
   rollout.cpp      # torch: rollout storage and collection, the batched value pass
   train_state.cpp  # torch: checkpoint bytes
   trainer.cpp      # torch: the training loop
