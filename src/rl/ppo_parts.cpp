@@ -102,7 +102,6 @@ std::pair<double, double> mean_std(const torch::Tensor& x) {
   return {m, n > 1 ? std::sqrt(v / static_cast<double>(n - 1)) : 0.0};
 }
 
-
 CapsTargets caps_targets(nn::ActorCriticImpl& model, const RolloutTensors& mb, const PpoConfig& c) {
   torch::NoGradGuard ng;
   CapsTargets t;

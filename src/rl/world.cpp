@@ -318,6 +318,13 @@ void World::broadcast(torch::Tensor& t, int root, const char* what) {
 #endif
 }
 
+double World::sum(double x, const char* what) {
+  if (single()) return x;
+  torch::Tensor t = torch::tensor({x}, torch::kFloat64);
+  allreduce_sum(t, what);
+  return t.item<double>();
+}
+
 bool World::any(bool flag, const char* what) {
   if (single()) return flag;
   torch::Tensor t = torch::tensor({flag ? 1.0 : 0.0}, torch::kFloat64);

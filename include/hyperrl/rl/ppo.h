@@ -62,8 +62,19 @@ struct LossTerms {
   torch::Tensor clip_fraction;  // mean(|ρ − 1| > ε), no graph
 };
 
-/// SB3's PPO objective for minibatch `mb` given the current policy's evaluation of it.
-LossTerms ppo_loss(const nn::Evaluation& ev, const RolloutTensors& mb, const LossOptions& opt);
+/// The statistics a minibatch's advantages are normalised with in a world: the mean and unbiased
+/// standard deviation of the whole minibatch over every rank. (One process uses the minibatch's
+/// own, as SB3.)
+struct AdvantageStats {
+  bool own = true;  // the minibatch's own statistics; else mean and std below
+  double mean = 0.0, std = 0.0;
+};
+
+/// SB3's PPO objective for minibatch `mb` given the current policy's evaluation of it: every term
+/// a mean over mb's samples. With `world`, the advantages are normalised with the world's
+/// statistics instead of mb's own.
+LossTerms ppo_loss(const nn::Evaluation& ev, const RolloutTensors& mb, const LossOptions& opt,
+                   const AdvantageStats* world = nullptr);
 
 /// The bounds loss of each sample's action mean [B, act] -> [B]:
 /// Σ_j max(0, μ_j − 1)² + max(0, −1 − μ_j)² (PpoConfig::bound_coef).
@@ -110,10 +121,13 @@ std::vector<int64_t> random_permutation(int64_t n, Rng& rng);
 /// In a world of several ranks (`world`, with this rank's `share` of the env rows), `data` holds
 /// this rank's rows of the world's rollout (t-major, share.rows per step). Every rank draws the
 /// same permutation of the world's T · share.total samples and takes its own samples of each
-/// minibatch; the minibatch's advantage mean and standard deviation, approx-KL and clip fraction
-/// are the world's (one all-reduce of sums), each rank's loss is its samples' share of the world's
-/// mean loss, and the gradients are summed over ranks (one all-reduce) before the clip and the Adam
-/// step: the same update as one process over the whole rollout, up to float summation order.
+/// minibatch; the minibatch's advantage mean and standard deviation are the world's (one
+/// all-reduce of sums per epoch), each rank's loss is its samples' share of the world's mean loss
+/// (the same loss as one process's, times the share), the gradients are summed over ranks (one
+/// all-reduce per minibatch) before the clip and the Adam step, the KL stop reads the world's KL,
+/// and the logged terms are summed once at the end: the same update as one process over the whole
+/// rollout, up to float summation order. One process is a world of one (no world given), whose
+/// collectives are skipped.
 ///
 /// `threads` (run.torch_threads) is the update's thread count: with two or more, the fused pass
 /// runs the actor and the critic in parallel and the Adam step splits its entries (fused.h); the
@@ -128,18 +142,6 @@ class PpoLearner {
   /// (the last minibatch of an epoch may be smaller, as in SB3). `progress_remaining` sets the lr.
   UpdateStats update(const RolloutTensors& data, double progress_remaining,
                      const Permutation& permute);
-
-  /// One minibatch: loss, KL check, backward, clip, Adam step. Returns false (no step taken) when
-  /// the target-KL stop fires. Terms of the minibatch go to `terms` either way.
-  bool minibatch_step(const RolloutTensors& mb, LossTerms* terms);
-
-  /// The world's minibatch: this rank's samples `local` (indices into `data`, possibly none) of a
-  /// minibatch of `world_size` samples whose advantages sum to adv_sums[0] (squares: adv_sums[1])
-  /// over the world. Collective: every rank calls it for every minibatch. One all-reduce (the
-  /// gradients, the loss sums, approx-KL and clip fraction); two with the KL stop, whose decision
-  /// needs the world's KL before the step.
-  bool world_minibatch_step(const RolloutTensors& data, const std::vector<int64_t>& local,
-                            int64_t world_size, const double adv_sums[2], LossTerms* terms);
 
   /// Whether the minibatch steps run the fused pass (nn/fused.h) instead of autograd.
   bool fused() const;

@@ -72,6 +72,8 @@ class World {
   void allreduce_sum(torch::Tensor& t, const char* what);
   /// In place: rank `root`'s values on every rank.
   void broadcast(torch::Tensor& t, int root, const char* what);
+  /// The sum of `x` over the ranks (float64).
+  double sum(double x, const char* what);
   /// True on every rank when `flag` is true on any.
   bool any(bool flag, const char* what);
   /// Every rank's bytes, in rank order.
