@@ -92,6 +92,7 @@ add_subdirectory(src/nn)
 add_subdirectory(src/rl)
 add_subdirectory(src/eval)
 add_subdirectory(src/export)
+add_subdirectory(src/tasks)
 add_subdirectory(src/cli)
 # The plain-C++ libraries are position independent, so the Python module can link them (no semantic
 # interposition, above, keeps their calls inlinable as in a PIE build). The torch targets stay PIE:

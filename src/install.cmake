@@ -1,10 +1,10 @@
 # `cmake --install build --prefix P` (docs/cmake_package.md): the libraries with namespaced targets
 # (hyperrl::core, hyperrl::config, hyperrl::sim, hyperrl::env, hyperrl::metrics, hyperrl::nn,
-# hyperrl::rl, hyperrl::eval, hyperrl::export) that carry their dependencies, the headers, the
+# hyperrl::rl, hyperrl::eval, hyperrl::export, hyperrl::tasks) that carry their dependencies, the headers, the
 # `hyperrl` binary, the configs, experiments and shipped models under share/hyperrl, the Python
 # module, and hyperrlConfig.cmake.
 include(CMakePackageConfigHelpers)
-set(HYPERRL_EXPORTED core config sim env metrics nn rl eval export)
+set(HYPERRL_EXPORTED core config sim env metrics nn rl eval export tasks)
 foreach(area ${HYPERRL_EXPORTED})
   set_target_properties(hyperrl_${area} PROPERTIES EXPORT_NAME ${area})
   add_library(hyperrl::${area} ALIAS hyperrl_${area})

@@ -8,13 +8,13 @@
 #include <cstdio>
 
 #include "commands.h"
-#include "env_registry.h"
 #include "hyperrl/core/error.h"
 #include "hyperrl/core/rng.h"
 #include "hyperrl/env/task_spec.h"
 #include "hyperrl/nn/actor_critic.h"
 #include "hyperrl/rl/ppo.h"
 #include "hyperrl/rl/trainer.h"
+#include "hyperrl/tasks/registry.h"
 
 namespace hyperrl::cli {
 
@@ -94,7 +94,7 @@ void bench_learner(const std::vector<std::string>& archs, const std::vector<int>
 // critic, batch 256, 2 epochs; wall time split into rollout, inference, GAE and update, with the
 // update on `threads` threads (RLtools' own loop runs on one).
 void bench_pendulum(bool fused, int threads) {
-  ExperimentConfig c;
+  tasks::ExperimentConfig c;
   c.run.task = "pendulum";
   c.run.threads = 1;
   c.run.torch_threads = threads;
@@ -108,7 +108,7 @@ void bench_pendulum(bool fused, int threads) {
   c.ppo.eval_every = 0;
   c.ppo.fused_update = fused;
   const auto t0 = Clock::now();
-  const auto t = make_trainer(c);
+  const auto t = tasks::make_trainer(c);
   double rollout = 0, inference = 0, gae = 0, update = 0;
   rl::IterationLog l;
   while (!t->finished()) {

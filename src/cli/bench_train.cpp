@@ -9,11 +9,11 @@
 #include <fstream>
 
 #include "commands.h"
-#include "env_registry.h"
 #include "hyperrl/core/blas.h"
 #include "hyperrl/core/error.h"
 #include "hyperrl/nn/actor_critic.h"
 #include "hyperrl/rl/trainer.h"
+#include "hyperrl/tasks/registry.h"
 
 namespace hyperrl::cli {
 
@@ -47,11 +47,11 @@ void add_bench_train_command(CLI::App& app) {
       ->check(CLI::Range(0, 100))
       ->capture_default_str();
   on_run(sub, [o] {
-    ExperimentConfig cfg = load_experiment(o->file, o->sets);
+    tasks::ExperimentConfig cfg = tasks::load_experiment(o->file, o->sets);
     cfg.ppo.eval_every = 0;  // training only: validation is another workload
     const int64_t per_iter = cfg.ppo.n_envs * cfg.ppo.n_steps;
     cfg.ppo.total_timesteps = per_iter * (o->warmup + o->iterations);
-    const auto trainer = make_trainer(cfg);
+    const auto trainer = tasks::make_trainer(cfg);
     const auto& model = *trainer->model();
     std::printf(
         "bench train: %s, %s (%lld parameters) on %s; %lld envs x %lld steps, batch %lld, "

@@ -4,7 +4,7 @@
 #include <iostream>
 
 #include "commands.h"
-#include "experiment.h"
+#include "hyperrl/tasks/experiment.h"
 #include "memory.h"
 
 namespace hyperrl::cli {
@@ -44,11 +44,11 @@ void add_config_command(CLI::App& app) {
     if (defaults == !o->file.empty())
       throw Error("hyperrl config: give an experiment FILE or --defaults [env|experiment]");
     if (defaults) {
-      ExperimentConfig cfg;
+      tasks::ExperimentConfig cfg;
       if (!o->sets.empty()) {
         config::Document doc = config::Document::parse("{}", "<defaults>");
         for (const auto& s : o->sets) doc.set(s);
-        cfg = config::load<ExperimentConfig>(doc);
+        cfg = config::load<tasks::ExperimentConfig>(doc);
       }
       if (o->defaults == "env") {  // "" (no value): experiment
         std::cout << kEnvHeader
@@ -58,7 +58,7 @@ void add_config_command(CLI::App& app) {
       }
       return 0;
     }
-    const auto cfg = config::load_file<ExperimentConfig>(o->file, o->sets);
+    const auto cfg = config::load_file<tasks::ExperimentConfig>(o->file, o->sets);
     std::cout << config::to_yaml(cfg);
     // on stderr, so that stdout stays the resolved file
     std::string source;

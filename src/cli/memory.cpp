@@ -50,7 +50,7 @@ std::string MemoryEstimate::describe() const {
   return s + ")";
 }
 
-MemoryEstimate training_memory(const ExperimentConfig& cfg, int world_size) {
+MemoryEstimate training_memory(const tasks::ExperimentConfig& cfg, int world_size) {
   const bool flight = cfg.run.task != "pendulum";
   const nn::Dims dims =
       flight ? nn::Dims{env::kObsDim, env::kLamDim, env::kActDim} : nn::Dims{3, 0, 1};

@@ -8,7 +8,7 @@
 #include <cstdint>
 #include <string>
 
-#include "experiment.h"
+#include "hyperrl/tasks/experiment.h"
 
 namespace hyperrl::cli {
 
@@ -25,7 +25,7 @@ struct MemoryEstimate {
 };
 
 /// A training run of `cfg` on one rank of a world of `world_size` (its share of ppo.n_envs).
-MemoryEstimate training_memory(const ExperimentConfig& cfg, int world_size = 1);
+MemoryEstimate training_memory(const tasks::ExperimentConfig& cfg, int world_size = 1);
 
 /// `hyperrl eval` of `policies` policies on `protocols` sets of `episodes` episodes each, `rows` at
 /// a time (flight task).

@@ -11,7 +11,6 @@
 #include <iostream>
 
 #include "commands.h"
-#include "env_registry.h"
 #include "hyperrl/config/config.h"
 #include "hyperrl/core/error.h"
 #include "hyperrl/core/fs.h"
@@ -22,6 +21,7 @@
 #include "hyperrl/rl/trainer.h"
 #include "hyperrl/rl/world.h"
 #include "hyperrl/sim/aircraft.h"
+#include "hyperrl/tasks/registry.h"
 #include "memory.h"
 
 namespace hyperrl::cli {
@@ -87,12 +87,12 @@ void add_train_command(CLI::App& app) {
     if (!o->master_addr.empty()) spec.master_addr = o->master_addr;
     if (o->master_port > 0) spec.master_port = o->master_port;
     if (o->dist_timeout > 0) spec.timeout_s = o->dist_timeout;
-    ExperimentConfig cfg;
+    tasks::ExperimentConfig cfg;
     if (!o->resume.empty()) {
       if (!o->file.empty()) throw Error("give either an experiment file or --resume, not both");
-      cfg = run_experiment(o->resume, o->sets);  // reads only; a missing run creates nothing
+      cfg = tasks::run_experiment(o->resume, o->sets);  // reads only; a missing run creates nothing
     } else {
-      cfg = load_experiment(o->file, o->sets);
+      cfg = tasks::load_experiment(o->file, o->sets);
     }
     require_memory(training_memory(cfg, spec.size), "training");
     if (spec.size > 1) {
@@ -100,7 +100,7 @@ void add_train_command(CLI::App& app) {
       opts.world = std::make_shared<rl::World>(spec);
       // one world, one configuration: the resolved config (less the per-process thread counts),
       // --iterations and the version, rank 0's against every other's, before anything is built
-      ExperimentConfig same = cfg;
+      tasks::ExperimentConfig same = cfg;
       same.run.threads = same.run.torch_threads = 0;
       opts.world->require_agreement(
           std::string("hyperrl: ") + HYPERRL_VERSION +
@@ -121,11 +121,11 @@ void add_train_command(CLI::App& app) {
     std::unique_ptr<FolderLock> lock;  // one run per run directory (rank 0 holds it for the world)
     if (!o->resume.empty()) {
       if (root) lock = std::make_unique<FolderLock>(o->resume);
-      trainer = resume_trainer(o->resume, cfg, opts);
+      trainer = tasks::resume_trainer(o->resume, cfg, opts);
     } else {
       opts.run_dir = cfg.run.out_dir + "/" + cfg.run.name;
       if (root) lock = std::make_unique<FolderLock>(opts.run_dir);
-      trainer = make_trainer(cfg, opts);
+      trainer = tasks::make_trainer(cfg, opts);
     }
     // Ctrl-C, or SIGTERM (what SLURM sends before it kills a job): finish the current iteration,
     // checkpoint, export, exit with 128 + the signal.

@@ -8,10 +8,10 @@
 #include <set>
 #include <sstream>
 
-#include "experiment.h"
 #include "hyperrl/config/config.h"
 #include "hyperrl/env/env_config.h"
 #include "hyperrl/env/flight_env.h"
+#include "hyperrl/tasks/experiment.h"
 
 using namespace hyperrl;
 
@@ -125,14 +125,14 @@ TEST_CASE("eval: the validation set shares no episode with any reported set", "[
   // Every shipped experiment: the config itself refuses eval.seed == env.eval_seed ...
   for (const auto& f :
        std::filesystem::directory_iterator(std::string(HYPERRL_SOURCE_DIR) + "/experiments")) {
-    const auto cfg = config::load_file<cli::ExperimentConfig>(f.path().string());
+    const auto cfg = config::load_file<tasks::ExperimentConfig>(f.path().string());
     CHECK(cfg.eval.validation_set().seed != cfg.env.eval_set(env::Protocol::kStatic, 1).seed);
   }
   CHECK_THROWS_AS(
-      config::load<cli::ExperimentConfig>(config::Document::parse("eval:\n  seed: 20240601\n")),
+      config::load<tasks::ExperimentConfig>(config::Document::parse("eval:\n  seed: 20240601\n")),
       config::ConfigError);
   // ... and the defaults' validation episodes are none of the 1000 episodes of each reported set.
-  cli::ExperimentConfig cfg;
+  tasks::ExperimentConfig cfg;
   cfg.env.aircraft = std::string(HYPERRL_SOURCE_DIR) + "/configs/aircraft/cz150_surrogate.yaml";
   cfg.env.mode = "eval";
   const auto val = fingerprints(cfg.env, cfg.eval.validation_set());

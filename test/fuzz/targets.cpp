@@ -6,17 +6,17 @@
 #include <exception>
 #include <typeinfo>
 
-#include "experiment.h"  // src/cli, through hyperrl_tasks
 #include "hyperrl/config/config.h"
 #include "hyperrl/core/archive.h"
 #include "hyperrl/core/error.h"
 #include "hyperrl/sim/aircraft.h"
+#include "hyperrl/tasks/experiment.h"
 
 namespace hyperrl::fuzz {
 
 void experiment_file(std::string_view bytes) {
   const config::Document doc = config::Document::parse(std::string(bytes), "fuzz.yaml");
-  (void)config::load<cli::ExperimentConfig>(doc);
+  (void)config::load<tasks::ExperimentConfig>(doc);
 }
 
 void overrides(std::string_view bytes) {
@@ -27,7 +27,7 @@ void overrides(std::string_view bytes) {
     doc.set(std::string(bytes.substr(at, nl - at)));
     at = nl + 1;
   }
-  (void)config::load<cli::ExperimentConfig>(doc);
+  (void)config::load<tasks::ExperimentConfig>(doc);
 }
 
 void yaml_aliases(std::string_view bytes) {
@@ -65,7 +65,7 @@ void yaml_aliases(std::string_view bytes) {
   y += use + "\n";
   y.append(bytes.substr(std::min(at, bytes.size())));
   const config::Document doc = config::Document::parse(y, "fuzz_aliases.yaml");
-  (void)config::load<cli::ExperimentConfig>(doc);
+  (void)config::load<tasks::ExperimentConfig>(doc);
 }
 
 void aircraft_file(std::string_view bytes) {

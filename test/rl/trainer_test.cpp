@@ -15,8 +15,6 @@
 #include <filesystem>
 #include <fstream>
 
-#include "embedded.h"
-#include "env_registry.h"
 #include "hyperrl/core/error.h"
 #include "hyperrl/core/fs.h"
 #include "hyperrl/core/rng.h"
@@ -24,15 +22,17 @@
 #include "hyperrl/nn/actor_critic.h"
 #include "hyperrl/rl/rollout.h"
 #include "hyperrl/rl/train_state.h"
+#include "hyperrl/tasks/embedded.h"
+#include "hyperrl/tasks/registry.h"
 
 namespace rl = hyperrl::rl;
-namespace cli = hyperrl::cli;
+namespace tasks = hyperrl::tasks;
 
 namespace {
 
 // A tiny Pendulum run: 4 envs × 64 steps, 2 epochs of 4 minibatches.
-cli::ExperimentConfig tiny_pendulum(int64_t seed = 1) {
-  cli::ExperimentConfig c;
+tasks::ExperimentConfig tiny_pendulum(int64_t seed = 1) {
+  tasks::ExperimentConfig c;
   c.run.task = "pendulum";
   c.run.seed = seed;
   c.run.threads = 2;
@@ -50,10 +50,10 @@ cli::ExperimentConfig tiny_pendulum(int64_t seed = 1) {
 }
 
 // A trainer on the environments the task registry builds for `c`, holding the resolved experiment
-// (as cli::make_trainer builds it for `hyperrl train`).
+// (as tasks::make_trainer builds it for `hyperrl train`).
 struct TaskTrainer : rl::Trainer {
-  explicit TaskTrainer(const cli::ExperimentConfig& c, rl::TrainerOptions o = {})
-      : rl::Trainer(c, hyperrl::config::to_yaml(c), cli::make_train_envs(c), std::move(o)) {}
+  explicit TaskTrainer(const tasks::ExperimentConfig& c, rl::TrainerOptions o = {})
+      : rl::Trainer(c, hyperrl::config::to_yaml(c), tasks::make_train_envs(c), std::move(o)) {}
 };
 
 std::vector<torch::Tensor> params_of(rl::Trainer& t) {
@@ -246,8 +246,8 @@ TEST_CASE("the run directory holds config, progress.csv with SB3 keys, checkpoin
   CHECK(yaml.find("pendulum:") != std::string::npos);
   CHECK(hyperrl::read_file(dir + "/config.yaml") == yaml);
   CHECK(rl::checkpoint_config_yaml(dir + "/checkpoint.pt") == yaml);
-  CHECK(cli::run_experiment(dir, {"pendulum.max_steps=60"}).pendulum.max_steps == 60);
-  CHECK_THROWS_AS(cli::run_experiment(dir + "/no_run"), hyperrl::CheckpointError);
+  CHECK(tasks::run_experiment(dir, {"pendulum.max_steps=60"}).pendulum.max_steps == 60);
+  CHECK_THROWS_AS(tasks::run_experiment(dir + "/no_run"), hyperrl::CheckpointError);
   std::ifstream csv(dir + "/progress.csv");
   std::string header, line;
   std::getline(csv, header);
@@ -275,7 +275,7 @@ TEST_CASE("the run directory holds config, progress.csv with SB3 keys, checkpoin
       hyperrl::Error);
   // Resuming continues it: the CSV gets the new rows after the old ones.
   {
-    auto t = cli::resume_trainer(dir, cli::run_experiment(dir, {"ppo.total_timesteps=1280"}));
+    auto t = tasks::resume_trainer(dir, tasks::run_experiment(dir, {"ppo.total_timesteps=1280"}));
     CHECK(t->iteration() == 3);
     t->train();
     CHECK(t->iteration() == 5);
@@ -314,7 +314,7 @@ TEST_CASE("SIGKILL in the middle of a checkpoint write leaves the previous check
         ::raise(SIGKILL);
     });
     try {
-      auto t = cli::resume_trainer(dir + "/r", cli::run_experiment(dir + "/r"));
+      auto t = tasks::resume_trainer(dir + "/r", tasks::run_experiment(dir + "/r"));
       t->iterate();
     } catch (...) {
     }
@@ -333,7 +333,7 @@ TEST_CASE("SIGKILL in the middle of a checkpoint write leaves the previous check
   CHECK(st.st_size > 0);
   // The old checkpoint is untouched and a run resumes from it.
   CHECK(hyperrl::read_file(dir + "/r/checkpoint.pt") == before);
-  auto t = cli::resume_trainer(dir + "/r", cli::run_experiment(dir + "/r"));
+  auto t = tasks::resume_trainer(dir + "/r", tasks::run_experiment(dir + "/r"));
   CHECK(t->iteration() == 1);
   t->iterate();
   CHECK(t->iteration() == 2);
@@ -344,14 +344,14 @@ TEST_CASE("the embedded experiments are the files in experiments/", "[rl]") {
   for (const std::string name : {"quick", "pendulum"}) {
     const std::string text =
         hyperrl::read_file(std::string(HYPERRL_SOURCE_DIR) + "/experiments/" + name + ".yaml");
-    REQUIRE(hyperrl::cli::embedded_experiment(name) != nullptr);
-    CHECK(std::string(hyperrl::cli::embedded_experiment(name)) == text);
+    REQUIRE(hyperrl::tasks::embedded_experiment(name) != nullptr);
+    CHECK(std::string(hyperrl::tasks::embedded_experiment(name)) == text);
   }
 }
 
 TEST_CASE("PPO learns Pendulum-v1: mean return above -250", "[slow]") {
-  auto cfg = hyperrl::config::load_file<cli::ExperimentConfig>(std::string(HYPERRL_SOURCE_DIR) +
-                                                               "/experiments/pendulum.yaml");
+  auto cfg = hyperrl::config::load_file<tasks::ExperimentConfig>(std::string(HYPERRL_SOURCE_DIR) +
+                                                                 "/experiments/pendulum.yaml");
   TaskTrainer t(cfg);
   rl::IterationLog log;
   double best = -1e9;

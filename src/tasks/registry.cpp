@@ -1,15 +1,15 @@
 // run.task -> environments: the flight task (FlightVecEnv) or the Pendulum-v1 sanity task; new
 // and resumed Trainers on them.
-#include "env_registry.h"
+#include "hyperrl/tasks/registry.h"
 
-#include "embedded.h"
 #include "hyperrl/core/error.h"
 #include "hyperrl/env/flight_env.h"
 #include "hyperrl/env/pendulum.h"
 #include "hyperrl/rl/run_dir.h"
 #include "hyperrl/rl/world.h"
+#include "hyperrl/tasks/embedded.h"
 
-namespace hyperrl::cli {
+namespace hyperrl::tasks {
 
 namespace {
 
@@ -113,4 +113,4 @@ std::unique_ptr<rl::Trainer> resume_trainer(const std::string& run_dir, const Ex
   return t;
 }
 
-}  // namespace hyperrl::cli
+}  // namespace hyperrl::tasks

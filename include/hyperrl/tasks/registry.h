@@ -7,10 +7,10 @@
 #include <string>
 #include <vector>
 
-#include "experiment.h"
 #include "hyperrl/rl/trainer.h"
+#include "hyperrl/tasks/experiment.h"
 
-namespace hyperrl::cli {
+namespace hyperrl::tasks {
 
 /// The experiment in `file` with `overrides` applied; an empty `file` is the built-in
 /// experiments/quick.yaml. Throws config::ConfigError with file, line, key and value.
@@ -39,4 +39,4 @@ ExperimentConfig run_experiment(const std::string& run_dir,
 std::unique_ptr<rl::Trainer> resume_trainer(const std::string& run_dir, const ExperimentConfig& cfg,
                                             rl::TrainerOptions opts = {});
 
-}  // namespace hyperrl::cli
+}  // namespace hyperrl::tasks

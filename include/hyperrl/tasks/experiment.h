@@ -11,7 +11,7 @@
 #include "hyperrl/env/pendulum_config.h"
 #include "hyperrl/rl/learner_config.h"
 
-namespace hyperrl::cli {
+namespace hyperrl::tasks {
 
 /// The whole experiment file; its YAML sections in visit() order.
 struct ExperimentConfig : rl::LearnerConfig {
@@ -32,4 +32,4 @@ struct ExperimentConfig : rl::LearnerConfig {
   }
 };
 
-}  // namespace hyperrl::cli
+}  // namespace hyperrl::tasks

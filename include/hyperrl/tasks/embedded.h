@@ -4,10 +4,10 @@
 
 #include <string>
 
-namespace hyperrl::cli {
+namespace hyperrl::tasks {
 
 /// The text of experiments/<name>.yaml as it was at build time ("quick", "pendulum"); null if
 /// unknown.
 const char* embedded_experiment(const std::string& name);
 
-}  // namespace hyperrl::cli
+}  // namespace hyperrl::tasks
