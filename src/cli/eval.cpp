@@ -181,7 +181,7 @@ void add_eval_command(CLI::App& app) {
           if (w >= 0) {
             const auto& r = recs[static_cast<std::size_t>(w)];
             eval::write_trace(
-                pol, cfg, po.episodes.single(r.episode),
+                pol, cfg, po.episodes.single(r.index),
                 (out / "traces" / (pol.label() + "_" + r.protocol + "_worst.csv")).string());
           }
         }

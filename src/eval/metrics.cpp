@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <functional>
 #include <regex>
 #include <set>
 #include <sstream>
@@ -15,20 +16,9 @@ namespace hyperrl::eval {
 EpisodeRecord record_of(const env::EpisodeInfo& info, const std::string& policy,
                         const std::string& protocol) {
   EpisodeRecord r;
+  static_cast<env::EpisodeInfo&>(r) = info;
   r.policy = policy;
   r.protocol = protocol;
-  r.episode = info.index;
-  r.actuator = info.actuator;
-  r.lam_bar = info.lam_bar;
-  r.mpe = info.mpe;
-  r.maxpe = info.maxpe;
-  r.cause = info.cause;
-  r.diverged = env::is_divergence(info.cause);
-  r.departed = info.departed != 0;
-  r.length = info.length;
-#define HYPERRL_X(name) r.name = info.name;
-  HYPERRL_EPISODE_DIAGNOSTICS(HYPERRL_X)
-#undef HYPERRL_X
   return r;
 }
 
@@ -50,7 +40,7 @@ std::map<SummaryKey, Summary> summarise(const std::vector<EpisodeRecord>& record
         s.maxpe_worst = std::max(s.maxpe_worst, r->maxpe);
         ++scored;
       }
-      s.divergences += r->diverged ? 1 : 0;
+      s.divergences += r->diverged() ? 1 : 0;
       s.departures += r->departed ? 1 : 0;
       s.ground += r->ground() ? 1 : 0;
     }
@@ -107,10 +97,64 @@ static std::string num(double v) {
 }
 
 namespace {
-// the columns every episodes CSV has, then departed,length and the diagnostics
-constexpr const char* kCsvBase =
-    "policy,protocol,episode,actuator,lam_bar,mpe,maxpe,diverged,cause";
-constexpr std::size_t kCsvBaseFields = 9;
+
+// The per-episode CSV's columns, declared once (the header, the writer and the reader read this
+// list): a name, how a record writes it, and how its text is read back. Every episodes CSV has the
+// first kCsvBaseFields; a file written before the later ones existed stops earlier.
+struct CsvColumn {
+  std::string name;
+  std::function<std::string(const EpisodeRecord&)> write;
+  std::function<void(EpisodeRecord&, const std::string&)> read;
+};
+constexpr std::size_t kCsvBaseFields = 9;  // policy .. cause
+
+template <class T>
+CsvColumn column(const char* name, T EpisodeRecord::*f);
+template <>
+CsvColumn column(const char* name, std::string EpisodeRecord::*f) {
+  return {name, [f](const EpisodeRecord& r) { return r.*f; },
+          [f](EpisodeRecord& r, const std::string& x) { r.*f = x; }};
+}
+template <>
+CsvColumn column(const char* name, int64_t EpisodeRecord::*f) {
+  return {name, [f](const EpisodeRecord& r) { return std::to_string(r.*f); },
+          [f](EpisodeRecord& r, const std::string& x) { r.*f = std::stoll(x); }};
+}
+template <>
+CsvColumn column(const char* name, double EpisodeRecord::*f) {
+  return {name, [f](const EpisodeRecord& r) { return num(r.*f); },
+          [f](EpisodeRecord& r, const std::string& x) { r.*f = std::stod(x); }};
+}
+template <>
+CsvColumn column(const char* name, bool EpisodeRecord::*f) {
+  return {name, [f](const EpisodeRecord& r) { return std::string(r.*f ? "1" : "0"); },
+          [f](EpisodeRecord& r, const std::string& x) { r.*f = x == "1"; }};
+}
+
+const std::vector<CsvColumn>& csv_columns() {
+  using R = EpisodeRecord;
+  static const std::vector<CsvColumn> c = [] {
+    std::vector<CsvColumn> v = {
+        column("policy", &R::policy),
+        column("protocol", &R::protocol),
+        column("episode", static_cast<int64_t R::*>(&R::index)),
+        column("actuator", static_cast<std::string R::*>(&R::actuator)),
+        column("lam_bar", static_cast<double R::*>(&R::lam_bar)),
+        column("mpe", static_cast<double R::*>(&R::mpe)),
+        column("maxpe", static_cast<double R::*>(&R::maxpe)),
+        // derived from the cause (a record has no flag of its own); read back through the cause
+        {"diverged", [](const R& r) { return std::string(r.diverged() ? "1" : "0"); },
+         [](R&, const std::string&) {}},
+        column("cause", static_cast<std::string R::*>(&R::cause)),
+        column("departed", static_cast<bool R::*>(&R::departed)),
+        column("length", static_cast<int64_t R::*>(&R::length))};
+#define HYPERRL_X(name) v.push_back(column(#name, static_cast<double R::*>(&R::name)));
+    HYPERRL_EPISODE_DIAGNOSTICS(HYPERRL_X)
+#undef HYPERRL_X
+    return v;
+  }();
+  return c;
+}
 
 std::vector<std::string> split_csv(const std::string& line) {
   std::vector<std::string> f;
@@ -120,32 +164,15 @@ std::vector<std::string> split_csv(const std::string& line) {
   return f;
 }
 
-const std::vector<std::string>& csv_columns() {
-  static const std::vector<std::string> c = [] {
-    std::vector<std::string> v = split_csv(kCsvBase);
-    v.insert(v.end(), {"departed", "length"});
-#define HYPERRL_X(name) v.push_back(#name);
-    HYPERRL_EPISODE_DIAGNOSTICS(HYPERRL_X)
-#undef HYPERRL_X
-    return v;
-  }();
-  return c;
-}
-
 }  // namespace
 
 std::string episodes_csv(const std::vector<EpisodeRecord>& records) {
   std::ostringstream o;
-  const std::vector<std::string>& cols = csv_columns();
-  for (std::size_t j = 0; j < cols.size(); ++j) o << (j ? "," : "") << cols[j];
+  const std::vector<CsvColumn>& cols = csv_columns();
+  for (std::size_t j = 0; j < cols.size(); ++j) o << (j ? "," : "") << cols[j].name;
   o << '\n';
   for (const auto& r : records) {
-    o << r.policy << ',' << r.protocol << ',' << r.episode << ',' << r.actuator << ','
-      << num(r.lam_bar) << ',' << num(r.mpe) << ',' << num(r.maxpe) << ',' << (r.diverged ? 1 : 0)
-      << ',' << r.cause << ',' << (r.departed ? 1 : 0) << ',' << r.length;
-#define HYPERRL_X(name) o << ',' << num(r.name);
-    HYPERRL_EPISODE_DIAGNOSTICS(HYPERRL_X)
-#undef HYPERRL_X
+    for (std::size_t j = 0; j < cols.size(); ++j) o << (j ? "," : "") << cols[j].write(r);
     o << '\n';
   }
   return o.str();
@@ -157,7 +184,7 @@ std::vector<EpisodeRecord> parse_episodes_csv(const std::string& text, const std
   std::vector<EpisodeRecord> out;
   int lineno = 0;
   std::size_t fields = 0;
-  const std::vector<std::string>& cols = csv_columns();
+  const std::vector<CsvColumn>& cols = csv_columns();
   while (std::getline(in, line)) {
     ++lineno;
     if (lineno == 1) {
@@ -165,9 +192,9 @@ std::vector<EpisodeRecord> parse_episodes_csv(const std::string& text, const std
         throw Error(name + ": line 1: not a hyperrl episodes CSV (unexpected header)");
       // a prefix of today's columns: a CSV written before the later diagnostics existed
       const std::vector<std::string> h = split_csv(line);
-      const bool prefix = h.size() >= kCsvBaseFields && h.size() <= cols.size() &&
-                          std::equal(h.begin(), h.end(), cols.begin()) &&
-                          h.size() != kCsvBaseFields + 1;  // departed without length
+      bool prefix = h.size() >= kCsvBaseFields && h.size() <= cols.size() &&
+                    h.size() != kCsvBaseFields + 1;  // departed without length
+      for (std::size_t j = 0; prefix && j < h.size(); ++j) prefix = h[j] == cols[j].name;
       if (!prefix) throw Error(name + ": line 1: unknown episodes CSV header '" + line + "'");
       fields = h.size();
       continue;
@@ -179,25 +206,7 @@ std::vector<EpisodeRecord> parse_episodes_csv(const std::string& text, const std
                   std::to_string(fields) + " fields, got " + std::to_string(f.size()));
     try {
       EpisodeRecord r;
-      r.policy = f[0];
-      r.protocol = f[1];
-      r.episode = std::stoll(f[2]);
-      r.actuator = f[3];
-      r.lam_bar = std::stod(f[4]);
-      r.mpe = std::stod(f[5]);
-      r.maxpe = std::stod(f[6]);
-      r.diverged = f[7] == "1";
-      r.cause = f[8];
-      if (fields > kCsvBaseFields) {
-        r.departed = f[9] == "1";
-        r.length = std::stoll(f[10]);
-      }
-      std::size_t j = kCsvBaseFields + 2;
-#define HYPERRL_X(name)                     \
-  if (j < fields) r.name = std::stod(f[j]); \
-  ++j;
-      HYPERRL_EPISODE_DIAGNOSTICS(HYPERRL_X)
-#undef HYPERRL_X
+      for (std::size_t j = 0; j < fields; ++j) cols[j].read(r, f[j]);
       out.push_back(r);
     } catch (const std::exception&) {
       throw Error(name + ": line " + std::to_string(lineno) + ": malformed number");
@@ -366,7 +375,7 @@ SeedRows seed_rows(const std::vector<EpisodeRecord>& records) {
     auto& a = acc[{r.policy, r.protocol}];
     a.first += 1;
     a.second += r.maxpe;
-    s.divergences[v] += r.diverged ? 1 : 0;
+    s.divergences[v] += r.diverged() ? 1 : 0;
   }
   for (const auto& [k, a] : acc) s.maxpe[k] = a.second / static_cast<double>(a.first);
   sort_paper_order(s.variants);

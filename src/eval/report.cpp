@@ -190,9 +190,8 @@ Report make_report(const std::vector<RunFacts>& runs, const std::vector<EpisodeR
   std::map<std::pair<std::string, std::string>, int64_t> count;  // (run, protocol) -> episodes
   for (const auto& r : records) {
     if (!labels.count(r.policy)) continue;
-    if (seen[{r.policy, r.protocol, r.episode}]++)
-      throw Error("report: " + r.policy + " " + r.protocol + " episode " +
-                  std::to_string(r.episode) +
+    if (seen[{r.policy, r.protocol, r.index}]++)
+      throw Error("report: " + r.policy + " " + r.protocol + " episode " + std::to_string(r.index) +
                   " appears twice (the same run in two --eval directories?)");
     ++count[{r.policy, r.protocol}];
     mine.push_back(r);

@@ -26,7 +26,7 @@ struct Index {
 Index index_records(const std::vector<EpisodeRecord>& records) {
   Index ix;
   for (const auto& r : records) {
-    ix.by_run[r.policy][r.protocol][r.episode] = &r;
+    ix.by_run[r.policy][r.protocol][r.index] = &r;
     auto& runs = ix.runs[variant_of(r.policy)];
     if (std::find(runs.begin(), runs.end(), r.policy) == runs.end()) runs.push_back(r.policy);
   }

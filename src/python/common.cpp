@@ -1,6 +1,9 @@
 // Helpers the Python module's files share (common.h).
 #include "common.h"
 
+#include <cstring>
+#include <type_traits>
+
 #include "hyperrl/core/error.h"
 
 namespace hyperrl::python {
@@ -47,47 +50,32 @@ env::EnvConfig env_config_of(const py::object& config, const py::object& overrid
   return env::load_env_config(path, overrides_of(overrides), env::EnvSection::kRequired);
 }
 
+// The Python key of an episode field: its name, but "return" for ep_return.
+const char* episode_key(const char* field) {
+  return std::strcmp(field, "ep_return") == 0 ? "return" : field;
+}
+
 py::dict episode_dict(const env::EpisodeInfo& e) {
   py::dict d;
-  d["row"] = e.row;
-  d["index"] = e.index;
-  d["return"] = e.ep_return;
-  d["length"] = e.length;
-  d["mpe"] = e.mpe;
-  d["maxpe"] = e.maxpe;
-  d["cause"] = e.cause;
-  d["scenario"] = e.scenario;
-  d["actuator"] = e.actuator;
-  d["lam_bar"] = e.lam_bar;
-  d["departed"] = e.departed != 0;
-#define HYPERRL_X(name) d[#name] = e.name;
-  HYPERRL_EPISODE_DIAGNOSTICS(HYPERRL_X)
-#undef HYPERRL_X
+  env::each_episode_field(e, [&](const char* name, const auto& v) { d[episode_key(name)] = v; });
   return d;
 }
 
-/// The inverse of episode_dict for the fields Table I and the per-episode CSV use.
+/// The inverse of episode_dict: 'index', 'mpe' and 'maxpe' are needed (Table I and the
+/// per-episode CSV use them); a field not given keeps its default (a diagnostic NaN), a cause
+/// "time_limit" and an actuator "none".
 env::EpisodeInfo episode_of(const py::handle& h) {
   const py::dict d = py::reinterpret_borrow<py::dict>(h);
-  const auto num = [&](const char* k, double fallback) {
-    return d.contains(k) ? d[k].cast<double>() : fallback;
-  };
-  env::EpisodeInfo e;
   if (!d.contains("index") || !d.contains("mpe") || !d.contains("maxpe"))
     throw py::value_error(
         "an episode needs at least 'index', 'mpe' and 'maxpe' (as step() reports)");
-  e.index = d["index"].cast<int64_t>();
-  e.mpe = d["mpe"].cast<double>();
-  e.maxpe = d["maxpe"].cast<double>();
-  e.length = d.contains("length") ? d["length"].cast<int64_t>() : 0;
-  e.cause = d.contains("cause") ? d["cause"].cast<std::string>() : "time_limit";
-  e.actuator = d.contains("actuator") ? d["actuator"].cast<std::string>() : "none";
-  e.scenario = d.contains("scenario") ? d["scenario"].cast<std::string>() : "";
-  e.lam_bar = num("lam_bar", 0.0);
-  e.departed = d.contains("departed") && d["departed"].cast<bool>() ? 1 : 0;
-#define HYPERRL_X(name) e.name = num(#name, NAN);
-  HYPERRL_EPISODE_DIAGNOSTICS(HYPERRL_X)
-#undef HYPERRL_X
+  env::EpisodeInfo e;
+  e.cause = "time_limit";
+  e.actuator = "none";
+  env::each_episode_field(e, [&](const char* name, auto& v) {
+    const char* key = episode_key(name);
+    if (d.contains(key)) v = d[key].template cast<std::decay_t<decltype(v)>>();
+  });
   return e;
 }
 

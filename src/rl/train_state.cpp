@@ -74,27 +74,24 @@ struct Reader {
   }
 };
 
+// One field of an episode record: int64, double and bool (as int64) in their bytes, a string as
+// its length and bytes.
+void put_field(std::string& s, int64_t v) { put(s, v); }
+void put_field(std::string& s, double v) { put(s, v); }
+void put_field(std::string& s, bool v) { put(s, static_cast<int64_t>(v)); }
+void put_field(std::string& s, const std::string& v) { put_str(s, v); }
+void get_field(Reader& r, int64_t& v) { v = r.get<int64_t>(); }
+void get_field(Reader& r, double& v) { v = r.get<double>(); }
+void get_field(Reader& r, bool& v) { v = r.get<int64_t>() != 0; }
+void get_field(Reader& r, std::string& v) { v = r.get_str(); }
+
 }  // namespace
 
 std::string encode_episodes(const std::deque<env::EpisodeInfo>& episodes) {
   std::string s;
   put(s, static_cast<uint64_t>(episodes.size()));
-  for (const env::EpisodeInfo& e : episodes) {
-    put(s, e.row);
-    put(s, e.index);
-    put(s, e.ep_return);
-    put(s, e.length);
-    put(s, e.mpe);
-    put(s, e.maxpe);
-    put_str(s, e.cause);
-    put_str(s, e.scenario);
-    put_str(s, e.actuator);
-    put(s, e.lam_bar);
-    put(s, static_cast<int64_t>(e.departed));
-#define HYPERRL_X(name) put(s, e.name);
-    HYPERRL_EPISODE_DIAGNOSTICS(HYPERRL_X)
-#undef HYPERRL_X
-  }
+  for (const env::EpisodeInfo& e : episodes)
+    env::each_episode_field(e, [&](const char*, const auto& v) { put_field(s, v); });
   return s;
 }
 
@@ -104,20 +101,7 @@ std::deque<env::EpisodeInfo> decode_episodes(const std::string& bytes, const std
   const auto n = r.get<uint64_t>();
   for (uint64_t j = 0; j < n; ++j) {
     env::EpisodeInfo e;
-    e.row = r.get<int64_t>();
-    e.index = r.get<int64_t>();
-    e.ep_return = r.get<double>();
-    e.length = r.get<int64_t>();
-    e.mpe = r.get<double>();
-    e.maxpe = r.get<double>();
-    e.cause = r.get_str();
-    e.scenario = r.get_str();
-    e.actuator = r.get_str();
-    e.lam_bar = r.get<double>();
-    e.departed = static_cast<int>(r.get<int64_t>());
-#define HYPERRL_X(name) e.name = r.get<double>();
-    HYPERRL_EPISODE_DIAGNOSTICS(HYPERRL_X)
-#undef HYPERRL_X
+    env::each_episode_field(e, [&](const char*, auto& v) { get_field(r, v); });
     out.push_back(std::move(e));
   }
   if (r.pos != bytes.size()) throw CheckpointError(what + ": trailing bytes in the episode record");

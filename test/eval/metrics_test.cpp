@@ -107,7 +107,7 @@ TEST_CASE("eval: a divergence without a finite step is counted, never scored 0",
   info.mpe = info.maxpe = NAN;
   info.actuator = "none";
   recs.push_back(record_of(info, "mlp", "nominal"));
-  CHECK(recs.back().diverged);
+  CHECK(recs.back().diverged());
   const auto all = summarise(recs);
   const Summary& s = all.at({"mlp", "nominal", "none"});
   CHECK(s.episodes == 3);
@@ -184,7 +184,7 @@ TEST_CASE("eval: per-episode CSV round trip and malformed input", "[eval]") {
   const auto back = parse_episodes_csv(episodes_csv(recs), "x.csv");
   REQUIRE(back.size() == recs.size());
   CHECK(back[3].maxpe == 60.0);
-  CHECK(back[3].diverged);
+  CHECK(back[3].diverged());
   CHECK(std::isnan(back[3].along_slope));
   CHECK_THROWS_WITH(parse_episodes_csv("policy,protocol,episode\nmlp,static\n", "bad.csv"),
                     "bad.csv: line 1: unknown episodes CSV header 'policy,protocol,episode'");
@@ -258,7 +258,7 @@ TEST_CASE("eval: seeds pool into one Table I row per variant, with the seed spre
     a.policy = "mlp_s1";
     b.policy = "mlp_s2";
     b.maxpe *= 2.0;
-    b.diverged = false;
+    if (b.diverged()) b.cause = "time_limit";  // no divergence
     recs.push_back(a);
     recs.push_back(b);
   }

@@ -51,7 +51,7 @@ TEST_CASE("eval: every policy flies the identical episode set, every run", "[eva
     REQUIRE(c.size() == 12);
     bool some_differ = false;
     for (std::size_t i = 0; i < a.size(); ++i) {
-      CHECK(a[i].episode == static_cast<int64_t>(i));
+      CHECK(a[i].index == static_cast<int64_t>(i));
       CHECK(a[i].actuator == b[i].actuator);
       CHECK(a[i].lam_bar == b[i].lam_bar);
       // the same policy on another batch layout and thread count: bit-identical metrics
@@ -75,7 +75,7 @@ TEST_CASE("eval: the worst-case trace is the episode with the largest MaxPE", "[
   const std::string path =
       (std::filesystem::temp_directory_path() / "hyperrl_worst_trace.csv").string();
   const int64_t steps = eval::write_trace(
-      *trim, cfg, o.episodes.single(recs[static_cast<std::size_t>(w)].episode), path);
+      *trim, cfg, o.episodes.single(recs[static_cast<std::size_t>(w)].index), path);
   CHECK(steps > 0);
   // The trace's largest path error is the record's MaxPE (same episode, same stream).
   std::ifstream in(path);

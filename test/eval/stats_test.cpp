@@ -154,7 +154,7 @@ TEST_CASE("stats: the study's tables on a hand-made two-variant fixture", "[eval
       EpisodeRecord n;
       n.policy = run;
       n.protocol = "nominal";
-      n.episode = k;
+      n.index = k;
       n.actuator = "none";
       n.maxpe = base;
       n.mpe = base / 4;
@@ -194,7 +194,7 @@ TEST_CASE("stats: the study's tables on a hand-made two-variant fixture", "[eval
 
   // a film seed that flew another failure on an episode is left out, with the reason
   for (auto& r : recs)
-    if (r.policy == "film_s2" && r.protocol == "static" && r.episode == 3) r.lam_bar = 0.25;
+    if (r.policy == "film_s2" && r.protocol == "static" && r.index == 3) r.lam_bar = 0.25;
   const StudyTables t3 = study_tables(recs, {}, {});
   bool said = false;
   for (const auto& w : t3.warnings)
@@ -215,7 +215,7 @@ TEST_CASE("stats: the paper's selection picks on the validation set, not the rep
       EpisodeRecord r;
       r.policy = run;
       r.protocol = "static";
-      r.episode = k;
+      r.index = k;
       r.actuator = "rudder";
       r.lam_bar = 0.5;
       r.maxpe = 10.0 + 0.7 * k + off.first;

@@ -24,10 +24,27 @@ struct StepOutputs {
   float* final_lam = nullptr;     // [N, lam_dim] its failure vector
 };
 
-/// The flight diagnostics of an episode (docs/model.md §8), declared once: they are the members
-/// of EpisodeInfo and eval::EpisodeRecord, the per-episode CSV's columns after `departed,length`
-/// (in this order), the Python episode dict's keys and the checkpoint's episode record. Each is a
-/// double, NaN where the task has no aircraft or the episode had no finite step. X(name).
+/// The summary of a finished episode, declared once: its fields are the members of EpisodeInfo
+/// (and so of eval::EpisodeRecord), the checkpoint's episode record (in this order), the Python
+/// episode dict's keys and, with the diagnostics below, the per-episode CSV's columns. Adding a
+/// field here, with its computation, is the whole change. X(type, name, initial value).
+#define HYPERRL_EPISODE_FIELDS(X)                                                            \
+  X(int64_t, row, 0)        /* env row it ran in */                                          \
+  X(int64_t, index, 0)      /* episode index (the key of its random stream) */               \
+  X(double, ep_return, 0.0) /* undiscounted sum of rewards (Python: "return") */             \
+  X(int64_t, length, 0)     /* steps */                                                      \
+  X(double, mpe, 0.0)       /* mean path error, m (NaN where the task has no path) */        \
+  X(double, maxpe, 0.0)     /* max path error, m (NaN where the task has no path) */         \
+  X(std::string, cause,                                                                      \
+    "") /* "time_limit", "path_error", "nonfinite", "airspeed", "bounds", ... */             \
+  X(std::string, scenario, "") /* "nominal", "stuck_start", "stuck_onset", "flutter", ... */ \
+  X(std::string, actuator, "") /* "none", "right_aileron", "left_aileron", "rudder" */       \
+  X(double, lam_bar, 0.0)      /* stuck value (or flutter centre), fraction of saturation */ \
+  X(bool, departed, false)     /* α above the stall angle for the hold time, or V_r < V_stall */
+
+/// The flight diagnostics of an episode (docs/model.md §8): fields of the summary as the ones
+/// above, each a double, NaN where the task has no aircraft or the episode had no finite step; the
+/// per-episode CSV's columns after `departed,length`, in this order. X(name).
 #define HYPERRL_EPISODE_DIAGNOSTICS(X)                                                            \
   X(min_airspeed)  /* min V_r, m/s */                                                             \
   X(max_alpha)     /* max α, rad */                                                              \
@@ -49,24 +66,27 @@ struct StepOutputs {
   X(upset)         /* the upset it started in: 0 none, 1 bank, 2 nose-high and slow, 3 stalled */ \
   X(recovery_s)    /* time until it recovered from the upset, s (NaN: none, or not recovered) */
 
-/// Summary of one finished episode.
+/// Summary of one finished episode (HYPERRL_EPISODE_FIELDS, then the diagnostics).
 struct EpisodeInfo {
-  int64_t row = 0;         // env row it ran in
-  int64_t index = 0;       // episode index (the key of its random stream)
-  double ep_return = 0.0;  // undiscounted sum of rewards
-  int64_t length = 0;      // steps
-  double mpe = 0.0;        // mean path error, m (NaN where the task has no path)
-  double maxpe = 0.0;      // max path error, m (NaN where the task has no path)
-  std::string cause;       // "time_limit", "path_error", "nonfinite", "airspeed", "bounds", ...
-  std::string scenario;    // "nominal", "stuck_start", "stuck_onset", "flutter", ...
-  std::string actuator;    // "none", "right_aileron", "left_aileron", "rudder"
-  double lam_bar = 0.0;    // stuck value (or flutter centre), fraction of saturation
-  int departed =
-      0;  // 1: α above the stall angle for the hold time, or V_r < V_stall (0: no aircraft)
+#define HYPERRL_X(type, name, init) type name = init;
+  HYPERRL_EPISODE_FIELDS(HYPERRL_X)
+#undef HYPERRL_X
 #define HYPERRL_X(name) double name = NAN;
   HYPERRL_EPISODE_DIAGNOSTICS(HYPERRL_X)
 #undef HYPERRL_X
 };
+
+/// Calls f(name, field) for every field of `e` (an EpisodeInfo, const or not) in declaration
+/// order: the one list the checkpoint's episode record and the Python episode dict are made of.
+template <class Episode, class F>
+void each_episode_field(Episode& e, F&& f) {
+#define HYPERRL_X(type, name, init) f(#name, e.name);
+  HYPERRL_EPISODE_FIELDS(HYPERRL_X)
+#undef HYPERRL_X
+#define HYPERRL_X(name) f(#name, e.name);
+  HYPERRL_EPISODE_DIAGNOSTICS(HYPERRL_X)
+#undef HYPERRL_X
+}
 
 /// True for the causes that end a diverged episode: a non-finite state, an airspeed out of range,
 /// or an absurd finite state (`bounds`). Its MPE/MaxPE are over its finite steps (NaN with none);

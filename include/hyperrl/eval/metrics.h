@@ -13,24 +13,14 @@
 
 namespace hyperrl::eval {
 
-/// One evaluated episode.
-struct EpisodeRecord {
-  std::string policy;     // policy label (run or file name)
-  std::string protocol;   // "static", "flutter", "nominal"
-  int64_t episode = 0;    // episode index within the protocol's fixed set
-  std::string actuator;   // "right_aileron", "left_aileron", "rudder", "none"
-  double lam_bar = 0.0;   // stuck value or flutter centre, fraction of saturation
-  double mpe = 0.0;       // mean path error, m
-  double maxpe = 0.0;     // max path error, m
-  bool diverged = false;  // non-finite state or airspeed out of range before the time limit
-  std::string cause;  // termination cause ("time_limit", "nonfinite", "airspeed", "ground", ...)
-  // flight diagnostics (env::EpisodeInfo; NaN in a CSV written before they existed)
-  bool departed = false;  // α above the stall angle for the hold time, or V_r < V_stall
-  int64_t length = 0;     // steps flown (0: unknown)
-#define HYPERRL_X(name) double name = NAN;
-  HYPERRL_EPISODE_DIAGNOSTICS(HYPERRL_X)
-#undef HYPERRL_X
+/// One evaluated episode: the env's summary of it (env::EpisodeInfo, whose `index` is the
+/// episode's index within the protocol's fixed set) and who flew it on which set.
+struct EpisodeRecord : env::EpisodeInfo {
+  std::string policy;    // policy label (run or file name)
+  std::string protocol;  // "static", "flutter", "nominal"
 
+  /// A non-finite state, an airspeed out of range or an absurd state before the time limit.
+  bool diverged() const { return env::is_divergence(cause); }
   bool ground() const { return cause == "ground"; }
 };
 

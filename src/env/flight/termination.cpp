@@ -77,7 +77,7 @@ bool recovered(const FlightModel& m, const FlightData& d, const sim::BatchSim& s
 }
 
 void write_diag(const EpisodeDiag& g, double dt, EpisodeInfo& info) {
-  info.departed = g.departed;
+  info.departed = g.departed != 0;
   if (g.n == 0) {                         // no finite step: nothing to report
 #define HYPERRL_X(name) info.name = NAN;  // delay_s, upset, recovery_s are the caller's
     HYPERRL_EPISODE_DIAGNOSTICS(HYPERRL_X)
