@@ -1,5 +1,5 @@
-// The flight task's layout: names from the tables below, scales from observation.h (the ones the
-// env kernels divide by), Λ_train from the scenario config.
+// The flight task's layout: the observation's names and scales from its table (observation.h, the
+// one the env kernels index), λ's and the actions' names below, Λ_train from the scenario config.
 #include "hyperrl/env/task_spec.h"
 
 #include "hyperrl/env/observation.h"
@@ -19,18 +19,11 @@ const std::vector<std::string>& action_names() {
 }
 
 const std::vector<std::string>& obs_names() {
-  static const std::vector<std::string> names = [] {
-    std::vector<std::string> n = {"err_p",     "err_q",   "err_r",  "err_va", "err_phi",
-                                  "err_theta", "err_psi", "err_xb", "err_yb", "err_zb",
-                                  "err_fx",    "err_fy",  "err_fz"};
-    // δ_ref^cmd, δ_{k−1}^cmd and the control margin, one per action (kObsRefE.. kObsMarginN)
-    for (const char* prefix : {"ref_", "prev_", "margin_"})
-      for (const std::string& a : action_names()) n.push_back(prefix + a);
-    for (const char* x : {"kappa", "gamma", "err_xn", "err_yn", "err_zn", "sin_chi", "cos_chi",
-                          "sin_chi_err", "cos_chi_err"})
-      n.push_back(x);
-    return n;
-  }();
+  static const std::vector<std::string> names = {
+#define HYPERRL_X(index, name, scale) name,
+      HYPERRL_FLIGHT_OBSERVATION(HYPERRL_X)
+#undef HYPERRL_X
+  };
   return names;
 }
 

@@ -14,23 +14,56 @@ constexpr int kObsDim = 34;
 constexpr int kLamDim = 6;
 constexpr int kActDim = 4;
 
-/// Observation layout (docs/model.md §6 order). Errors are measured − reference.
+/// The observation, declared once (docs/model.md §6 order): each entry's index constant, its name
+/// (trace columns, export metadata) and the scale it is divided by before clipping, an expression
+/// of the env's obs_scale config `s` and the aircraft `ac`. ObsIndex, obs_names() and obs_scales()
+/// are made from it. Errors are measured − reference. X(index, name, scale).
 // clang-format off
-enum ObsIndex : int {
-  kObsP = 0, kObsQ, kObsR,             // body-rate error, / obs_scale.omega_radps
-  kObsVa,                              // airspeed error, / airspeed_mps
-  kObsPhi, kObsTheta, kObsPsi,         // Euler error (ψ wrapped), / phi/theta/psi_rad
-  kObsXb, kObsYb, kObsZb,              // R_Ibᵀ(p − p_ref), / pos_body_m
-  kObsFx, kObsFy, kObsFz,              // specific-force error, / f_mps2
-  kObsRefE, kObsRefA, kObsRefR, kObsRefN,      // δ_ref^cmd, / (δE_sat, δA_sat, δR_sat, n_max)
-  kObsPrevE, kObsPrevA, kObsPrevR, kObsPrevN,  // δ_{k−1}^cmd, same scales
-  kObsMarginE, kObsMarginA, kObsMarginR, kObsMarginN,  // control margin m, unscaled
-  kObsKappa, kObsGamma,                // current segment, / kappa_inv_m, gamma_rad
-  kObsXn, kObsYn, kObsZn,              // p − p_ref (NED), / pos_ned_m
-  kObsSinChi, kObsCosChi,              // sin χ, cos χ
-  kObsSinChiErr, kObsCosChiErr,        // sin(χ − χ_ref), cos(χ − χ_ref)
-};
+#define HYPERRL_FLIGHT_OBSERVATION(X)                                                              \
+  X(kObsP, "err_p", s.omega_radps)          /* body-rate error */                                \
+  X(kObsQ, "err_q", s.omega_radps)                                                                \
+  X(kObsR, "err_r", s.omega_radps)                                                                \
+  X(kObsVa, "err_va", s.airspeed_mps)       /* airspeed error */                                 \
+  X(kObsPhi, "err_phi", s.phi_rad)          /* Euler-angle error (ψ wrapped) */                  \
+  X(kObsTheta, "err_theta", s.theta_rad)                                                          \
+  X(kObsPsi, "err_psi", s.psi_rad)                                                                \
+  X(kObsXb, "err_xb", s.pos_body_m)         /* R_Ibᵀ(p − p_ref) */                              \
+  X(kObsYb, "err_yb", s.pos_body_m)                                                               \
+  X(kObsZb, "err_zb", s.pos_body_m)                                                               \
+  X(kObsFx, "err_fx", s.f_mps2)             /* specific-force error */                           \
+  X(kObsFy, "err_fy", s.f_mps2)                                                                   \
+  X(kObsFz, "err_fz", s.f_mps2)                                                                   \
+  X(kObsRefE, "ref_dE", ac.p.dE_max)        /* δ_ref^cmd, over the command limits */             \
+  X(kObsRefA, "ref_dA", ac.p.dA_max)                                                              \
+  X(kObsRefR, "ref_dR", ac.p.dR_max)                                                              \
+  X(kObsRefN, "ref_n", ac.p.n_max)                                                                \
+  X(kObsPrevE, "prev_dE", ac.p.dE_max)      /* δ_{k−1}^cmd, the same scales */                   \
+  X(kObsPrevA, "prev_dA", ac.p.dA_max)                                                            \
+  X(kObsPrevR, "prev_dR", ac.p.dR_max)                                                            \
+  X(kObsPrevN, "prev_n", ac.p.n_max)                                                              \
+  X(kObsMarginE, "margin_dE", 1.0)          /* control margin m, unscaled */                     \
+  X(kObsMarginA, "margin_dA", 1.0)                                                                \
+  X(kObsMarginR, "margin_dR", 1.0)                                                                \
+  X(kObsMarginN, "margin_n", 1.0)                                                                 \
+  X(kObsKappa, "kappa", s.kappa_inv_m)      /* current segment's curvature */                    \
+  X(kObsGamma, "gamma", s.gamma_rad)        /* and flight-path angle */                          \
+  X(kObsXn, "err_xn", s.pos_ned_m)          /* p − p_ref (NED) */                                \
+  X(kObsYn, "err_yn", s.pos_ned_m)                                                                \
+  X(kObsZn, "err_zn", s.pos_ned_m)                                                                \
+  X(kObsSinChi, "sin_chi", 1.0)             /* sin χ, cos χ */                                   \
+  X(kObsCosChi, "cos_chi", 1.0)                                                                   \
+  X(kObsSinChiErr, "sin_chi_err", 1.0)      /* sin(χ − χ_ref), cos(χ − χ_ref) */                 \
+  X(kObsCosChiErr, "cos_chi_err", 1.0)
 // clang-format on
+
+/// Observation layout: the index of every entry of HYPERRL_FLIGHT_OBSERVATION.
+enum ObsIndex : int {
+#define HYPERRL_X(index, name, scale) index,
+  HYPERRL_FLIGHT_OBSERVATION(HYPERRL_X)
+#undef HYPERRL_X
+      kObsEntries
+};
+static_assert(kObsEntries == kObsDim, "the observation table has kObsDim entries");
 
 /// Failure-vector layout (docs/model.md §2 Actuators, failures and trim).
 enum LamIndex : int { kLamFailAr = 0, kLamValAr, kLamFailAl, kLamValAl, kLamFailR, kLamValR };
