@@ -16,6 +16,7 @@
 #include "hyperrl/env/task_spec.h"
 #include "hyperrl/nn/actor_critic.h"
 #include "hyperrl/nn/analysis.h"
+#include "hyperrl/tasks/registry.h"
 #include "memory.h"
 
 namespace hyperrl::cli {
@@ -66,7 +67,7 @@ void add_info_command(CLI::App& app) {
   sub->add_option("--seed", o->seed, "torch seed of the fresh initialisation (experiment files)")
       ->capture_default_str();
   sub->add_option("--dims", o->dims,
-                  "obs lam act sizes for experiment files (default: the flight task's)")
+                  "obs lam act sizes for experiment files (default: the experiment's task's)")
       ->expected(3);
   on_run(sub, [o] {
     std::shared_ptr<nn::ActorCriticImpl> model;
@@ -74,24 +75,24 @@ void add_info_command(CLI::App& app) {
     const bool yaml = std::filesystem::is_regular_file(o->target) &&
                       (o->target.size() > 5 && (o->target.rfind(".yaml") == o->target.size() - 5 ||
                                                 o->target.rfind(".yml") == o->target.size() - 4));
-    // The task spec of the experiment's or the run's env: section (defaults for a weights file).
-    std::string env_file;
+    // The task of the experiment or the run (its config.yaml; a weights file: the flight task's
+    // defaults): its spec sizes a fresh policy; the flight task's Λ_train grid bounds Lipschitz.
+    std::string exp_file;
     if (yaml)
-      env_file = o->target;
+      exp_file = o->target;
     else if (std::filesystem::is_regular_file(std::filesystem::path(o->target) / "config.yaml"))
-      env_file = (std::filesystem::path(o->target) / "config.yaml").string();
-    std::vector<std::string> env_sets;
-    for (const auto& s : o->sets)
-      if (s.rfind("env.", 0) == 0) env_sets.push_back(s);
-    const env::EnvConfig env_cfg = env::load_env_config(env_file, env_sets);
-    const env::TaskSpec spec = env::flight_task_spec(env_cfg, env::load_aircraft(env_cfg));
+      exp_file = (std::filesystem::path(o->target) / "config.yaml").string();
+    const tasks::ExperimentConfig exp =
+        exp_file.empty() ? tasks::ExperimentConfig{} : tasks::load_experiment(exp_file, o->sets);
+    const env::EnvSpec task = tasks::task_spec(exp);
+    const bool flight_task = exp.run.task == "flight";
     if (yaml) {
       config::Document doc = config::Document::load_file(o->target);
       for (const auto& s : o->sets) doc.set(s);
       nn::ModelConfig cfg;
       config::read(doc, "model", false, [&](config::Visitor& v) { cfg.visit(v); });
       torch::manual_seed(static_cast<uint64_t>(o->seed));
-      const nn::Dims d = o->dims.empty() ? nn::Dims{spec.obs_dim(), spec.lam_dim(), spec.act_dim()}
+      const nn::Dims d = o->dims.empty() ? nn::Dims{task.obs.dim, task.lam.dim, task.act.dim}
                                          : nn::Dims{o->dims[0], o->dims[1], o->dims[2]};
       MemoryEstimate m;  // the module's parameters, before they are allocated
       m.network = 4.0 * static_cast<double>(nn::count_parameters(cfg, d).real);
@@ -111,8 +112,8 @@ void add_info_command(CLI::App& app) {
     std::cout << o->target << ": " << arch << " (" << source << ")\n";
     std::string paper_params, paper_flops;
     auto it = table_iv().find(arch);
-    const bool flight =
-        dims.obs == spec.obs_dim() && dims.lam == spec.lam_dim() && dims.act == spec.act_dim();
+    const bool flight = flight_task && dims.obs == task.obs.dim && dims.lam == task.lam.dim &&
+                        dims.act == task.act.dim;
     if (it != table_iv().end() && flight) {
       paper_params = "; paper Table IV " + grouped(it->second.first) +
                      (it->second.first == pc.sb3_equivalent ? " (equal)" : " (DIFFERENT)");
@@ -131,7 +132,7 @@ void add_info_command(CLI::App& app) {
     };
     if (flight) {
       const nn::LipschitzBound at0 = nn::lipschitz_bound(snap, std::vector<float>(dims.lam, 0.0f));
-      const auto grid = spec.failure_grid();
+      const auto grid = env::flight_task_spec(exp.env, env::load_aircraft(exp.env)).failure_grid();
       const nn::WorstLipschitz worst = nn::worst_lipschitz_bound(snap, grid);
       std::printf("  Lipschitz bound  %.6g at lambda = 0 (%s)\n", at0.bound, norms(at0).c_str());
       std::printf("                   %.6g max over Lambda_train (%zu vectors), at lambda = %s\n",

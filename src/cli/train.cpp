@@ -135,11 +135,8 @@ void add_train_command(CLI::App& app) {
     std::signal(SIGINT, SIG_DFL);
     std::signal(SIGTERM, SIG_DFL);
     if (!root) return g_signal ? 128 + g_signal.load() : 0;
-    const auto& dims = trainer->model()->dims();
-    // The flight task records its observation layout, scales and action scaling in the module.
-    exporter::ExportMetadata meta =
-        cfg.run.task == "flight" ? exporter::flight_metadata(cfg.env, env::load_aircraft(cfg.env))
-                                 : exporter::default_metadata(dims);
+    // The task's spec: its observation layout, scales and action scaling go into the module.
+    exporter::ExportMetadata meta = exporter::task_metadata(trainer->env_spec());
     meta.source = trainer->run_dir() + "/checkpoint.pt";
     const auto paths =
         exporter::export_policy(*trainer->model(), meta, trainer->run_dir() + "/policy.pt");

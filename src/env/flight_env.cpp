@@ -9,6 +9,7 @@
 
 #include "flight/stages.h"
 #include "hyperrl/core/error.h"
+#include "hyperrl/env/task_spec.h"
 
 namespace hyperrl::env {
 namespace {
@@ -24,6 +25,7 @@ std::size_t checked_rows(const FlightEnvOptions& op) {
 }  // namespace
 
 struct FlightVecEnv::Impl {
+  EnvSpec spec;
   sim::BatchSim sim;
   flight::FlightModel model;
   flight::FlightData data;
@@ -35,7 +37,8 @@ struct FlightVecEnv::Impl {
   double prof_acc[6] = {0, 0, 0, 0, 0, 0};  // act, sim, disturb, reference, obs, finish
 
   Impl(const EnvConfig& c, const sim::Aircraft& a, const FlightEnvOptions& op)
-      : sim(a, checked_rows(op), sim::BatchOptions{c.dt, c.delay.enabled, true}),
+      : spec(env_spec(flight_task_spec(c, a))),
+        sim(a, checked_rows(op), sim::BatchOptions{c.dt, c.delay.enabled, true}),
         model(c, a, checked_rows(op), sim.padded_rows(), op.primitives),
         data(sim.padded_rows()) {
     if (op.pool) {
@@ -116,6 +119,7 @@ FlightVecEnv::FlightVecEnv(const EnvConfig& cfg, const FlightEnvOptions& opt)
 FlightVecEnv::~FlightVecEnv() = default;
 
 int FlightVecEnv::num_envs() const { return static_cast<int>(impl_->model.N); }
+const EnvSpec& FlightVecEnv::spec() const { return impl_->spec; }
 
 void FlightVecEnv::reset(const StepOutputs& out) {
   Impl& m = *impl_;

@@ -51,6 +51,22 @@ float pendulum_step(double g, float action, double* th, double* thdot) {
   return static_cast<float>(-costs);
 }
 
+const EnvSpec& pendulum_spec() {
+  static const EnvSpec s = [] {
+    EnvSpec e;
+    e.task = "pendulum";
+    e.obs = {3,
+             "float32",
+             {"cos_th", "sin_th", "thdot"},
+             {-1.0, -1.0, -kMaxSpeed},
+             {1.0, 1.0, kMaxSpeed},
+             {1.0, 1.0, 1.0}};
+    e.act = {1, "float32", {"torque"}, {-kMaxTorque}, {kMaxTorque}, {1.0}};
+    return e;
+  }();
+  return s;
+}
+
 void pendulum_observe(double th, double thdot, float* obs) {
   obs[0] = static_cast<float>(std::cos(th));
   obs[1] = static_cast<float>(std::sin(th));

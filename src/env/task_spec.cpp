@@ -41,6 +41,36 @@ std::vector<std::vector<float>> TaskSpec::failure_grid() const {
   return grid;
 }
 
+EnvSpec env_spec(const TaskSpec& t) {
+  EnvSpec e;
+  e.task = "flight";
+  const auto entries = [](const std::vector<TaskEntry>& v) {
+    ArraySpec a;
+    a.dim = static_cast<int>(v.size());
+    for (const TaskEntry& x : v) {
+      a.names.push_back(x.name);
+      a.scale.push_back(x.scale);
+    }
+    a.low.assign(v.size(), -1.0);
+    a.high.assign(v.size(), 1.0);
+    return a;
+  };
+  e.obs = entries(t.obs);
+  e.act = entries(t.act);
+  e.lam.dim = t.lam_dim();
+  e.lam.names = t.lam;
+  e.lam.scale.assign(t.lam.size(), 1.0);
+  for (int j = 0; j < t.lam_dim(); ++j) {
+    const bool flag = j % 2 == lam_fail(0) % 2;  // (flag, value) per failable surface
+    e.lam.low.push_back(flag ? 0.0 : -1.0);
+    e.lam.high.push_back(1.0);
+  }
+#define HYPERRL_X(name) e.info.push_back(#name);
+  HYPERRL_EPISODE_DIAGNOSTICS(HYPERRL_X)
+#undef HYPERRL_X
+  return e;
+}
+
 TaskSpec flight_task_spec(const EnvConfig& cfg, const sim::Aircraft& aircraft) {
   TaskSpec t;
   const std::array<double, kObsDim> obs_scale = obs_scales(cfg.obs_scale, aircraft);

@@ -3,18 +3,18 @@
 
 namespace hyperrl::exporter {
 
-ExportMetadata task_metadata(const env::TaskSpec& spec) {
+ExportMetadata task_metadata(const env::EnvSpec& spec) {
   ExportMetadata m;
-  for (const env::TaskEntry& e : spec.obs) {
-    m.obs_names.push_back(e.name);
-    m.obs_scales.push_back(e.scale);
-  }
-  m.lam_names = spec.lam;
-  for (const env::TaskEntry& e : spec.act) {
-    m.action_names.push_back(e.name);
-    m.action_scales.push_back(e.scale);
-  }
+  m.obs_names = spec.obs.names;
+  m.obs_scales = spec.obs.scale;
+  m.lam_names = spec.lam.names;
+  m.action_names = spec.act.names;
+  m.action_scales = spec.act.scale;
   return m;
+}
+
+ExportMetadata task_metadata(const env::TaskSpec& spec) {
+  return task_metadata(env::env_spec(spec));
 }
 
 ExportMetadata flight_metadata(const env::EnvConfig& ec, const sim::Aircraft& ac) {

@@ -20,7 +20,6 @@
 #include "hyperrl/core/error.h"
 #include "hyperrl/env/episode_runner.h"
 #include "hyperrl/env/flight_env.h"
-#include "hyperrl/env/task_spec.h"
 
 namespace hyperrl::python {
 namespace {
@@ -72,12 +71,11 @@ class PyFlightVecEnv {
     env_ = std::make_unique<env::FlightVecEnv>(cfg_, opt);
     buf_ = std::make_unique<env::StepBuffers>(*env_);
     out_ = buf_->outputs();
-    spec_ = env::flight_task_spec(cfg_, env_->aircraft());
   }
 
   int num_envs() const { return env_->num_envs(); }
   const env::EnvConfig& config() const { return cfg_; }
-  const env::TaskSpec& spec() const { return spec_; }
+  const env::EnvSpec& spec() const { return env_->spec(); }
   env::FlightVecEnv& env() { return *env_; }
 
   /// Runs f() with the GIL released and the env's mutex held: calls on one env from several
@@ -167,7 +165,6 @@ class PyFlightVecEnv {
   std::unique_ptr<env::FlightVecEnv> env_;
   std::unique_ptr<env::StepBuffers> buf_;
   env::StepOutputs out_;
-  env::TaskSpec spec_;
   bool started_ = false;
   bool raise_nonfinite_ = false;
   std::mutex mu_;  // one call on the env at a time (the GIL is released while it runs)
@@ -193,15 +190,15 @@ py::dict step_info(PyFlightVecEnv& e, const py::handle& self,
   return info;
 }
 
-py::list names_of(const std::vector<env::TaskEntry>& v) {
+py::list names_of(const env::ArraySpec& a) {
   py::list out;
-  for (const auto& x : v) out.append(x.name);
+  for (const auto& x : a.names) out.append(x);
   return out;
 }
 
-py::array_t<double> scales_of(const std::vector<env::TaskEntry>& v) {
-  py::array_t<double> out(static_cast<py::ssize_t>(v.size()));
-  for (std::size_t i = 0; i < v.size(); ++i) out.mutable_at(i) = v[i].scale;
+py::array_t<double> scales_of(const env::ArraySpec& a) {
+  py::array_t<double> out(static_cast<py::ssize_t>(a.scale.size()));
+  for (std::size_t i = 0; i < a.scale.size(); ++i) out.mutable_at(i) = a.scale[i];
   return out;
 }
 
@@ -290,11 +287,11 @@ The returned arrays view the env's buffers: copy them to keep them past the next
           "Advances every row by one control step (actions [N, 4], clipped to [-1, 1] by the env).")
       .def_property_readonly("num_envs", &PyFlightVecEnv::num_envs)
       .def_property_readonly("observation_shape",
-                             [](PyFlightVecEnv& e) { return py::make_tuple(e.spec().obs_dim()); })
+                             [](PyFlightVecEnv& e) { return py::make_tuple(e.spec().obs.dim); })
       .def_property_readonly("lam_shape",
-                             [](PyFlightVecEnv& e) { return py::make_tuple(e.spec().lam_dim()); })
+                             [](PyFlightVecEnv& e) { return py::make_tuple(e.spec().lam.dim); })
       .def_property_readonly("action_shape",
-                             [](PyFlightVecEnv& e) { return py::make_tuple(e.spec().act_dim()); })
+                             [](PyFlightVecEnv& e) { return py::make_tuple(e.spec().act.dim); })
       .def_property_readonly("observation_names",
                              [](PyFlightVecEnv& e) { return names_of(e.spec().obs); })
       .def_property_readonly("observation_scales",
@@ -303,15 +300,15 @@ The returned arrays view the env's buffers: copy them to keep them past the next
                              [](PyFlightVecEnv& e) { return names_of(e.spec().act); })
       .def_property_readonly("action_scales",
                              [](PyFlightVecEnv& e) { return scales_of(e.spec().act); })
-      .def_property_readonly("lam_names", [](PyFlightVecEnv& e) { return e.spec().lam; })
+      .def_property_readonly("lam_names", [](PyFlightVecEnv& e) { return names_of(e.spec().lam); })
       .def_property_readonly("observation_low", [](PyFlightVecEnv&) { return -1.0; })
       .def_property_readonly("observation_high", [](PyFlightVecEnv&) { return 1.0; })
       .def_property_readonly("action_low", [](PyFlightVecEnv&) { return -1.0; })
       .def_property_readonly("action_high", [](PyFlightVecEnv&) { return 1.0; })
       .def_property_readonly("single_observation_space",
-                             [](PyFlightVecEnv& e) { return box(-1.0, 1.0, e.spec().obs_dim()); })
+                             [](PyFlightVecEnv& e) { return box(-1.0, 1.0, e.spec().obs.dim); })
       .def_property_readonly("single_action_space",
-                             [](PyFlightVecEnv& e) { return box(-1.0, 1.0, e.spec().act_dim()); })
+                             [](PyFlightVecEnv& e) { return box(-1.0, 1.0, e.spec().act.dim); })
       .def_property_readonly("dt", [](PyFlightVecEnv& e) { return e.config().dt; })
       .def_property_readonly("episode_steps",
                              [](PyFlightVecEnv& e) { return e.config().episode_steps(); })

@@ -429,6 +429,7 @@ const LearnerConfig& Trainer::config() const { return impl_->cfg; }
 int64_t Trainer::num_timesteps() const { return impl_->st.num_timesteps; }
 int64_t Trainer::iteration() const { return impl_->st.iteration; }
 int Trainer::learner_threads() const { return impl_->learner->threads(); }
+const env::EnvSpec& Trainer::env_spec() const { return impl_->envs.train->spec(); }
 const std::string& Trainer::run_dir() const { return impl_->opts.run_dir; }
 
 }  // namespace hyperrl::rl

@@ -5,6 +5,7 @@
 #include "hyperrl/core/error.h"
 #include "hyperrl/env/flight_env.h"
 #include "hyperrl/env/pendulum.h"
+#include "hyperrl/env/task_spec.h"
 #include "hyperrl/rl/run_dir.h"
 #include "hyperrl/rl/world.h"
 #include "hyperrl/tasks/embedded.h"
@@ -60,6 +61,11 @@ rl::TrainEnvs pendulum_envs(const ExperimentConfig& cfg, const TrainShare& share
 }
 
 }  // namespace
+
+env::EnvSpec task_spec(const ExperimentConfig& cfg) {
+  if (cfg.run.task == "pendulum") return env::pendulum_spec();
+  return env::env_spec(env::flight_task_spec(cfg.env, env::load_aircraft(cfg.env)));
+}
 
 rl::TrainEnvs make_train_envs(const ExperimentConfig& cfg, const rl::World* world) {
   const TrainShare share = train_share(cfg, world);

@@ -3,7 +3,8 @@
 # configs/env/default.yaml is the binary's `config --defaults env`; every experiment file resolves;
 # the experimental switches' former keys still read (old run files) and refuse a second value;
 # eval/fly/simulate/turbulence/bench env take --env/--set/--seed alike, --set without --env too;
-# a short training on a non-terminal prints a few lines and a summary.
+# a short training on a non-terminal prints a few lines and a summary; `info` sizes a fresh policy
+# by the experiment's task.
 set -u
 source "$(dirname "$0")/common.sh"
 cd "$src"
@@ -63,4 +64,9 @@ grep -q 'best validation: MaxPE [0-9.e+]* m at' "$tmp/train.log" && grep -q 'don
 check train_summary $? "no summary at the end: $(tail -5 "$tmp/train.log")"
 ! grep -qE 'MPE [0-9]+\.[0-9]{4,}' "$tmp/train.log"
 check train_digits $? "the console prints path errors to more than 3 significant digits"
+
+# Pendulum's 64-64 MLP: actor and critic (3·64 + 64) + (64·64 + 64) + (64 + 1) each, log σ 1
+"$bin" info experiments/pendulum.yaml > "$tmp/info" 2> "$tmp/err"
+grep -q 'parameters  *8,963 ours' "$tmp/info"
+check info_pendulum $? "info sizes Pendulum's policy by another task: $(cat "$tmp/info" "$tmp/err")"
 finish

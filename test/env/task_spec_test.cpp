@@ -1,12 +1,15 @@
 // The flight task spec: one name and scale per index constant of observation.h, λ and action
 // names in LamIndex order, the action scales s = (δE_sat, δA_sat, δR_sat, (n_max − n_valid_min)/2),
-// the failure grid of Λ_train, and trace columns with the same names.
+// the failure grid of Λ_train, and trace columns with the same names; the generic spec the flight
+// and Pendulum envs give (against gym's Pendulum-v1 spaces).
 #include "hyperrl/env/task_spec.h"
 
 #include <catch2/catch.hpp>
 #include <set>
 
+#include "hyperrl/env/flight_env.h"
 #include "hyperrl/env/observation.h"
+#include "hyperrl/env/pendulum.h"
 #include "hyperrl/env/trace.h"
 
 using namespace hyperrl;
@@ -68,4 +71,50 @@ TEST_CASE("the failure grid is the nominal λ, then each actuator stuck at each 
   CHECK(env::flight_task_spec(env::EnvConfig{}, sim::load_aircraft(cfg.aircraft))
             .failure_grid()
             .size() == 16);
+}
+
+TEST_CASE("the envs' specs: the flight layout as the generic spec, Pendulum's as gym's", "[unit]") {
+  const sim::Aircraft ac = sim::load_aircraft("configs/aircraft/cz150_surrogate.yaml");
+  env::EnvConfig cfg;
+  env::FlightEnvOptions o;
+  o.num_envs = 2;
+  const env::FlightVecEnv flight(cfg, ac, o);
+  const env::EnvSpec& f = flight.spec();
+  const env::TaskSpec t = env::flight_task_spec(cfg, ac);
+  CHECK(f.task == "flight");
+  REQUIRE(flight.obs_dim() == env::kObsDim);
+  REQUIRE(flight.lam_dim() == env::kLamDim);
+  REQUIRE(flight.act_dim() == env::kActDim);
+  for (int j = 0; j < env::kObsDim; ++j) {
+    CHECK(f.obs.names[j] == env::obs_names()[j]);
+    CHECK(f.obs.scale[j] == t.obs[j].scale);
+    CHECK(f.obs.low[j] == -1.0);  // entries are clipped to [-1, 1]
+    CHECK(f.obs.high[j] == 1.0);
+  }
+  for (int s = 0; s < env::kFailableSurfaces; ++s) {  // a flag in [0, 1], a stuck value in [-1, 1]
+    CHECK(f.lam.low[env::lam_fail(s)] == 0.0);
+    CHECK(f.lam.low[env::lam_val(s)] == -1.0);
+    CHECK(f.lam.high[env::lam_fail(s)] == 1.0);
+  }
+  CHECK(f.lam.names == env::lam_names());
+  const std::array<double, env::kActDim> s = env::action_scales(ac);
+  for (int j = 0; j < env::kActDim; ++j) CHECK(f.act.scale[j] == s[j]);
+  std::vector<std::string> diag;
+#define HYPERRL_X(name) diag.push_back(#name);
+  HYPERRL_EPISODE_DIAGNOSTICS(HYPERRL_X)
+#undef HYPERRL_X
+  CHECK(f.info == diag);
+
+  // gym's Pendulum-v1: observation_space Box([-1, -1, -8], [1, 1, 8]), action_space Box(-2, 2)
+  const env::PendulumVecEnv pend(3, 1);
+  const env::EnvSpec& p = pend.spec();
+  CHECK(p.task == "pendulum");
+  CHECK(pend.obs_dim() == 3);
+  CHECK(pend.lam_dim() == 0);
+  CHECK(pend.act_dim() == 1);
+  CHECK(p.obs.low == std::vector<double>{-1.0, -1.0, -8.0});
+  CHECK(p.obs.high == std::vector<double>{1.0, 1.0, 8.0});
+  CHECK(p.act.low == std::vector<double>{-2.0});
+  CHECK(p.act.high == std::vector<double>{2.0});
+  CHECK(p.info.empty());
 }

@@ -385,9 +385,16 @@ namespace {
 class RecordingEnv final : public hyperrl::env::VecEnv {
  public:
   int num_envs() const override { return 3; }
-  int obs_dim() const override { return 2; }
-  int lam_dim() const override { return 0; }
-  int act_dim() const override { return 2; }
+  const hyperrl::env::EnvSpec& spec() const override {
+    static const hyperrl::env::EnvSpec s = [] {
+      hyperrl::env::EnvSpec e;
+      e.task = "recording";
+      e.obs = {2, "float32", {"o0", "o1"}, {-1, -1}, {1, 1}, {1, 1}};
+      e.act = {2, "float32", {"a0", "a1"}, {-1, -1}, {1, 1}, {1, 1}};
+      return e;
+    }();
+    return s;
+  }
   void reset(const hyperrl::env::StepOutputs& out) override { fill(out); }
   void step(const float* a, const hyperrl::env::StepOutputs& out) override {
     received.insert(received.end(), a, a + num_envs() * act_dim());

@@ -96,9 +96,8 @@ class FlightVecEnv final : public VecEnv {
   FlightVecEnv& operator=(const FlightVecEnv&) = delete;
 
   int num_envs() const override;
-  int obs_dim() const override { return kObsDim; }
-  int lam_dim() const override { return kLamDim; }
-  int act_dim() const override { return kActDim; }
+  /// The flight task's spec (env_spec(flight_task_spec(cfg, aircraft))).
+  const EnvSpec& spec() const override;
   void reset(const StepOutputs& out) override;
   void step(const float* actions, const StepOutputs& out) override;
   std::vector<EpisodeInfo> take_finished() override;

@@ -21,6 +21,10 @@ float pendulum_step(double g, float action, double* th, double* thdot);
 /// gym's observation [cos th, sin th, thdot] as float32.
 void pendulum_observe(double th, double thdot, float* obs);
 
+/// The task's spec: obs [cos θ, sin θ, θ̇] in [-1, 1]², [-8, 8] rad/s; no λ; the torque in
+/// [-2, 2] N m; no info.
+const EnvSpec& pendulum_spec();
+
 /// N independent Pendulum-v1 episodes; obs 3, lam 0, act 1. Single-threaded (a step is ~20 ns/row).
 /// Every episode of a set has the same distribution (the protocol is not used); the seed and the
 /// index key it. All episodes last max_steps, so row r's j-th episode is first + r + jN.
@@ -30,9 +34,7 @@ class PendulumVecEnv : public VecEnv {
   PendulumVecEnv(int num_envs, uint64_t seed, PendulumConfig cfg = {});
 
   int num_envs() const override { return n_; }
-  int obs_dim() const override { return 3; }
-  int lam_dim() const override { return 0; }
-  int act_dim() const override { return 1; }
+  const EnvSpec& spec() const override { return pendulum_spec(); }
   void reset(const StepOutputs& out) override;
   void step(const float* actions, const StepOutputs& out) override;
   std::vector<EpisodeInfo> take_finished() override;

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "hyperrl/env/env_config.h"
+#include "hyperrl/env/vec_env.h"
 #include "hyperrl/sim/aircraft.h"
 
 namespace hyperrl::env {
@@ -41,6 +42,11 @@ struct TaskSpec {
 const std::vector<std::string>& lam_names();     // [kLamDim]
 const std::vector<std::string>& action_names();  // [kActDim]
 const std::vector<std::string>& obs_names();     // [kObsDim]
+
+/// The generic spec (vec_env.h) of the flight task: its observation (in [-1, 1], scales), λ (the
+/// failure flags in [0, 1], the stuck values in [-1, 1]), the actions (clipped to [-1, 1], scales
+/// s) and the diagnostics as its info.
+EnvSpec env_spec(const TaskSpec& t);
 
 /// The spec for an env config and the aircraft it flies.
 TaskSpec flight_task_spec(const EnvConfig& cfg, const sim::Aircraft& aircraft);

@@ -95,6 +95,26 @@ inline bool is_divergence(const std::string& cause) {
   return cause == "nonfinite" || cause == "airspeed" || cause == "bounds";
 }
 
+/// One array a task's rows exchange with the learner (EnvPool's spec): its shape [dim] per row, its
+/// dtype, the names of its entries, their bounds and their scales.
+struct ArraySpec {
+  int dim = 0;                     // entries per row; 0: the task has none (λ of Pendulum)
+  std::string dtype = "float32";   // of the buffers the env writes or reads
+  std::vector<std::string> names;  // [dim]
+  std::vector<double> low, high;   // [dim]: what the env writes (obs, λ), or clips the actions to
+  std::vector<double> scale;       // [dim] obs: raw / scale is the entry; act: the physical step
+                                   // per unit action (s); 1 where the task has none
+};
+
+/// What a task's rows exchange with the learner: the observation, the optional conditioning vector
+/// λ (the hypernetwork's input; dim 0: none) and the action, and the per-episode info it reports:
+/// the names of the diagnostics of EpisodeInfo it fills (the others stay NaN).
+struct EnvSpec {
+  std::string task;  // "flight", "pendulum", ...
+  ArraySpec obs, lam, act;
+  std::vector<std::string> info;
+};
+
 /// N environments stepped together. step() takes actions [N, act_dim] as sampled (unclipped);
 /// the environment clips them to its action space. Ended rows auto-reset: row r runs episodes
 /// first + r + jN (j = 0, 1, ...) of its EpisodeSet; a bounded set's rows stop (write zeros) once
@@ -103,9 +123,11 @@ class VecEnv {
  public:
   virtual ~VecEnv() = default;
   virtual int num_envs() const = 0;
-  virtual int obs_dim() const = 0;
-  virtual int lam_dim() const = 0;  // 0 for tasks without a failure vector (e.g. Pendulum)
-  virtual int act_dim() const = 0;
+  /// The task's arrays and info (the same for every row and every step).
+  virtual const EnvSpec& spec() const = 0;
+  int obs_dim() const { return spec().obs.dim; }
+  int lam_dim() const { return spec().lam.dim; }  // 0 for tasks without a failure vector
+  int act_dim() const { return spec().act.dim; }
   /// Starts every row's first episode and writes obs/lam.
   virtual void reset(const StepOutputs& out) = 0;
   /// Advances every row by one control step.

@@ -92,6 +92,8 @@ class Trainer {
   int64_t iteration() const;
   /// The threads the update runs on (PpoLearner::threads).
   int learner_threads() const;
+  /// The spec of the task it trains on (the training env's).
+  const env::EnvSpec& env_spec() const;
   const std::string& run_dir() const;
 
  private:

@@ -17,6 +17,10 @@ namespace hyperrl::tasks {
 ExperimentConfig load_experiment(const std::string& file,
                                  const std::vector<std::string>& overrides = {});
 
+/// The spec of the task run.task names (its observation, λ, action and info), without building
+/// its environments: what `hyperrl info` sizes a fresh policy by.
+env::EnvSpec task_spec(const ExperimentConfig& cfg);
+
 /// The training env (ppo.n_envs rows on run.train_set()) and, when ppo.eval_every > 0, the
 /// validation env (eval.episodes rows on eval.validation_set(); flight: mode "eval", sharing the
 /// training env's solved trims). As rank r of a `world` of several: the rank's share of the rows
