@@ -9,42 +9,36 @@ namespace hyperrl::env::flight {
 
 void FlightData::Free::operator()(char* p) const { std::free(p); }
 
+namespace {
+
+// One member of HYPERRL_FLIGHT_DATA into the buffer: take(element size) gives each array's start.
+template <class Take, class T>
+void bind_member(Take& take, T*& p) {
+  p = static_cast<T*>(take(sizeof(T)));
+}
+template <class Take, class T, std::size_t N>
+void bind_member(Take& take, T* (&p)[N]) {
+  for (T*& q : p) bind_member(take, q);
+}
+template <class Take>
+void bind_member(Take& take, RngLanes& r) {
+  bind_member(take, r.s);
+}
+template <class Take>
+void bind_member(Take& take, DrydenLanes& d) {
+  bind_member(take, d.xu);
+  bind_member(take, d.xv);
+  bind_member(take, d.xw);
+  bind_member(take, d.gust);
+}
+
+}  // namespace
+
 template <class Take>
 void FlightData::bind(Take&& take) {
-  auto d = [&](double*& p) { p = static_cast<double*>(take(sizeof(double))); };
-  auto u = [&](RngLanes& r) {
-    for (uint64_t*& p : r.s) p = static_cast<uint64_t*>(take(sizeof(uint64_t)));
-  };
-  for (double*& p : act) d(p);
-  for (double*& p : cmd) d(p);
-  for (double*& p : margin) d(p);
-  d(r_input);
-  for (double*& p : lam) d(p);
-  for (double*& p : wind_steady) d(p);
-  d(dryden.xu);
-  for (double*& p : dryden.xv) d(p);
-  for (double*& p : dryden.xw) d(p);
-  for (double*& p : dryden.gust) d(p);
-  for (double*& p : dc_target) d(p);
-  for (double*& p : dc_step) d(p);
-  u(rng_dryden);
-  u(rng_dc);
-  for (double** p : {&tau, &seg_t0, &seg_end}) d(*p);
-  for (double*& p : seg_p0) d(p);
-  for (double** p : {&seg_chi0, &seg_sin0, &seg_cos0, &seg_kappa, &seg_inv_kappa, &seg_turn,
-                     &seg_vh, &seg_vz, &seg_cos_gamma, &seg_sin_gamma, &ref_phi, &ref_theta})
-    d(*p);
-  for (double*& p : ref_omega) d(p);
-  for (double*& p : ref_cmd) d(p);
-  for (double*& p : ref_f) d(p);
-  d(ref_chi_psi);
-  for (double*& p : p_ref) d(p);
-  d(chi_ref);
-  for (double*& p : tangent) d(p);
-  for (double** p : {&path_error, &e_along, &course, &reward}) d(*p);
-  for (float*& p : obs) p = static_cast<float*>(take(sizeof(float)));
-  d(va_meas);
-  u(rng_noise);
+#define HYPERRL_X(T, name, count, comment) bind_member(take, name);
+  HYPERRL_FLIGHT_DATA(HYPERRL_X)
+#undef HYPERRL_X
 }
 
 FlightData::FlightData(std::size_t P) {

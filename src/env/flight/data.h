@@ -70,53 +70,78 @@ struct RowMeta {
   ScenarioSpec spec;            // the episode's failure history
 };
 
+/// The per-row arrays of the flight env, declared once, grouped by the stage that writes them:
+/// FlightData's members and their binding into the one buffer (whose bytes the checkpoint saves, in
+/// this order) are made from it. X(element type, name, [count] or nothing, comment). An element
+/// type double or float makes a `T*` per array; DrydenLanes and RngLanes hold their own arrays.
+// clang-format off
+#define HYPERRL_FLIGHT_DATA(X)                                                                    \
+  /* ---- actuation (actuation.cpp) ---- */                                                       \
+  X(double, act, [4], "action of this step as given (unclipped), -")                             \
+  X(double, cmd, [4], "last applied clipped command [rad, rad, rad, rev/s]")                     \
+  X(double, margin, [4], "control margin of cmd, [0, 1]")                                        \
+  X(double, r_input, , "barrier + rate part of the step's reward, -")                            \
+  X(double, lam, [kLamDim], "λ of the next step (set at events by termination.cpp, reset.cpp)")  \
+  /* ---- disturbances (disturbances.cpp; the episode's constants drawn by reset.cpp) ---- */    \
+  X(double, wind_steady, [3], "steady wind, NED, m/s")                                           \
+  X(DrydenLanes, dryden, , "Dryden filter states and body-axis gusts, m/s")                      \
+  X(double, dc_target, [6], "Δ_C walk target, - (the value itself lives in sim.delta_C)")        \
+  X(double, dc_step, [6], "Δ_C walk step per Δt, -")                                             \
+  X(RngLanes, rng_dryden, , "Dryden stream, 4 words")                                            \
+  X(RngLanes, rng_dc, , "Δ_C stream, 4 words")                                                   \
+  /* ---- reference: virtual vehicle and current segment (reference.cpp) ---- */                \
+  X(double, tau, , "virtual-vehicle path time τ, s")                                             \
+  X(double, seg_t0, , "segment start time, s")                                                   \
+  X(double, seg_end, , "segment end time, s")                                                    \
+  X(double, seg_p0, [3], "segment start point, NED, m")                                          \
+  X(double, seg_chi0, , "course at the segment start, rad")                                      \
+  X(double, seg_sin0, , "sin of it, -")                                                          \
+  X(double, seg_cos0, , "cos of it, -")                                                          \
+  X(double, seg_kappa, , "curvature κ, 1/m")                                                     \
+  X(double, seg_inv_kappa, , "1/κ (0 on a straight), m")                                         \
+  X(double, seg_turn, , "1 on a turn, 0 on a straight")                                          \
+  X(double, seg_vh, , "horizontal speed V cos γ, m/s")                                           \
+  X(double, seg_vz, , "down speed −V sin γ, m/s")                                                \
+  X(double, seg_cos_gamma, , "cos γ, -")                                                         \
+  X(double, seg_sin_gamma, , "sin γ, -")                                                         \
+  X(double, ref_phi, , "trim roll of the segment, rad")                                          \
+  X(double, ref_theta, , "trim pitch, rad")                                                      \
+  X(double, ref_omega, [3], "trim body rates [p, q, r], rad/s")                                  \
+  X(double, ref_cmd, [4], "trim command [rad, rad, rad, rev/s]")                                 \
+  X(double, ref_f, [3], "trim specific force, body axes, m/s^2")                                 \
+  X(double, ref_chi_psi, , "trim course minus heading χ − ψ, rad")                               \
+  X(double, p_ref, [3], "reference point at τ, NED, m")                                          \
+  X(double, chi_ref, , "reference course at τ, rad")                                             \
+  X(double, tangent, [3], "unit path tangent at τ, NED, -")                                      \
+  /* ---- reward (reward.cpp) ---- */                                                             \
+  X(double, path_error, , "‖p − p_ref‖, m")                                                      \
+  X(double, e_along, , "t̂ᵀ(p − p_ref), m")                                                     \
+  X(double, course, , "true course χ = atan2(v_E, v_N), rad")                                    \
+  X(double, reward, , "reward of the last step, -")                                              \
+  /* ---- observation (observe.cpp) ---- */                                                       \
+  X(float, obs, [kObsDim], "current observation entry j, scaled and clipped, -")                 \
+  X(double, va_meas, , "airspeed of that observation (V_r + noise, low-passed if set), m/s")     \
+  X(RngLanes, rng_noise, , "measurement-noise stream, 4 words")
+// clang-format on
+
+/// A member of HYPERRL_FLIGHT_DATA: a pointer to P elements, or a lane struct as it is.
+template <class T>
+struct DataMember {
+  using type = T*;
+};
+template <>
+struct DataMember<DrydenLanes> {
+  using type = DrydenLanes;
+};
+template <>
+struct DataMember<RngLanes> {
+  using type = RngLanes;
+};
+
 struct FlightData {
-  // ---- actuation (actuation.cpp) ---------------------------------------------------------------
-  double* act[4];        // action of this step as given (unclipped), -
-  double* cmd[4];        // last applied clipped command [rad, rad, rad, rev/s]
-  double* margin[4];     // control margin of cmd, [0, 1]
-  double* r_input;       // barrier + rate part of the step's reward, -
-  double* lam[kLamDim];  // λ of the next step (set at events by termination.cpp and reset.cpp), -
-  // ---- disturbances (disturbances.cpp; the episode's constants drawn by reset.cpp) ------------
-  double* wind_steady[3];  // steady wind, NED, m/s
-  DrydenLanes dryden;      // Dryden filter states and body-axis gusts, m/s
-  double* dc_target[6];    // Δ_C walk target, - (the value itself lives in sim.delta_C)
-  double* dc_step[6];      // Δ_C walk step per Δt, -
-  RngLanes rng_dryden;     // Dryden stream, 4 words
-  RngLanes rng_dc;         // Δ_C stream, 4 words
-  // ---- reference: virtual vehicle and current segment (reference.cpp) -------------------------
-  double* tau;            // virtual-vehicle path time τ, s
-  double* seg_t0;         // segment start time, s
-  double* seg_end;        // segment end time, s
-  double* seg_p0[3];      // segment start point, NED, m
-  double* seg_chi0;       // course at the segment start, rad
-  double* seg_sin0;       // sin of it, -
-  double* seg_cos0;       // cos of it, -
-  double* seg_kappa;      // curvature κ, 1/m
-  double* seg_inv_kappa;  // 1/κ (0 on a straight), m
-  double* seg_turn;       // 1 on a turn, 0 on a straight
-  double* seg_vh;         // horizontal speed V cos γ, m/s
-  double* seg_vz;         // down speed −V sin γ, m/s
-  double* seg_cos_gamma;  // cos γ, -
-  double* seg_sin_gamma;  // sin γ, -
-  double* ref_phi;        // trim roll of the segment, rad
-  double* ref_theta;      // trim pitch, rad
-  double* ref_omega[3];   // trim body rates [p, q, r], rad/s
-  double* ref_cmd[4];     // trim command [rad, rad, rad, rev/s]
-  double* ref_f[3];       // trim specific force, body axes, m/s^2
-  double* ref_chi_psi;    // trim course minus heading χ − ψ, rad
-  double* p_ref[3];       // reference point at τ, NED, m
-  double* chi_ref;        // reference course at τ, rad
-  double* tangent[3];     // unit path tangent at τ, NED, -
-  // ---- reward (reward.cpp) --------------------------------------------------------------------
-  double* path_error;  // ‖p − p_ref‖, m
-  double* e_along;     // t̂ᵀ(p − p_ref), m
-  double* course;      // true course χ = atan2(v_E, v_N), rad
-  double* reward;      // reward of the last step, -
-  // ---- observation (observe.cpp) --------------------------------------------------------------
-  float* obs[kObsDim];  // current observation entry j, scaled and clipped, -
-  double* va_meas;      // airspeed of that observation (V_r + noise, low-passed if set), m/s
-  RngLanes rng_noise;   // measurement-noise stream, 4 words
+#define HYPERRL_X(T, name, count, comment) DataMember<T>::type name count;
+  HYPERRL_FLIGHT_DATA(HYPERRL_X)
+#undef HYPERRL_X
 
   // ---- per-row records (reset.cpp, termination.cpp) -------------------------------------------
   EpisodeSet set;                        // the episodes reset() starts
