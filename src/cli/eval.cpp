@@ -3,6 +3,7 @@
 // traces.
 #include <unistd.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
@@ -140,8 +141,14 @@ void add_eval_command(CLI::App& app) {
       std::string sens;  // sensitivity.csv's rows
     };
     std::vector<Flown> flown(policies.size());
-    run_tasks(static_cast<int>(policies.size()), workers, [&](int i) {
-      eval::Policy& pol = *policies[static_cast<std::size_t>(i)];
+    std::vector<std::size_t> order(policies.size());  // the costliest first
+    for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
+    std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+      return policies[a]->cost() > policies[b]->cost();
+    });
+    run_tasks(static_cast<int>(policies.size()), workers, [&](int k) {
+      const std::size_t i = order[static_cast<std::size_t>(k)];
+      eval::Policy& pol = *policies[i];
       for (env::Protocol proto : protocols) {
         eval::ProtocolOptions po;
         po.episodes = cfg.eval_set(proto, o->episodes);
@@ -166,7 +173,7 @@ void add_eval_command(CLI::App& app) {
             std::snprintf(b, sizeof b, "%.6g", c);
             sens << ',' << b;
           }
-          flown[static_cast<std::size_t>(i)].sens += sens.str() + "\n";
+          flown[i].sens += sens.str() + "\n";
         } else {
           recs = eval::run_protocol(pol, cfg, po, progress);
         }
@@ -185,7 +192,7 @@ void add_eval_command(CLI::App& app) {
                 (out / "traces" / (pol.label() + "_" + r.protocol + "_worst.csv")).string());
           }
         }
-        auto& all_recs = flown[static_cast<std::size_t>(i)].recs;
+        auto& all_recs = flown[i].recs;
         all_recs.insert(all_recs.end(), recs.begin(), recs.end());
       }
     });

@@ -32,15 +32,23 @@ namespace {
 // A trained actor evaluated with the hand-written forward of its weights.
 class SnapshotPolicy final : public Policy {
  public:
-  explicit SnapshotPolicy(const nn::ActorSnapshot& s) : actor_(s), squash_(s.squash) {}
+  explicit SnapshotPolicy(const nn::ActorSnapshot& s) : actor_(s), squash_(s.squash) {
+    // multiply-adds per row of the main network (the hypernetwork runs per distinct λ)
+    cost_ = 0.0;
+    for (const nn::Dense& d : s.main) cost_ += static_cast<double>(d.w.rows) * d.w.cols;
+    for (const auto* m : {&s.lora_u, &s.lora_v})
+      for (const nn::Matrix& x : *m) cost_ += static_cast<double>(x.rows) * x.cols;
+  }
   void act(const float* obs, const float* lam, int n, float* actions) override {
     actor_.forward(obs, lam, n, actions);
     nn::squash_actions(squash_, actions, static_cast<int64_t>(n) * env::kActDim);
   }
+  double cost() const override { return cost_; }
 
  private:
   nn::FastActor actor_;
   std::string squash_;
+  double cost_ = 1.0;
 };
 
 // An exported TorchScript actor: forward(obs, lam) -> mean.
@@ -226,6 +234,7 @@ class NominalLambdaPolicy final : public Policy {
   }
   void start(const uint8_t* first, int n) override { inner_->start(first, n); }
   bool calls_blas() const override { return inner_->calls_blas(); }
+  double cost() const override { return inner_->cost(); }
 
  private:
   std::unique_ptr<Policy> inner_;

@@ -26,6 +26,9 @@ class Policy {
     (void)first;
     (void)n;
   }
+  /// The relative work of act() per row: side-by-side evaluation starts the costliest first, so
+  /// that a long one does not start last. 1 unless a policy knows better.
+  virtual double cost() const { return 1.0; }
   /// Whether act() calls the BLAS (a TorchScript forward does): such a policy does not fly beside
   /// another one in a second thread, since Debian's serial OpenBLAS is not thread-safe.
   virtual bool calls_blas() const { return false; }
@@ -76,6 +79,7 @@ class LambdaSensitivity final : public Policy {
   void act(const float* obs, const float* lam, int n, float* actions) override;
   void start(const uint8_t* first, int n) override { inner_.start(first, n); }
   bool calls_blas() const override { return inner_.calls_blas(); }
+  double cost() const override { return 13.0 * inner_.cost(); }  // 12 more forwards per call
   int64_t states() const { return states_; }
   double mean_norm() const;  // mean ‖∂a/∂λ‖_F over the states (NaN if none)
   std::vector<double> mean_component() const;  // per λ component j: mean Σ_i |∂a_i/∂λ_j|
