@@ -75,7 +75,7 @@ struct Reader {
 };
 
 // One field of an episode record: int64, double and bool (as int64) in their bytes, a string as
-// its length and bytes.
+// its length and bytes; its type tag says which.
 void put_field(std::string& s, int64_t v) { put(s, v); }
 void put_field(std::string& s, double v) { put(s, v); }
 void put_field(std::string& s, bool v) { put(s, static_cast<int64_t>(v)); }
@@ -84,11 +84,37 @@ void get_field(Reader& r, int64_t& v) { v = r.get<int64_t>(); }
 void get_field(Reader& r, double& v) { v = r.get<double>(); }
 void get_field(Reader& r, bool& v) { v = r.get<int64_t>() != 0; }
 void get_field(Reader& r, std::string& v) { v = r.get_str(); }
+char tag_of(int64_t) { return 'i'; }
+char tag_of(double) { return 'd'; }
+char tag_of(bool) { return 'b'; }
+char tag_of(const std::string&) { return 's'; }
+void skip_field(Reader& r, char tag) {
+  if (tag == 's')
+    r.get_str();
+  else
+    r.get<int64_t>();
+}
+
+// The records start with the names and types of their fields, so that a checkpoint keeps reading
+// after fields are added to the summary (they read as their defaults) or dropped from it (skipped).
+// A record of before that header (commit 32ac2e0 and earlier) holds the first kUnnamedFields fields
+// in order: new fields go at the end of the summary's lists.
+constexpr uint64_t kNamedRecords = 0xfffffffffffffffeull;  // never an episode count
+constexpr int kUnnamedFields = 30;
 
 }  // namespace
 
 std::string encode_episodes(const std::deque<env::EpisodeInfo>& episodes) {
   std::string s;
+  put(s, kNamedRecords);
+  const env::EpisodeInfo layout;
+  uint64_t fields = 0;
+  env::each_episode_field(layout, [&](const char*, const auto&) { ++fields; });
+  put(s, fields);
+  env::each_episode_field(layout, [&](const char* name, const auto& v) {
+    put_str(s, name);
+    s += tag_of(v);
+  });
   put(s, static_cast<uint64_t>(episodes.size()));
   for (const env::EpisodeInfo& e : episodes)
     env::each_episode_field(e, [&](const char*, const auto& v) { put_field(s, v); });
@@ -98,10 +124,39 @@ std::string encode_episodes(const std::deque<env::EpisodeInfo>& episodes) {
 std::deque<env::EpisodeInfo> decode_episodes(const std::string& bytes, const std::string& what) {
   Reader r{bytes, what};
   std::deque<env::EpisodeInfo> out;
-  const auto n = r.get<uint64_t>();
+  uint64_t n = r.get<uint64_t>();
+  // the stored fields' names and tags (unnamed records: the first kUnnamedFields of today's)
+  std::vector<std::pair<std::string, char>> stored;
+  if (n == kNamedRecords) {
+    const auto k = r.get<uint64_t>();
+    if (k > 4096)
+      throw CheckpointError(what + ": the episode record names " + std::to_string(k) + " fields");
+    for (uint64_t j = 0; j < k; ++j) {
+      std::string name = r.get_str();
+      r.need(1);
+      stored.emplace_back(std::move(name), r.s[r.pos++]);
+    }
+    n = r.get<uint64_t>();
+  } else {
+    const env::EpisodeInfo layout;
+    env::each_episode_field(layout, [&](const char* name, const auto& v) {
+      if (static_cast<int>(stored.size()) < kUnnamedFields) stored.emplace_back(name, tag_of(v));
+    });
+  }
   for (uint64_t j = 0; j < n; ++j) {
     env::EpisodeInfo e;
-    env::each_episode_field(e, [&](const char*, auto& v) { get_field(r, v); });
+    for (const auto& [name, tag] : stored) {
+      bool known = false;
+      env::each_episode_field(e, [&](const char* field, auto& v) {
+        if (known || name != field) return;
+        if (tag != tag_of(v))
+          throw CheckpointError(what + ": the episode record's field '" + name +
+                                "' has another type than this version's");
+        get_field(r, v);
+        known = true;
+      });
+      if (!known) skip_field(r, tag);  // a field this version no longer has
+    }
     out.push_back(std::move(e));
   }
   if (r.pos != bytes.size()) throw CheckpointError(what + ": trailing bytes in the episode record");

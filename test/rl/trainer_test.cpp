@@ -192,8 +192,73 @@ TEST_CASE("the checkpoint keeps every field of the recent episodes", "[rl]") {
   CHECK(back[0].lam_bar == a.lam_bar);
   CHECK(back[1].cause == "time_limit");
   CHECK(std::isnan(back[1].mpe));
+  CHECK(back[1].upset != back[1].upset);  // a diagnostic never set stays NaN through the record
   CHECK_THROWS_AS(rl::decode_episodes(bytes.substr(0, bytes.size() - 3), "t"),
                   hyperrl::CheckpointError);
+}
+
+namespace {
+template <class T>
+void append(std::string& s, const T& v) {
+  s.append(reinterpret_cast<const char*>(&v), sizeof(T));
+}
+void append_str(std::string& s, const std::string& v) {
+  append(s, static_cast<uint64_t>(v.size()));
+  s += v;
+}
+}  // namespace
+
+TEST_CASE("episode records of older and newer versions decode by their fields' names", "[rl]") {
+  // The record before its header (commit 32ac2e0 and earlier), written out by hand: the count,
+  // then per episode row, index, return, length, MPE, MaxPE, cause, scenario, actuator, λ̄,
+  // departed (int64) and the 19 diagnostics in their order.
+  std::string old;
+  append(old, uint64_t{1});
+  for (int64_t v : {int64_t{5}, int64_t{77}}) append(old, v);
+  append(old, -3.5);
+  append(old, int64_t{1500});
+  append(old, 1.25);
+  append(old, 7.5);
+  for (const char* t : {"time_limit", "flutter", "rudder"}) append_str(old, t);
+  append(old, 0.25);
+  append(old, int64_t{1});
+  for (int k = 0; k < 19; ++k) append(old, 100.0 + k);
+  const auto back = rl::decode_episodes(old, "old");
+  REQUIRE(back.size() == 1);
+  CHECK(back[0].row == 5);
+  CHECK(back[0].index == 77);
+  CHECK(back[0].ep_return == -3.5);
+  CHECK(back[0].length == 1500);
+  CHECK(back[0].maxpe == 7.5);
+  CHECK(back[0].scenario == "flutter");
+  CHECK(back[0].actuator == "rudder");
+  CHECK(back[0].departed);
+  CHECK(back[0].min_airspeed == 100.0);  // the first diagnostic
+  CHECK(back[0].recovery_s == 118.0);    // the 19th
+  // A newer version's record: a field this one lacks is skipped, one it does not store (here
+  // mpe) keeps its default, the others are read by name whatever their order.
+  std::string named;
+  append(named, uint64_t{0xfffffffffffffffeull});
+  append(named, uint64_t{4});
+  for (const auto& [name, tag] : std::vector<std::pair<std::string, char>>{
+           {"maxpe", 'd'}, {"future_label", 's'}, {"index", 'i'}, {"future_count", 'i'}}) {
+    append_str(named, name);
+    named += tag;
+  }
+  append(named, uint64_t{1});
+  append(named, 9.75);
+  append_str(named, "something new");
+  append(named, int64_t{42});
+  append(named, int64_t{-1});
+  const auto newer = rl::decode_episodes(named, "newer");
+  REQUIRE(newer.size() == 1);
+  CHECK(newer[0].maxpe == 9.75);
+  CHECK(newer[0].index == 42);
+  CHECK(newer[0].mpe == hyperrl::env::EpisodeInfo{}.mpe);
+  // a field stored with another type is refused, not misread
+  std::string wrong = named;
+  wrong[wrong.find("index") + 5] = 'd';
+  CHECK_THROWS_AS(rl::decode_episodes(wrong, "wrong"), hyperrl::CheckpointError);
 }
 
 TEST_CASE("validation flies the fixed set; a task without a path reports NaN path errors", "[rl]") {
