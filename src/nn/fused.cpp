@@ -464,8 +464,15 @@ void FusedActorCritic::backward(const torch::Tensor& g_mean, const torch::Tensor
     s.pool->parallel_for(2, [&](int, size_t b, size_t e) {
       torch::NoGradGuard ng;
       for (size_t k = b; k < e; ++k) {
-        k == 0 ? actor_chain() : critic_chain();
-        chained[k].store(true, std::memory_order_release);
+        {
+          // set even when the chain throws, so that the other lane never waits forever (the pool
+          // rethrows the failure once both lanes are back)
+          struct Done {
+            std::atomic<bool>& flag;
+            ~Done() { flag.store(true, std::memory_order_release); }
+          } done{chained[k]};
+          k == 0 ? actor_chain() : critic_chain();
+        }
         for (const size_t j : {k, 1 - k}) {
           while (!chained[j].load(std::memory_order_acquire)) std::this_thread::yield();
           for (int t; (t = next[j]++) < nets[j]->tasks();) nets[j]->task(t);
