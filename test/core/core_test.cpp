@@ -6,6 +6,8 @@
 #include <chrono>
 #include <cmath>
 #include <numeric>
+#include <stdexcept>
+#include <string>
 #include <thread>
 #include <vector>
 
@@ -114,6 +116,39 @@ TEST_CASE("thread pool: every row is visited once, exceptions propagate", "[unit
   pool.parallel_for(10,
                     [&](int, std::size_t b, std::size_t e) { rows += static_cast<int>(e - b); });
   CHECK(rows == 10);
+}
+
+TEST_CASE("run_tasks: every task once, on several threads, and the lowest failure rethrown",
+          "[unit][core]") {
+  for (int workers : {1, 2, 3, 8}) {
+    INFO(workers << " workers");
+    std::vector<std::atomic<int>> runs(17);
+    std::vector<std::thread::id> who(17);
+    hyperrl::run_tasks(17, workers, [&](int i) {
+      ++runs[static_cast<std::size_t>(i)];
+      who[static_cast<std::size_t>(i)] = std::this_thread::get_id();
+      std::this_thread::sleep_for(std::chrono::microseconds(200));
+    });
+    for (const auto& r : runs) CHECK(r == 1);
+    std::vector<std::thread::id> distinct(who);
+    std::sort(distinct.begin(), distinct.end());
+    const auto n = std::unique(distinct.begin(), distinct.end()) - distinct.begin();
+    CHECK(n <= std::min(workers, 17));
+    if (workers == 1) CHECK(n == 1);  // the calling thread alone
+  }
+  hyperrl::run_tasks(0, 2, [](int) { FAIL("no task to run"); });
+  // tasks 3 and 5 fail: no task starts after a failure, and task 3's is the one rethrown
+  std::atomic<int> started{0};
+  try {
+    hyperrl::run_tasks(40, 1, [&](int i) {
+      ++started;
+      if (i == 3 || i == 5) throw std::runtime_error("task " + std::to_string(i));
+    });
+    FAIL("nothing was thrown");
+  } catch (const std::runtime_error& e) {
+    CHECK(std::string(e.what()) == "task 3");
+  }
+  CHECK(started == 4);  // tasks 0..3 on the one thread
 }
 
 TEST_CASE("thread pool: hand-offs after a long idle (blocking) and back to back (polling)",
