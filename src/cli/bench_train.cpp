@@ -55,12 +55,12 @@ void add_bench_train_command(CLI::App& app) {
     const auto& model = *trainer->model();
     std::printf(
         "bench train: %s, %s (%lld parameters) on %s; %lld envs x %lld steps, batch %lld, "
-        "%d epochs; %d env workers, %d torch threads\n",
+        "%d epochs; %d env workers, the update on %d thread(s)\n",
         o->file.empty() ? "<built-in quick>" : o->file.c_str(), model.architecture().c_str(),
         static_cast<long long>(model.parameter_count().real), cfg.run.task.c_str(),
         static_cast<long long>(cfg.ppo.n_envs), static_cast<long long>(cfg.ppo.n_steps),
         static_cast<long long>(cfg.ppo.batch_size), cfg.ppo.n_epochs, cfg.run.threads,
-        cfg.run.torch_threads);
+        trainer->learner_threads());
     std::printf("  %s\n", cpu_model().c_str());  // `hyperrl bench` has printed the BLAS
     for (int i = 0; i < o->warmup; ++i) trainer->iterate();
     std::vector<double> wall, rollout, inference, gae, update;
