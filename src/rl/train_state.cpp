@@ -145,7 +145,9 @@ std::deque<env::EpisodeInfo> decode_episodes(const std::string& bytes, const std
   }
   for (uint64_t j = 0; j < n; ++j) {
     env::EpisodeInfo e;
-    for (const auto& [name, tag] : stored) {
+    for (const auto& field_of_record : stored) {
+      const std::string& name = field_of_record.first;  // not a structured binding: lambdas
+      const char tag = field_of_record.second;          // capture them only from C++20 on
       bool known = false;
       env::each_episode_field(e, [&](const char* field, auto& v) {
         if (known || name != field) return;
