@@ -3,24 +3,27 @@
 # interleaved, the median printed. With --base, the same figures of a second binary (the one
 # before a change) are measured in the same rounds, interleaved with this one's, and their ratio
 # printed. Numbers, not tests: run it on a quiet machine.
-#   tools/speed_table.sh [--rounds K] [--bin PATH] [--base PATH]
+#   tools/speed_table.sh [--rounds K] [--bin PATH] [--base PATH] [--sb3 PYTHONPATH]
 # Rows: end-to-end training env-steps/s (`bench train`, FiLM + HC at 5 and 10 epochs, LoRA 64 at
 # 5), Pendulum in RLtools' configuration (the training loop of `bench ppo --pendulum`, and
 # `hyperrl train` as a whole process: start-up, training, export), `bench env` and `bench sim`
 # (N = 4096, 2 threads), the process start (`hyperrl --version`), and the nine shipped policies on
 # the three 1000-episode reported sets (`hyperrl eval`). Each binary runs with its own defaults
-# (the update's threads among them).
+# (the update's threads among them). With --sb3 (SB3's and Gymnasium's source trees, ':'-joined),
+# Stable-Baselines3 trains the same Pendulum once (tools/sb3_pendulum.py; it takes ~20 s).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 rounds=3
 bin=./build/src/cli/hyperrl
 base=""
+sb3=""
 while [ $# -gt 0 ]; do
   case "$1" in
     --rounds) rounds=$2; shift 2 ;;
     --bin) bin=$2; shift 2 ;;
     --base) base=$2; shift 2 ;;
-    -h|--help) sed -n '2,12p' "$0"; exit 0 ;;
+    --sb3) sb3=$2; shift 2 ;;
+    -h|--help) sed -n '2,14p' "$0"; exit 0 ;;
     *) echo "speed_table: unknown argument '$1'" >&2; exit 2 ;;
   esac
 done
@@ -74,6 +77,17 @@ for ((k = 1; k <= rounds; k++)); do
   [ -n "$base" ] && measure base "$base"
 done
 
+sb3_row=""
+if [ -n "$sb3" ]; then
+  echo "speed_table: Stable-Baselines3's Pendulum (once)" >&2
+  t0=$(date +%s.%N)
+  PYTHONPATH="$sb3" /usr/bin/python3 tools/sb3_pendulum.py > "$tmp/sb3" 2>&1 ||
+    { echo "speed_table: tools/sb3_pendulum.py failed: $(tail -2 "$tmp/sb3")" >&2; exit 1; }
+  t1=$(date +%s.%N)
+  sb3_row=$(printf "Stable-Baselines3 on the same Pendulum, whole process (once): %.2f s (%s)" \
+    "$(echo "$t1 - $t0" | bc -l)" "$(grep -o 'mean return .*' "$tmp/sb3")")
+fi
+
 median() {  # FILE: the median line's first number and whatever unit followed it
   sort -g "$1" | awk '{a[NR] = $0} END {print a[int((NR + 1) / 2)]}'
 }
@@ -112,3 +126,4 @@ else
       "$(fmt "$r" "$tmp/now/$r")" "$ratio"
   done
 fi
+if [ -n "$sb3_row" ]; then echo; echo "$sb3_row"; fi
