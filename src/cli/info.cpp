@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <iostream>
 #include <map>
+#include <optional>
 #include <sstream>
 
 #include "commands.h"
@@ -84,8 +85,11 @@ void add_info_command(CLI::App& app) {
       exp_file = (std::filesystem::path(o->target) / "config.yaml").string();
     const tasks::ExperimentConfig exp =
         exp_file.empty() ? tasks::ExperimentConfig{} : tasks::load_experiment(exp_file, o->sets);
-    const env::EnvSpec task = tasks::task_spec(exp);
-    const bool flight_task = exp.run.task == "flight";
+    // the flight task's layout once (its Λ_train grid bounds Lipschitz); another task's spec
+    std::optional<env::TaskSpec> flight_layout;
+    if (exp.run.task == "flight")
+      flight_layout = env::flight_task_spec(exp.env, env::load_aircraft(exp.env));
+    const env::EnvSpec task = flight_layout ? env::env_spec(*flight_layout) : tasks::task_spec(exp);
     if (yaml) {
       config::Document doc = config::Document::load_file(o->target);
       for (const auto& s : o->sets) doc.set(s);
@@ -112,7 +116,7 @@ void add_info_command(CLI::App& app) {
     std::cout << o->target << ": " << arch << " (" << source << ")\n";
     std::string paper_params, paper_flops;
     auto it = table_iv().find(arch);
-    const bool flight = flight_task && dims.obs == task.obs.dim && dims.lam == task.lam.dim &&
+    const bool flight = flight_layout && dims.obs == task.obs.dim && dims.lam == task.lam.dim &&
                         dims.act == task.act.dim;
     if (it != table_iv().end() && flight) {
       paper_params = "; paper Table IV " + grouped(it->second.first) +
@@ -132,7 +136,7 @@ void add_info_command(CLI::App& app) {
     };
     if (flight) {
       const nn::LipschitzBound at0 = nn::lipschitz_bound(snap, std::vector<float>(dims.lam, 0.0f));
-      const auto grid = env::flight_task_spec(exp.env, env::load_aircraft(exp.env)).failure_grid();
+      const auto grid = flight_layout->failure_grid();
       const nn::WorstLipschitz worst = nn::worst_lipschitz_bound(snap, grid);
       std::printf("  Lipschitz bound  %.6g at lambda = 0 (%s)\n", at0.bound, norms(at0).c_str());
       std::printf("                   %.6g max over Lambda_train (%zu vectors), at lambda = %s\n",

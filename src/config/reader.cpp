@@ -220,16 +220,21 @@ class Reader final : public Visitor {
     return !text.empty();
   }
 
-  template <class F>
-  void scalar(std::string_view key_sv, const Rule&, F&& convert) {
-    const std::string key(key_sv);
+  // The node of a field `key` of the current section, `key` marked known; undefined when absent
+  // (then reported as missing when every field is required).
+  YAML::Node field_node(const std::string& key) {
     Frame& f = frames_.back();
     f.known.push_back(key);
     const YAML::Node n = lookup(f, key);
-    if (!n.IsDefined()) {
-      if (strict_ && f.present) add(key, where(f.node, ""), "missing (required)");
-      return;
-    }
+    if (!n.IsDefined() && strict_ && f.present) add(key, where(f.node, ""), "missing (required)");
+    return n;
+  }
+
+  template <class F>
+  void scalar(std::string_view key_sv, const Rule&, F&& convert) {
+    const std::string key(key_sv);
+    const YAML::Node n = field_node(key);
+    if (!n.IsDefined()) return;
     if (!n.IsScalar()) {
       add(key, where(n, key),
           n.IsNull()
@@ -244,13 +249,8 @@ class Reader final : public Visitor {
   template <class T, class F>
   void list(std::string_view key_sv, std::vector<T>& v, const Rule& rule, F&& convert) {
     const std::string key(key_sv);
-    Frame& f = frames_.back();
-    f.known.push_back(key);
-    const YAML::Node n = lookup(f, key);
-    if (!n.IsDefined()) {
-      if (strict_ && f.present) add(key, where(f.node, ""), "missing (required)");
-      return;
-    }
+    const YAML::Node n = field_node(key);
+    if (!n.IsDefined()) return;
     if (!n.IsSequence()) {
       add(key, where(n, key),
           "expected a list, got '" + (n.IsScalar() ? n.Scalar() : std::string("a mapping")) + "'");

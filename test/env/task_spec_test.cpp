@@ -4,6 +4,7 @@
 // and Pendulum envs give (against gym's Pendulum-v1 spaces).
 #include "hyperrl/env/task_spec.h"
 
+#include <algorithm>
 #include <catch2/catch.hpp>
 #include <set>
 
@@ -86,19 +87,27 @@ TEST_CASE("the envs' specs: the flight layout as the generic spec, Pendulum's as
   REQUIRE(flight.lam_dim() == env::kLamDim);
   REQUIRE(flight.act_dim() == env::kActDim);
   for (int j = 0; j < env::kObsDim; ++j) {
-    CHECK(f.obs.names[j] == env::obs_names()[j]);
-    CHECK(f.obs.scale[j] == t.obs[j].scale);
+    CHECK(f.obs.names[j] == t.obs[j].name);
     CHECK(f.obs.low[j] == -1.0);  // entries are clipped to [-1, 1]
     CHECK(f.obs.high[j] == 1.0);
   }
+  // the scales are the config's and the aircraft's (docs/model.md §6), not another copy
+  CHECK(f.obs.scale[env::kObsVa] == cfg.obs_scale.airspeed_mps);
+  CHECK(f.obs.scale[env::kObsZb] == cfg.obs_scale.pos_body_m);
+  CHECK(f.obs.scale[env::kObsRefA] == ac.p.dA_max);
+  CHECK(f.obs.scale[env::kObsPrevN] == ac.p.n_max);
+  CHECK(f.obs.scale[env::kObsMarginR] == 1.0);
+  CHECK(f.obs.scale[env::kObsCosChiErr] == 1.0);
   for (int s = 0; s < env::kFailableSurfaces; ++s) {  // a flag in [0, 1], a stuck value in [-1, 1]
     CHECK(f.lam.low[env::lam_fail(s)] == 0.0);
     CHECK(f.lam.low[env::lam_val(s)] == -1.0);
     CHECK(f.lam.high[env::lam_fail(s)] == 1.0);
   }
   CHECK(f.lam.names == env::lam_names());
-  const std::array<double, env::kActDim> s = env::action_scales(ac);
-  for (int j = 0; j < env::kActDim; ++j) CHECK(f.act.scale[j] == s[j]);
+  // s = (δE_sat, δA_sat, δR_sat, half the propeller's valid band)
+  CHECK(f.act.scale[0] == ac.p.dE_max);
+  CHECK(f.act.scale[2] == ac.p.dR_max);
+  CHECK(f.act.scale[3] == 0.5 * (ac.p.n_max - std::max(ac.p.n_min, ac.p.n_valid_min)));
   std::vector<std::string> diag;
 #define HYPERRL_X(name) diag.push_back(#name);
   HYPERRL_EPISODE_DIAGNOSTICS(HYPERRL_X)

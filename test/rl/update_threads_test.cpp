@@ -40,11 +40,18 @@ std::vector<float> normal(size_t n, std::mt19937& rng) {
   return v;
 }
 
-bool pthread_openblas_installed() {
+// Whether this process must find a BLAS two threads may share: install_deps installs the pthread
+// OpenBLAS beside the serial one (sanitizer builds open none).
+bool shared_blas_expected() {
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+  return false;
+#else
   const BlasInfo b = blas_info();
   const std::string dir = b.library.substr(0, b.library.rfind('/'));
-  return std::filesystem::exists(dir.substr(0, dir.rfind('/')) +
+  return b.config.rfind("OpenBLAS", 0) == 0 &&
+         std::filesystem::exists(dir.substr(0, dir.rfind('/')) +
                                  "/openblas-pthread/libopenblas.so.0");
+#endif
 }
 
 }  // namespace
@@ -53,11 +60,7 @@ TEST_CASE("the BLAS two threads share computes the process's GEMMs, also two at 
   std::string why;
   const Sgemm shared = concurrent_sgemm(&why);
   INFO("BLAS: " << describe_blas() << "; " << why);
-#if !defined(__SANITIZE_ADDRESS__) && !defined(__SANITIZE_THREAD__)
-  // install_deps installs the pthread build beside the serial one: then there must be one
-  if (describe_blas().find("OpenBLAS") != std::string::npos && pthread_openblas_installed())
-    REQUIRE(shared != nullptr);
-#endif
+  if (shared_blas_expected()) REQUIRE(shared != nullptr);
   if (!shared) return;
   const Sgemm own = process_sgemm();
   std::mt19937 rng(3);
@@ -129,7 +132,8 @@ TEST_CASE("the update on two threads gives the one-thread parameters, bit for bi
     c.lr = 3e-3;
     rl::PpoLearner one(m[0], c, nullptr, {}, 1), two(m[1], c, nullptr, {}, 2);
     CHECK(one.threads() == 1);
-    if (concurrent_sgemm()) CHECK(two.threads() == 2);
+    // else the comparison below would be one thread against one
+    if (shared_blas_expected()) REQUIRE(two.threads() == 2);
     const auto permute = [](uint64_t seed) {
       return [rng = Rng(seed, 0)](int64_t n) mutable { return rl::random_permutation(n, rng); };
     };
